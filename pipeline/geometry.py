@@ -1,0 +1,143 @@
+"""Small numpy-only helpers shared by the geometry core.
+
+Contour convention, used by every module of the package:
+``points : ndarray of shape (N, 2), float64`` holds (x, y) vertices of a closed polygon,
+the last vertex NOT repeated. *Counterclockwise* means a positive shoelace area
+``sum(x_i * y_{i+1} - x_{i+1} * y_i) / 2 > 0`` in the coordinates given. In image
+coordinates (x right, y down) such a contour therefore runs clockwise on the screen;
+the package never flips y, so the sign test is the same everywhere.
+
+Functions accept a leading frame axis ``(..., N, 2)`` and broadcast over it.
+"""
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["signed_area", "orient_ccw", "extent", "check_points"]
+
+
+def check_points(points, *, name="points", min_points=3, allow_frames=True):
+    """Validate and convert a contour array.
+
+    Parameters
+    ----------
+    points : array_like of shape (N, 2) or (..., N, 2)
+        Vertices (x, y) of a closed polygon, last vertex not repeated.
+    name : str
+        The parameter's name, used in error messages.
+    min_points : int
+        Smallest acceptable N.
+    allow_frames : bool
+        Whether leading frame axes are accepted.
+
+    Returns
+    -------
+    points : ndarray of shape (N, 2) or (..., N, 2), float64
+        A new array (the input is never modified).
+
+    Raises
+    ------
+    InputError
+        When the array has the wrong shape, too few vertices or non-finite values.
+
+    Examples
+    --------
+    >>> check_points([[0, 0], [1, 0], [0, 1]]).dtype
+    dtype('float64')
+    """
+    arr = np.array(points, dtype=np.float64)  # a copy: stages never alias their input
+    if arr.ndim < 2 or arr.shape[-1] != 2 or (arr.ndim > 2 and not allow_frames):
+        want = "(N, 2)" if not allow_frames else "(N, 2) or (..., N, 2)"
+        raise InputError(f"{name} must have shape {want} with (x, y) columns, got shape {arr.shape}")
+    if arr.shape[-2] < min_points:
+        raise InputError(f"{name} needs at least {min_points} vertices, got {arr.shape[-2]}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} contains NaN or infinite coordinates")
+    return arr
+
+
+def signed_area(points):
+    """Signed shoelace area of closed polygons.
+
+    Parameters
+    ----------
+    points : ndarray of shape (..., N, 2), float64
+        Closed polygons, last vertex not repeated.
+
+    Returns
+    -------
+    area : ndarray of shape (...)
+        Positive for counterclockwise polygons (in the coordinates given).
+
+    Examples
+    --------
+    >>> float(signed_area(np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])))
+    1.0
+    >>> float(signed_area(np.array([[0., 0.], [0., 1.], [1., 1.], [1., 0.]])))
+    -1.0
+    """
+    p = np.asarray(points, dtype=np.float64)
+    x, y = p[..., 0], p[..., 1]
+    # centre first: the shoelace sum of large coordinates loses digits otherwise
+    x = x - x.mean(axis=-1, keepdims=True)
+    y = y - y.mean(axis=-1, keepdims=True)
+    return 0.5 * np.sum(x * np.roll(y, -1, axis=-1) - np.roll(x, -1, axis=-1) * y, axis=-1)
+
+
+def orient_ccw(points):
+    """Return the polygon counterclockwise (positive signed area), keeping its first vertex.
+
+    A clockwise polygon ``P0, P1, ..., PN-1`` becomes ``P0, PN-1, ..., P1``.
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 2), float64
+        A closed polygon, last vertex not repeated.
+
+    Returns
+    -------
+    points : ndarray of shape (N, 2), float64
+        A new array with positive signed area.
+
+    Examples
+    --------
+    >>> orient_ccw(np.array([[0., 0.], [0., 1.], [1., 0.]])).tolist()
+    [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+    """
+    p = check_points(points, allow_frames=False)
+    if signed_area(p) < 0:
+        p = np.concatenate([p[:1], p[:0:-1]])
+    return p
+
+
+def extent(points):
+    """Diagonal of the axis-aligned bounding box: the size used to make errors relative.
+
+    Parameters
+    ----------
+    points : ndarray of shape (..., N, 2), float64
+
+    Returns
+    -------
+    size : ndarray of shape (...)
+
+    Examples
+    --------
+    >>> float(extent(np.array([[0., 0.], [3., 0.], [3., 4.]])))
+    5.0
+    """
+    p = np.asarray(points, dtype=np.float64)
+    span = p.max(axis=-2) - p.min(axis=-2)
+    return np.hypot(span[..., 0], span[..., 1])
+
+
+def require_ccw(points, *, name="points", func="this function"):
+    """Raise InputError unless every polygon in ``points`` (..., N, 2) is counterclockwise."""
+    area = np.atleast_1d(signed_area(points))
+    if np.any(area <= 0):
+        bad = float(area[area <= 0].flat[0])
+        raise InputError(
+            f"{name} passed to {func} must be counterclockwise (positive signed area in the "
+            f"coordinates given), got signed area {bad:.6g}; reverse it with pipeline.orient_ccw(points)"
+        )
