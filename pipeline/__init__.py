@@ -1,7 +1,36 @@
-"""pipeline: multiresolution morphing of planar shapes (Hahmann, Bonneau, Caramiaux, Cornillac 2007)."""
-from .errors import InputError
-from .geometry import extent, orient_ccw, signed_area
-from .multires import Details, MRCurve, decompose, from_angle_length, to_angle_length
+"""pipeline: multiresolution morphing of planar shapes.
 
-__all__ = ["InputError", "extent", "orient_ccw", "signed_area",
-           "Details", "MRCurve", "decompose", "from_angle_length", "to_angle_length"]
+An implementation of S. Hahmann, G.-P. Bonneau, B. Caramiaux, M. Cornillac, "Multiresolution
+morphing for planar curves", Computing 79(2-4):197-209, 2007.
+
+Contour convention, everywhere in the package: ``points : ndarray of shape (N, 2), float64``,
+(x, y), closed, last vertex not repeated, counterclockwise = positive shoelace area in the
+coordinates given (in image coordinates, y down, that is clockwise on the screen).
+"""
+
+from .arap import RigidPath, common_triangulation
+from .errors import InputError
+from .geometry import crossing_frames, extent, orient_ccw, signed_area
+from .morph import METHODS, MRMorph, morph, morph_sequence
+from .multires import Details, MRCurve, decompose, from_angle_length, to_angle_length
+from .resample import resample
+
+__all__ = [
+    "InputError",
+    "crossing_frames",
+    "extent",
+    "orient_ccw",
+    "signed_area",
+    "Details",
+    "MRCurve",
+    "decompose",
+    "from_angle_length",
+    "to_angle_length",
+    "RigidPath",
+    "common_triangulation",
+    "METHODS",
+    "MRMorph",
+    "morph",
+    "morph_sequence",
+    "resample",
+]

@@ -141,3 +141,56 @@ def require_ccw(points, *, name="points", func="this function"):
             f"{name} passed to {func} must be counterclockwise (positive signed area in the "
             f"coordinates given), got signed area {bad:.6g}; reverse it with pipeline.orient_ccw(points)"
         )
+
+
+def _orient(a, b, c):
+    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+
+
+def crossing_frames(frames):
+    """Which closed polygons have two non-adjacent edges that cross (numpy only).
+
+    A sweep-and-prune on x: only pairs of edges whose x ranges overlap are tested, so the
+    cost is near linear in N for contours. Proper crossings only (edges that merely touch or
+    overlap along a line are not counted); :mod:`pipeline.metrics` uses GEOS for the exact
+    count.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (T, N, 2) or (N, 2), float64
+
+    Returns
+    -------
+    ndarray of shape (T,) or (), bool
+
+    Examples
+    --------
+    >>> bool(crossing_frames(np.array([[0., 0.], [1., 1.], [1., 0.], [0., 1.]])))
+    True
+    """
+    f = np.asarray(frames, dtype=np.float64)
+    single = f.ndim == 2
+    f = f[None] if single else f
+    out = np.zeros(len(f), dtype=bool)
+    n = f.shape[1]
+    for k, p in enumerate(f):
+        q = np.roll(p, -1, axis=0)
+        xlo, xhi = np.minimum(p[:, 0], q[:, 0]), np.maximum(p[:, 0], q[:, 0])
+        order = np.argsort(xlo, kind="stable")
+        sorted_lo = xlo[order]
+        hi = np.searchsorted(sorted_lo, xhi[order], side="right")
+        count = hi - np.arange(n) - 1
+        first = np.repeat(np.arange(n), count)
+        second = np.arange(len(first)) - np.repeat(np.cumsum(count) - count, count) + first + 1
+        i, j = order[first], order[second]
+        gap = np.abs(i - j)
+        keep = (gap > 1) & (gap < n - 1)
+        i, j = i[keep], j[keep]
+        ylo_i, yhi_i = np.minimum(p[i, 1], q[i, 1]), np.maximum(p[i, 1], q[i, 1])
+        ylo_j, yhi_j = np.minimum(p[j, 1], q[j, 1]), np.maximum(p[j, 1], q[j, 1])
+        keep = (ylo_i <= yhi_j) & (ylo_j <= yhi_i)
+        i, j = i[keep], j[keep]
+        a, b, c, d = p[i], q[i], p[j], q[j]
+        hit = (_orient(c, d, a) * _orient(c, d, b) < 0) & (_orient(a, b, c) * _orient(a, b, d) < 0)
+        out[k] = bool(hit.any())
+    return out[0] if single else out

@@ -1,0 +1,105 @@
+"""From a binary mask to the contour the morph works on.
+
+Contour convention: ``points : ndarray of shape (N, 2), float64``, (x, y) in pixel coordinates
+of the image (x = column to the right, y = row downwards, the centre of pixel (r, c) at
+(c, r)), closed, last vertex not repeated, counterclockwise: positive shoelace area in these
+coordinates. Because y points down, such a contour runs *clockwise on the screen*. This is the
+one place where scikit-image's (row, col) arrays are converted to (x, y).
+"""
+
+import cv2
+import numpy as np
+from skimage import measure
+from skimage.filters import gaussian
+
+from .errors import InputError
+from .geometry import orient_ccw
+
+__all__ = ["largest_component", "largest_contour", "start_at_min_x"]
+
+
+def largest_component(mask):
+    """The largest 8-connected foreground component of a mask, holes filled.
+
+    Parameters
+    ----------
+    mask : ndarray of shape (H, W), bool
+
+    Returns
+    -------
+    component : ndarray of shape (H, W), bool
+    """
+    mask = np.asarray(mask, dtype=bool)
+    if mask.ndim != 2:
+        raise InputError(f"mask must be 2-D, got shape {mask.shape}")
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    if count < 2:
+        raise InputError("the mask has no foreground pixels")
+    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    return labels == biggest
+
+
+def start_at_min_x(points):
+    """Roll a closed contour so that it starts at its vertex of minimal x (ties: minimal y).
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 2), float64
+
+    Returns
+    -------
+    points : ndarray of shape (N, 2), float64
+        A new array, the same cyclic sequence.
+
+    Examples
+    --------
+    >>> start_at_min_x(np.array([[2., 0.], [1., 1.], [0., 5.], [0., 2.]])).tolist()[0]
+    [0.0, 2.0]
+    """
+    p = np.asarray(points, dtype=np.float64)
+    k = np.lexsort((p[:, 1], p[:, 0]))[0]
+    return np.roll(p, -k, axis=0)
+
+
+def largest_contour(mask, *, smooth=0.0):
+    """Outer boundary of the largest component, sub-pixel, counterclockwise, starting at minimal x.
+
+    Marching squares (scikit-image ``find_contours`` at level 0.5) on the largest component,
+    padded so that shapes touching the image border still give a closed contour.
+
+    Parameters
+    ----------
+    mask : ndarray of shape (H, W), bool
+        Foreground True.
+    smooth : float, keyword-only
+        Standard deviation (pixels) of a Gaussian blur applied to the component first; 0 for none.
+
+    Returns
+    -------
+    points : ndarray of shape (N, 2), float64
+
+    Examples
+    --------
+    >>> m = np.zeros((6, 6), bool); m[2:4, 1:5] = True
+    >>> p = largest_contour(m)
+    >>> p[0].tolist(), len(p)
+    ([0.5, 2.0], 12)
+    """
+    comp = largest_component(mask)
+    pad = 2 + int(np.ceil(3 * smooth))
+    field = np.pad(comp.astype(np.float64), pad)
+    if smooth > 0:
+        field = gaussian(field, sigma=smooth, preserve_range=True)
+    contours = measure.find_contours(field, 0.5)
+    if not contours:
+        raise InputError("the mask gives no contour")
+    # the outer boundary encloses the largest area; holes give smaller ones
+    areas = [abs(_area_rc(c)) for c in contours]
+    rc = contours[int(np.argmax(areas))][:-1]  # closed: the first point is repeated at the end
+    xy = np.stack([rc[:, 1] - pad, rc[:, 0] - pad], axis=-1)
+    return start_at_min_x(orient_ccw(xy))
+
+
+def _area_rc(rc):
+    r, c = rc[:, 0], rc[:, 1]
+    return 0.5 * np.sum(r * np.roll(c, -1) - np.roll(r, -1) * c)

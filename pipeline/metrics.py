@@ -1,0 +1,128 @@
+"""Quality figures of a morph: self-intersections, closure, area, extent, jumps, end error.
+
+Contour convention: frames are ``ndarray of shape (T, M, 2), float64``, (x, y); a frame is a
+closed polygon (last vertex not repeated) except for the open chains of the ``'intrinsic'``
+baseline, which have one point more than the contours (``M = N + 1``). Every figure "relative
+to the shapes' size" is divided by the diagonal of the bounding box of source and target
+together.
+
+Self-intersections are counted with GEOS (shapely): a frame is first tested as a whole with
+``is_simple``; only frames that fail get their crossing pairs counted, with an STRtree over the
+segments.
+"""
+
+import numpy as np
+import shapely
+
+from .geometry import extent, signed_area
+
+__all__ = ["crossings", "self_intersecting", "report"]
+
+
+def _segments(points, closed):
+    ends = np.roll(points, -1, axis=0) if closed else points[1:]
+    starts = points if closed else points[:-1]
+    return shapely.linestrings(np.stack([starts, ends], axis=1))
+
+
+def crossings(points, *, closed=True):
+    """Number of pairs of non-adjacent edges that intersect.
+
+    Parameters
+    ----------
+    points : ndarray of shape (M, 2), float64
+        A closed polygon (``closed=True``) or an open chain.
+    closed : bool, keyword-only
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> bowtie = np.array([[0., 0.], [1., 1.], [1., 0.], [0., 1.]])
+    >>> crossings(bowtie), crossings(np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]]))
+    (1, 0)
+    """
+    p = np.asarray(points, dtype=np.float64)
+    segs = _segments(p, closed)
+    i, j = shapely.STRtree(segs).query(segs, predicate="intersects")
+    k = len(segs)
+    gap = j - i
+    adjacent = (gap == 1) | (closed & (gap == k - 1))
+    return int(np.count_nonzero((gap > 0) & ~adjacent))
+
+
+def self_intersecting(frames, *, closed=True):
+    """Which frames are not simple curves.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (T, M, 2), float64
+
+    Returns
+    -------
+    ndarray of shape (T,), bool
+    """
+    f = np.asarray(frames, dtype=np.float64)
+    if closed:
+        rings = shapely.linearrings(np.concatenate([f, f[:, :1]], axis=1))
+    else:
+        rings = shapely.linestrings(f)
+    return ~shapely.is_simple(rings)
+
+
+def report(frames, source, target, *, t=None):
+    """Quality figures of a morph, each relative to the shapes' size where it is a length.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (T, M, 2), float64
+        The morph; ``M = N`` (closed frames) or ``M = N + 1`` (open chains).
+    source, target : ndarray of shape (N, 2), float64
+    t : ndarray of shape (T,), optional, keyword-only
+        The frames' times; evenly spaced from 0 to 1 when None.
+
+    Returns
+    -------
+    dict
+        ``frames``: T; ``self_intersecting_frames``: how many frames are not simple;
+        ``crossings``: crossing pairs of non-adjacent edges, summed over the frames;
+        ``closure_gap``: largest distance between the two ends of an open frame (0 when closed);
+        ``area_deviation``: largest ``|A(t) - ((1 - t) A_S + t A_T)|`` over ``max(|A_S|, |A_T|)``;
+        ``max_jump``: largest move of one vertex between two consecutive frames;
+        ``extent_ratio``: largest frame extent over the extent of source and target together;
+        ``end_error``: largest distance of the first frame to the source and the last to the target.
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])
+    >>> r = report(np.stack([sq, 2 * sq]), sq, 2 * sq)
+    >>> r["self_intersecting_frames"], r["end_error"], round(r["max_jump"], 6)
+    (0, 0.0, 0.5)
+    """
+    f = np.asarray(frames, dtype=np.float64)
+    src = np.asarray(source, dtype=np.float64)
+    tgt = np.asarray(target, dtype=np.float64)
+    n = len(src)
+    closed = f.shape[1] == n
+    t = np.linspace(0, 1, len(f)) if t is None else np.asarray(t, dtype=np.float64)
+    size = float(extent(np.concatenate([src, tgt])))
+    bad = self_intersecting(f, closed=closed)
+    count = sum(crossings(f[k], closed=closed) for k in np.flatnonzero(bad))
+    body = f if closed else f[:, :n]
+    gap = 0.0 if closed else float(np.hypot(*(f[:, -1] - f[:, 0]).T).max()) / size
+    a_s, a_t = signed_area(src), signed_area(tgt)
+    area_dev = np.abs(signed_area(body) - ((1 - t) * a_s + t * a_t)).max() / max(abs(a_s), abs(a_t))
+    jump = np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() / size if len(f) > 1 else 0.0
+    end = max(np.hypot(*(body[0] - src).T).max(), np.hypot(*(body[-1] - tgt).T).max()) / size
+    return {
+        "frames": int(len(f)),
+        "self_intersecting_frames": int(bad.sum()),
+        "crossings": int(count),
+        "closure_gap": gap,
+        "area_deviation": float(area_dev),
+        "max_jump": float(jump),
+        "extent_ratio": float(extent(f).max() / size),
+        "end_error": float(end),
+    }

@@ -1,0 +1,479 @@
+"""Multiresolution morphing (section 3.1 of the paper) and the baselines it is compared with.
+
+Contour convention: ``points : ndarray of shape (N, 2), float64``, (x, y), closed, last vertex
+not repeated, counterclockwise (positive shoelace area in the coordinates given). Source and
+target correspond vertex by vertex; frames come as ``t.shape + (M, 2)`` and keep that
+correspondence: vertex k of every frame is vertex k of source and target.
+
+The MR morph
+------------
+Both shapes are decomposed (:func:`pipeline.decompose`); the coarse polygons move as rigidly as
+possible (:class:`pipeline.arap.RigidPath`), and each detail triangle is interpolated:
+
+* by **formula (5)** of the paper, ``alpha_t = (1 - t) alpha_S + t alpha_T`` (same for beta), for
+  every detail whose triangle is proper (``|sin(alpha + beta)| >= MORPH_SINE``) in both shapes
+  and on the same side of its coarse segment. Then ``alpha_t + beta_t`` stays between its end
+  values, inside (0, pi) or (-pi, 0), and as the sine is concave there the length factor
+  ``sin(beta_t) / sin(alpha_t + beta_t)`` never exceeds ``1 / MORPH_SINE``.
+* by the **two-ended ratio rule** for the others (the triangle flips side, or is flat or a fold in
+  either shape). Formula (5) is singular there: on the way ``alpha_t + beta_t`` passes through 0
+  while ``beta_t`` does not. Instead the removed vertex is placed twice, from each end of its
+  coarse segment, by an interpolated angle and an interpolated length ratio (side over coarse
+  segment), and the two estimates are averaged::
+
+      C_a = A + rho_a(t) R(alpha_t) (B - A)        C_b = B + rho_b(t) R(-beta_t) (A - B)
+      C   = (C_a + C_b) / 2
+
+  Both estimates are exact at t = 0 and t = 1, so the ends are kept, and nothing divides by a
+  sine, so nothing blows up.
+* where a coarse segment has length 0 in either shape (a repeated vertex), the offset of the
+  removed vertex from its segment's start is interpolated linearly.
+
+The angles are interpolated as plain differences ``alpha_T - alpha_S``, never "the short way
+round": by formulas (1) and (4) every vertex angle of every level is a sum of coarse and detail
+angles, and only with plain differences do all of them move linearly from their source to their
+target value. Taking the short way for one detail sends the angle of the neighbouring even
+vertex through 0 = 2 pi, a fold of the curve; on 60 same-class MPEG-7 pairs this alone caused a
+quarter of the self-intersecting frames.
+
+Choice of the coarse vertices
+-----------------------------
+The coarse polygon must be positively oriented in both shapes, or the as-rigid-as-possible map
+would contain a reflection. Beyond that, which vertices are coarse is free: shifting both shapes
+cyclically by the same ``shift`` before decomposing, and the frames back afterwards, leaves the
+correspondence unchanged but builds another hierarchy. It matters: on real silhouettes the
+hierarchy decides whether thin parts cross on the way. So :class:`MRMorph` tries up to
+``search`` shifts, first those whose coarse polygons are well shaped in both shapes and that
+are multiples of large powers of two (so that the coarse levels keep vertex 0), previews each
+on a few frames with :func:`pipeline.geometry.crossing_frames`, and keeps the first without a
+crossing (or the one with the fewest). ``shift=0`` with ``search=1`` is the paper's plain choice.
+
+Baselines (Figures 6 and 9)
+---------------------------
+``"linear"``: vertex positions. ``"intrinsic"``: Sederberg et al. 1993, angles and lengths of the
+fine polygon interpolated with no closing; it returns the OPEN chain of N + 1 points, whose last
+point misses the first by the closure gap. ``"intrinsic-affine"``: the gap spread linearly along
+the chain. ``"intrinsic-tweak"``: Sederberg's edge tweaking, the smallest weighted change of the
+edge lengths that closes the polygon (closed form, two Lagrange multipliers).
+"""
+
+import logging
+
+import numpy as np
+
+from .arap import RigidPath, _quality, common_triangulation
+from .errors import InputError
+from .geometry import check_points, crossing_frames, extent, require_ccw
+from .multires import apex_from_angles, check_resolution, decompose, from_angle_length, interleave, to_angle_length
+
+__all__ = ["MRMorph", "morph", "morph_sequence", "check_method", "METHODS", "MORPH_SINE"]
+
+log = logging.getLogger("pipeline")
+
+#: The morph methods, for ``morph(..., method=...)``.
+METHODS = ("mr", "linear", "intrinsic", "intrinsic-affine", "intrinsic-tweak")
+
+#: A detail triangle with ``|sin(alpha + beta)|`` below this in either shape is interpolated by the
+#: ratio rule instead of formula (5). It bounds formula (5)'s length factor by its inverse.
+MORPH_SINE = 0.1
+
+#: Coarse polygons whose worst triangle has a shape quality (1: equilateral, 0: flat) below this in
+#: either shape are tried only after the others; below ``MIN_COARSE_QUALITY`` they are refused.
+GOOD_COARSE_QUALITY = 0.2
+MIN_COARSE_QUALITY = 1e-3
+
+#: Times at which a candidate hierarchy is previewed for crossings.
+PREVIEW_TIMES = np.linspace(0, 1, 21)[1:-1]
+
+
+def _wrap(a):
+    """Angles to [-pi, pi)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def _rotate(v, c, s):
+    """Rotate vectors v (..., 2) by the angle whose cosine and sine are c, s (...)."""
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def check_times(t):
+    """Times as a float64 array, all finite and in [0, 1]."""
+    t = np.asarray(t, dtype=np.float64)
+    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(t > 1):
+        raise InputError("t must hold times between 0 and 1")
+    return t
+
+
+def _check_pair(source, target):
+    src = check_points(source, name="source", allow_frames=False)
+    tgt = check_points(target, name="target", allow_frames=False)
+    if src.shape != tgt.shape:
+        raise InputError(
+            f"source and target must have the same number of vertices, got {len(src)} and {len(tgt)}; "
+            "resample both to the same N (pipeline.resample)"
+        )
+    require_ccw(src, name="source", func="pipeline.morph")
+    require_ccw(tgt, name="target", func="pipeline.morph")
+    return src, tgt
+
+
+def _trailing_zeros(s):
+    return (s & -s).bit_length() - 1 if s else 64
+
+
+def _sides(poly):
+    """Detail triangles of a level polygon: start A, removed vertex C, |AB|, |AC|, |CB|."""
+    a, c = poly[0::2], poly[1::2]
+    b = np.roll(a, -1, axis=0)
+    return a, c, np.hypot(*(b - a).T), np.hypot(*(c - a).T), np.hypot(*(c - b).T)
+
+
+class _DetailPath:
+    """How the details of one level move from source to target (precomputed once)."""
+
+    def __init__(self, ds, dt, poly_s, poly_t):
+        a_s, c_s, len_s, ca_s, cb_s = _sides(poly_s)
+        a_t, c_t, len_t, ca_t, cb_t = _sides(poly_t)
+        proper = lambda d: ~d.flat & (np.abs(np.sin(d.alpha + d.beta)) >= MORPH_SINE)  # noqa: E731
+        stable = proper(ds) & proper(dt) & (np.sign(ds.alpha) == np.sign(dt.alpha))
+        based = (len_s > 0) & (len_t > 0)
+        # formula (5) on every entry; the others get harmless values and are overwritten in apex()
+        self.alpha0 = np.where(stable, ds.alpha, 0.0)
+        self.dalpha = np.where(stable, dt.alpha - ds.alpha, 0.0)
+        self.beta0 = np.where(stable, ds.beta, 1.0)
+        self.dbeta = np.where(stable, dt.beta - ds.beta, 0.0)
+        self.ratio = r = np.flatnonzero(~stable & based)
+        self.r_alpha0, self.r_dalpha = ds.alpha[r], dt.alpha[r] - ds.alpha[r]
+        self.r_beta0, self.r_dbeta = ds.beta[r], dt.beta[r] - ds.beta[r]
+        self.rho_a0, self.drho_a = ca_s[r] / len_s[r], ca_t[r] / len_t[r] - ca_s[r] / len_s[r]
+        self.rho_b0, self.drho_b = cb_s[r] / len_s[r], cb_t[r] / len_t[r] - cb_s[r] / len_s[r]
+        self.offset = o = np.flatnonzero(~based)
+        self.off0, self.doff = (c_s - a_s)[o], (c_t - a_t)[o] - (c_s - a_s)[o]
+        self.counts = {"formula5": int(stable.sum()), "ratio": len(r), "offset": len(o)}
+
+    def apex(self, a, t):
+        """Removed vertices for coarse polygons a (..., m, 2) at times t (...)."""
+        b = np.roll(a, -1, axis=-2)
+        tt = t[..., None]
+        c = apex_from_angles(a, b, self.alpha0 + tt * self.dalpha, self.beta0 + tt * self.dbeta)
+        r = self.ratio
+        if len(r):
+            ar, br = a[..., r, :], b[..., r, :]
+            e = br - ar
+            al = self.r_alpha0 + tt * self.r_dalpha
+            be = self.r_beta0 + tt * self.r_dbeta
+            ra = (self.rho_a0 + tt * self.drho_a)[..., None]
+            rb = (self.rho_b0 + tt * self.drho_b)[..., None]
+            from_a = ar + ra * _rotate(e, np.cos(al), np.sin(al))
+            from_b = br - rb * _rotate(e, np.cos(be), -np.sin(be))
+            c[..., r, :] = 0.5 * (from_a + from_b)
+        o = self.offset
+        if len(o):
+            c[..., o, :] = a[..., o, :] + self.off0 + tt[..., None] * self.doff
+        return c
+
+
+class MRMorph:
+    """A multiresolution morph between two contours, prepared once for any times and levels.
+
+    Parameters
+    ----------
+    source, target : ndarray of shape (N, 2), float64
+        Counterclockwise contours, ``N = coarse * 2**n``, corresponding vertex by vertex.
+    coarse : int, keyword-only
+        Number D of coarse vertices (default 3: a triangle).
+    shift : int, optional, keyword-only
+        Use the coarse vertices ``shift, shift + N/D, ...``; by default they are chosen (see the
+        module docstring).
+    search : int, keyword-only
+        How many choices of coarse vertices to preview at most when ``shift`` is None (1: take
+        the first whose coarse polygons are positively oriented).
+
+    Attributes
+    ----------
+    shift : int
+        The cyclic shift applied to both shapes before decomposing (0: the coarse vertices are
+        ``0, N/D, 2N/D, ...``).
+    preview_crossings : int
+        Self-intersecting frames among the preview frames of the chosen hierarchy (-1 when not
+        previewed).
+    source_mr, target_mr : MRCurve
+        The decompositions of the shifted shapes.
+    coarse_path : RigidPath
+        The as-rigid-as-possible path of the coarse polygon.
+
+    Raises
+    ------
+    InputError
+        When N is not ``coarse * 2**n``, a contour is clockwise, or no choice of coarse vertices is
+        positively oriented in both shapes.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    >>> circle = np.c_[np.cos(t), np.sin(t)]
+    >>> star = circle * (1 + 0.3 * np.cos(5 * t))[:, None]
+    >>> m = MRMorph(circle, star)
+    >>> frames = m.frames(np.linspace(0, 1, 5))
+    >>> frames.shape, m.shift
+    ((5, 48, 2), 0)
+    >>> bool(np.allclose(frames[-1], star))
+    True
+    """
+
+    def __init__(self, source, target, *, coarse=3, shift=None, search=64):
+        src, tgt = _check_pair(source, target)
+        n = check_resolution(len(src), coarse, name="source")
+        self.coarse = coarse
+        self.preview_crossings = -1
+        if shift is not None:
+            if not isinstance(shift, (int, np.integer)):
+                raise InputError(f"shift must be an integer, got {shift!r}")
+            self._build(src, tgt, int(shift) % len(src))
+            return
+        if not isinstance(search, (int, np.integer)) or search < 1:
+            raise InputError(f"search must be a positive integer, got {search!r}")
+        candidates = self._candidates(src, tgt, n)[:search]
+        best = None
+        for s in candidates:
+            self._build(src, tgt, s)
+            if len(candidates) == 1:
+                break
+            preview = self.frames(PREVIEW_TIMES)
+            score = (int(crossing_frames(preview).sum()), float(extent(preview).max()))
+            if best is None or score < best[0]:
+                best = (score, s)
+            if score[0] == 0:
+                break
+        if best is not None:
+            if best[1] != self.shift:
+                self._build(src, tgt, best[1])
+            self.preview_crossings = best[0][0]
+        if self.shift:
+            log.info("coarse vertices shifted by %d (preview crossings: %d)", self.shift, self.preview_crossings)
+
+    def _candidates(self, src, tgt, n):
+        """Shifts whose coarse polygons are positively oriented in both shapes, best first."""
+        d, step = self.coarse, 2**n
+        shifts = np.arange(step)
+        idx = (shifts[:, None] + step * np.arange(d)) % len(src)
+        if d == 3:
+            tri = np.array([[0, 1, 2]])
+            q = np.minimum(_quality(src[idx], tri), _quality(tgt[idx], tri))[:, 0]
+        else:
+            q = np.full(step, -1.0)
+            for s in sorted(range(step), key=lambda s: -_trailing_zeros(s))[:256]:
+                tri = common_triangulation(src[idx[s]], tgt[idx[s]])
+                if tri is not None:
+                    q[s] = np.minimum(_quality(src[idx[s]], tri), _quality(tgt[idx[s]], tri)).min()
+        ok = [int(s) for s in shifts if q[s] > MIN_COARSE_QUALITY]
+        if not ok:
+            raise InputError(
+                f"no choice of {d} coarse vertices is positively oriented in both shapes; "
+                "try another number of coarse vertices or other anchors"
+            )
+        return sorted(ok, key=lambda s: (q[s] < GOOD_COARSE_QUALITY, -_trailing_zeros(s), s))
+
+    def _build(self, src, tgt, shift):
+        self.shift = shift
+        src, tgt = np.roll(src, -shift, axis=0), np.roll(tgt, -shift, axis=0)
+        self.source_mr = decompose(src, coarse=self.coarse)
+        self.target_mr = decompose(tgt, coarse=self.coarse)
+        self.coarse_path = RigidPath(self.source_mr.coarse, self.target_mr.coarse)
+        polys_s, polys_t = self.source_mr.polygons(), self.target_mr.polygons()
+        self._details = [
+            _DetailPath(ds, dt, polys_s[j + 1], polys_t[j + 1])
+            for j, (ds, dt) in enumerate(zip(self.source_mr.details, self.target_mr.details))
+        ]
+
+    @property
+    def levels(self):
+        """The finest level ``n`` (``N = D * 2**n``)."""
+        return self.source_mr.levels
+
+    @property
+    def rules(self):
+        """How many details per level use formula (5), the ratio rule and the offset rule."""
+        return [d.counts for d in self._details]
+
+    def frames(self, t, *, level=None):
+        """The morph at times ``t``, synthesised up to ``level``.
+
+        Parameters
+        ----------
+        t : float or ndarray of shape (T,)
+            Times in [0, 1]: 0 gives the source, 1 the target.
+        level : int, optional, keyword-only
+            Level of detail, ``0 <= level <= levels``; the finest when None.
+
+        Returns
+        -------
+        frames : ndarray of shape ``t.shape + (D * 2**level, 2)``, float64
+            At level j the frame holds the vertices ``r, r + 2**(n-j), r + 2 * 2**(n-j), ...``
+            of the finest frame, with ``r = shift % 2**(n-j)``: every ``2**(n-j)``-th vertex from
+            vertex 0 when ``shift`` is 0 (or a multiple of ``2**(n-j)``).
+        """
+        t = check_times(t)
+        level = self.source_mr._level(level)
+        p = self.coarse_path(t)
+        for d in self._details[:level]:
+            p = interleave(p, d.apex(p, t))
+        step = 2 ** (self.levels - level)
+        return np.roll(p, self.shift // step, axis=-2)
+
+    def level_offset(self, level):
+        """Index in the finest frame of vertex 0 of the frames at ``level``: ``shift % 2**(n-level)``."""
+        return self.shift % 2 ** (self.levels - self.source_mr._level(level))
+
+
+def _linear(src, tgt, t):
+    tt = t[..., None, None]
+    return (1 - tt) * src + tt * tgt
+
+
+def _intrinsic_chain(src, tgt, t):
+    """Sederberg's intrinsic interpolation: the open chain (..., N + 1, 2) and the edge data."""
+    th_s, l_s = to_angle_length(src)
+    th_t, l_t = to_angle_length(tgt)
+    tt = t[..., None]
+    theta = (1 - tt) * th_s + tt * th_t
+    lengths = (1 - tt) * l_s + tt * l_t
+    d_s, d_t = src[1] - src[0], tgt[1] - tgt[0]
+    phi_s = np.arctan2(d_s[1], d_s[0])
+    direction = phi_s + t * _wrap(np.arctan2(d_t[1], d_t[0]) - phi_s)
+    anchor = (1 - t)[..., None] * src[0] + t[..., None] * tgt[0]
+    chain = from_angle_length(theta, lengths, anchor=anchor, direction=direction, closed=False)
+    return chain, lengths, l_s, l_t
+
+
+def _intrinsic_affine(src, tgt, t):
+    chain, *_ = _intrinsic_chain(src, tgt, t)
+    n = len(src)
+    gap = chain[..., -1:, :] - chain[..., :1, :]
+    return chain[..., :-1, :] - (np.arange(n) / n)[:, None] * gap
+
+
+def _intrinsic_tweak(src, tgt, t):
+    """Edge tweaking (Sederberg et al. 1993): minimise sum S_k**2 / w_k subject to closure."""
+    chain, lengths, l_s, l_t = _intrinsic_chain(src, tgt, t)
+    edges = np.diff(chain, axis=-2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(lengths[..., None] > 0, edges / lengths[..., None], 0.0)
+    diff = np.abs(l_s - l_t)
+    tol = max(1e-4 * diff.max(), 1e-9 * l_s.mean())
+    w = np.maximum(diff, tol) ** 2  # weights: edges that change more may change more
+    c, s = unit[..., 0], unit[..., 1]
+    gap = edges.sum(axis=-2)  # (..., 2): what the chain misses the start by
+    m00, m01, m11 = (w * c * c).sum(-1), (w * c * s).sum(-1), (w * s * s).sum(-1)
+    det = m00 * m11 - m01**2
+    det = np.where(det > 0, det, 1.0)
+    mu0 = (m11 * gap[..., 0] - m01 * gap[..., 1]) / det
+    mu1 = (m00 * gap[..., 1] - m01 * gap[..., 0]) / det
+    tweak = -w * (mu0[..., None] * c + mu1[..., None] * s)
+    closed_edges = (lengths + tweak)[..., None] * unit
+    start = chain[..., :1, :]
+    return np.concatenate([start, start + np.cumsum(closed_edges[..., :-1, :], axis=-2)], axis=-2)
+
+
+_BASELINES = {
+    "linear": _linear,
+    "intrinsic": lambda s, g, t: _intrinsic_chain(s, g, t)[0],
+    "intrinsic-affine": _intrinsic_affine,
+    "intrinsic-tweak": _intrinsic_tweak,
+}
+
+
+def check_method(method):
+    """Raise an InputError naming the valid methods unless ``method`` is one of :data:`METHODS`."""
+    if method not in METHODS:
+        valid = ", ".join(repr(m) for m in METHODS)
+        raise InputError(f"{method!r} is not a valid method, must be one of {valid}")
+    return method
+
+
+def morph(source, target, t, *, method="mr", level=None, coarse=3):
+    """Morph ``source`` into ``target``: the frames at times ``t``, all computed together.
+
+    Parameters
+    ----------
+    source, target : ndarray of shape (N, 2), float64
+        Counterclockwise contours corresponding vertex by vertex; ``N = coarse * 2**n`` for
+        ``method="mr"`` or whenever ``level`` is given.
+    t : float or ndarray of shape (T,)
+        Times in [0, 1].
+    method : {'mr', 'linear', 'intrinsic', 'intrinsic-affine', 'intrinsic-tweak'}, keyword-only
+        ``'mr'``: the multiresolution morph of the paper; the others are the baselines (see the
+        module docstring).
+    level : int, optional, keyword-only
+        Level of detail of the frames, M = ``coarse * 2**level`` vertices (finest when None). For
+        the baselines this subsamples every ``2**(n - level)``-th vertex.
+    coarse : int, keyword-only
+        Number of coarse vertices D.
+
+    Returns
+    -------
+    frames : ndarray of shape ``t.shape + (M, 2)``, float64
+        ``M = N`` (or ``coarse * 2**level``); ``M = N + 1`` for ``'intrinsic'``, whose frames are
+        open chains.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    >>> a, b = np.c_[np.cos(t), np.sin(t)], np.c_[2 * np.cos(t), np.sin(t)]
+    >>> morph(a, b, [0.0, 0.5, 1.0]).shape
+    (3, 24, 2)
+    >>> morph(a, b, 0.5, method="linear", level=1).shape
+    (6, 2)
+    >>> morph(a, b, 0.5, method="cubic")
+    Traceback (most recent call last):
+    ...
+    pipeline.errors.InputError: 'cubic' is not a valid method, must be one of 'mr', 'linear', 'intrinsic', 'intrinsic-affine', 'intrinsic-tweak'
+    """
+    check_method(method)
+    t = check_times(t)
+    if method == "mr":
+        return MRMorph(source, target, coarse=coarse).frames(t, level=level)
+    src, tgt = _check_pair(source, target)
+    frames = _BASELINES[method](src, tgt, t)
+    if level is not None:
+        n = check_resolution(len(src), coarse, name="source")
+        if not isinstance(level, (int, np.integer)) or not 0 <= level <= n:
+            raise InputError(f"level must be an integer from 0 to {n}, got {level!r}")
+        frames = frames[..., :: 2 ** (n - level), :]
+    return frames
+
+
+def morph_sequence(keyframes, frames_per_transition, **options):
+    """Morph through a sequence of key shapes (the paper's crocodile - hedgehog - sea horse).
+
+    Parameters
+    ----------
+    keyframes : sequence of ndarray of shape (N, 2), float64
+        Two or more contours with the same N, corresponding vertex by vertex.
+    frames_per_transition : int
+        Frames from one key to the next (the key itself included, the next one not).
+    **options
+        Passed to :func:`morph` (``method``, ``level``, ``coarse``).
+
+    Returns
+    -------
+    frames : ndarray of shape ((K - 1) * frames_per_transition + 1, M, 2), float64
+        Frame ``i * frames_per_transition`` is key i exactly: the sequence is continuous at the keys.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    >>> keys = [np.c_[s * np.cos(t), np.sin(t)] for s in (1, 2, 3)]
+    >>> morph_sequence(keys, 10).shape
+    (21, 24, 2)
+    """
+    keys = list(keyframes)
+    if len(keys) < 2:
+        raise InputError(f"a sequence needs at least 2 key shapes, got {len(keys)}")
+    f = frames_per_transition
+    if not isinstance(f, (int, np.integer)) or f < 1:
+        raise InputError(f"frames_per_transition must be a positive integer, got {f!r}")
+    t = np.arange(f) / f
+    parts = [morph(a, b, t, **options) for a, b in zip(keys[:-1], keys[1:])]
+    parts.append(morph(keys[-2], keys[-1], np.array([1.0]), **options))
+    return np.concatenate(parts, axis=0)

@@ -1,0 +1,67 @@
+"""Uniform arc-length resampling of closed contours.
+
+Contour convention: ``points : ndarray of shape (N, 2), float64``, (x, y), closed, last vertex
+not repeated (see :mod:`pipeline.geometry`).
+"""
+
+import numpy as np
+
+from .errors import InputError
+from .geometry import check_points
+
+__all__ = ["resample"]
+
+
+def _resample_open(chain, count):
+    """``count`` points evenly spaced by arc length on an open chain (M, 2), first point included, last excluded."""
+    seg = np.hypot(*np.diff(chain, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] == 0:
+        return np.repeat(chain[:1], count, axis=0)
+    target = s[-1] * np.arange(count) / count
+    return np.stack([np.interp(target, s, chain[:, 0]), np.interp(target, s, chain[:, 1])], axis=-1)
+
+
+def resample(points, n, *, anchors=None):
+    """Resample a closed contour to ``n`` points evenly spaced by arc length.
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 2), float64
+        Closed contour, last vertex not repeated.
+    n : int
+        Number of points wanted.
+    anchors : sequence of int, optional, keyword-only
+        Increasing vertex indices of ``points`` that must be kept. Each arc between two
+        consecutive anchors (cyclically) gets ``n // len(anchors)`` points, so the anchors land
+        on indices ``0, n/K, 2n/K, ...`` of the result; the first anchor becomes vertex 0.
+        ``n`` must then be a multiple of ``len(anchors)``.
+
+    Returns
+    -------
+    points : ndarray of shape (n, 2), float64
+        Starting at ``points[0]`` (or at the first anchor).
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [2., 0.], [2., 2.], [0., 2.]])
+    >>> resample(sq, 8).tolist()[:3]
+    [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]
+    """
+    p = check_points(points, allow_frames=False)
+    if not isinstance(n, (int, np.integer)) or n < 3:
+        raise InputError(f"n must be an integer of at least 3, got {n!r}")
+    if anchors is None:
+        return _resample_open(np.concatenate([p, p[:1]]), int(n))
+    idx = np.asarray(anchors)
+    k = len(idx)
+    if idx.ndim != 1 or k < 1 or not np.issubdtype(idx.dtype, np.integer):
+        raise InputError(f"anchors must be a sequence of vertex indices, got {anchors!r}")
+    if n % k:
+        raise InputError(f"n={n} is not a multiple of the number of anchors ({k})")
+    if np.any(idx < 0) or np.any(idx >= len(p)) or np.any(np.diff(idx) <= 0):
+        raise InputError(f"anchors must be increasing vertex indices in 0..{len(p) - 1}, got {idx.tolist()}")
+    ring = np.concatenate([p[idx[0]:], p[: idx[0] + 1]])  # starts and ends at the first anchor
+    local = np.concatenate([idx - idx[0], [len(p)]])
+    arcs = [_resample_open(ring[local[i]: local[i + 1] + 1], n // k) for i in range(k)]
+    return np.concatenate(arcs)
