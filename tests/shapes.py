@@ -1,0 +1,101 @@
+"""Shared shapes for the tests: small hand-made polygons with exact coordinates, the real
+silhouettes of data/ (read with OpenCV, as a plain largest-contour extraction), and hypothesis
+strategies for random polygons. Test modules import it as ``shapes`` (tests/ is on pytest's
+pythonpath); conftest.py turns the data pairs into a fixture."""
+
+from functools import lru_cache
+from pathlib import Path
+
+import cv2
+import numpy as np
+from hypothesis import strategies as st
+
+from pipeline.contour import largest_contour
+from pipeline.resample import resample
+
+DATA = Path(__file__).resolve().parent.parent / "data"
+
+# ---- hand-made shapes, counterclockwise, exact coordinates -------------------------------------
+SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+#: a 12-gon whose odd vertices lie on both sides of their coarse segments
+ZIGZAG = np.array(
+    [[0, 0], [2, -1], [4, 0], [5, 2], [6, 4], [4, 4.5], [2, 6], [1.5, 5], [0, 4], [-1, 3], [-2, 2], [-0.5, 1.0]],
+    dtype=float,
+)
+#: 12 vertices with an exactly collinear run, a fold (a vertex going straight back) and a repeated point
+SPECIAL = np.array(
+    [[0, 0], [1, 0], [2, 0], [3, 0], [4, 0], [4, 1], [4, 2], [5, 2], [4, 2], [4, 2], [2, 3], [0, 2]],
+    dtype=float,
+)
+
+
+def star(n, *, arms=5, depth=0.3, phase=0.0, scale=1.0):
+    """A smooth star of n vertices, counterclockwise, vertex 0 on the positive x axis."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = scale * (1 + depth * np.cos(arms * t + phase))
+    return np.c_[r * np.cos(t), r * np.sin(t)]
+
+
+def spiral(n):
+    """A thick spiral arm: its default coarse triangle (vertices 0, n/3, 2n/3) is clockwise."""
+    k = n // 2
+    s = np.linspace(0, 1, k)
+    ang = 0.3 + 3.6 * np.pi * s
+    outer = np.c_[(1.0 + 2.0 * s) * np.cos(ang), (1.0 + 2.0 * s) * np.sin(ang)]
+    inner = np.c_[(0.6 + 2.0 * s) * np.cos(ang), (0.6 + 2.0 * s) * np.sin(ang)]
+    p = np.concatenate([outer, inner[::-1]])
+    return p if _area(p) > 0 else p[::-1].copy()
+
+
+def _area(p):
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+
+
+# ---- real silhouettes ---------------------------------------------------------------------------
+@lru_cache(maxsize=None)
+def data_contour(name, n=768):
+    """Contour of data/<name>.png, resampled to n points (a read-only array)."""
+    img = cv2.imread(str(DATA / f"{name}.png"), cv2.IMREAD_GRAYSCALE)
+    p = resample(largest_contour(img > 127), n)
+    p.setflags(write=False)
+    return p
+
+
+MPEG7_CLASSES = sorted({p.stem.rsplit("-", 1)[0] for p in (DATA / "mpeg7").glob("*.png")})
+
+
+def mpeg7_pair(cls):
+    names = sorted(p.stem for p in (DATA / "mpeg7").glob(f"{cls}-*.png"))
+    return f"mpeg7/{names[0]}", f"mpeg7/{names[1]}"
+
+
+MAPS = sorted(p.stem for p in (DATA / "maps").glob("*.png"))
+DATA_PAIRS = [mpeg7_pair(c) for c in MPEG7_CLASSES] + [
+    (f"maps/{MAPS[i]}", f"maps/{MAPS[(i + 1) % len(MAPS)]}") for i in range(len(MAPS))
+]
+
+
+# ---- hypothesis strategies ----------------------------------------------------------------------
+@st.composite
+def polygons(draw, *, coarse=3, max_level=6, min_level=1):
+    """Random star-shaped counterclockwise polygons of coarse * 2**n vertices.
+
+    Radii are random, and random runs of vertices are replaced by exactly collinear points on
+    the chord between their ends, so that flat details occur."""
+    level = draw(st.integers(min_level, max_level))
+    n = coarse * 2**level
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False) * 0.5 + t * 0.5  # keep angles apart
+    r = np.exp(rng.normal(0, draw(st.sampled_from([0.05, 0.2, 0.4])), n))
+    p = np.c_[r * np.cos(t), r * np.sin(t)] * draw(st.sampled_from([1.0, 300.0]))
+    for _ in range(draw(st.integers(0, 3))):
+        i, k = int(rng.integers(0, n)), int(rng.integers(2, max(3, n // 4)))
+        j = (i + k) % n
+        w = np.linspace(0, 1, k + 1)[1:-1, None]
+        p[(i + np.arange(1, k)) % n] = (1 - w) * p[i] + w * p[j]
+    if _area(p) <= 0:
+        p = p[::-1].copy()
+    return p

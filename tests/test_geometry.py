@@ -1,0 +1,75 @@
+import numpy as np
+import pytest
+import shapely
+from shapes import SQUARE, ZIGZAG, data_contour
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipeline import InputError, crossing_frames, extent, orient_ccw, signed_area
+from pipeline.geometry import check_points, require_ccw
+
+
+def test_signed_area_sign_in_both_vertex_orders():
+    # counterclockwise in (x, y) as given: positive; the reversed order: negative
+    assert signed_area(SQUARE) == pytest.approx(1.0)
+    assert signed_area(SQUARE[::-1]) == pytest.approx(-1.0)
+
+
+def test_signed_area_matches_shapely_on_real_contour():
+    p = data_contour("mpeg7/camel-1")
+    assert signed_area(p) == pytest.approx(shapely.Polygon(p).area, rel=1e-12)
+
+
+def test_signed_area_broadcasts_over_frames():
+    frames = np.stack([SQUARE, 2 * SQUARE, SQUARE[::-1]])
+    np.testing.assert_allclose(signed_area(frames), [1.0, 4.0, -1.0])
+
+
+def test_orient_ccw_reverses_clockwise_and_keeps_start():
+    cw = SQUARE[::-1].copy()
+    out = orient_ccw(cw)
+    assert signed_area(out) > 0
+    assert out[0].tolist() == cw[0].tolist()
+    assert cw.tolist() == SQUARE[::-1].tolist()  # input untouched
+    np.testing.assert_array_equal(orient_ccw(SQUARE), SQUARE)
+
+
+def test_require_ccw_names_the_function_that_fixes_it():
+    with pytest.raises(InputError, match="orient_ccw"):
+        require_ccw(SQUARE[::-1], func="pipeline.decompose")
+
+
+def test_extent_is_bounding_box_diagonal():
+    assert extent(np.array([[0.0, 0.0], [3.0, 1.0], [1.0, 4.0]])) == pytest.approx(5.0)
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [([[0, 0], [1, 1]], "at least 3"), (np.zeros((4, 3)), "shape"), ([[0, 0], [1, np.nan], [0, 1]], "NaN")],
+)
+def test_check_points_rejects_bad_arrays(bad, message):
+    with pytest.raises(InputError, match=message):
+        check_points(bad)
+
+
+def _shapely_crossing(p):
+    return not shapely.is_simple(shapely.LinearRing(p))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(5, 40))
+def test_crossing_frames_agrees_with_geos_on_random_polygons(seed, n):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(n, 2))  # random polygons: mostly self-intersecting
+    if rng.random() < 0.5:  # and simple ones: star-shaped
+        t = np.sort(rng.uniform(0, 2 * np.pi, n))
+        p = np.c_[np.cos(t), np.sin(t)] * rng.uniform(0.5, 1.5, (n, 1))
+    if len(np.unique(p, axis=0)) < n:
+        return
+    assert bool(crossing_frames(p)) == _shapely_crossing(p)
+
+
+def test_crossing_frames_per_frame():
+    bowtie = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
+    np.testing.assert_array_equal(crossing_frames(np.stack([SQUARE, bowtie, 2 * SQUARE])), [False, True, False])
+    assert not crossing_frames(ZIGZAG)

@@ -1,0 +1,228 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from shapes import DATA_PAIRS, data_contour, polygons, spiral, star
+
+from pipeline import METHODS, InputError, MRMorph, extent, morph, morph_sequence, signed_area
+from pipeline.metrics import report
+from pipeline.multires import Details, synthesize_step
+from pipeline.testing import assert_contours_equal
+
+T101 = np.linspace(0, 1, 101)
+
+
+def size(a, b):
+    return float(extent(np.concatenate([a, b])))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_every_method_starts_at_source_and_ends_at_target(data_pair, method):
+    src, tgt = data_pair
+    f = morph(src, tgt, np.array([0.0, 1.0]), method=method)
+    n = len(src)
+    assert f.shape == (2, n + (method == "intrinsic"), 2)
+    assert_contours_equal(f[0, :n], src, rtol=1e-9)
+    assert_contours_equal(f[1, :n], tgt, rtol=1e-9)
+
+
+def test_mr_is_continuous_bounded_and_consistent_across_levels(data_pair):
+    src, tgt = data_pair
+    m = MRMorph(src, tgt)
+    f = m.frames(T101)
+    s = size(src, tgt)
+    assert np.all(np.isfinite(f))
+    assert np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() <= 0.05 * s
+    assert extent(f).max() <= 1.5 * s
+    for level in (0, 3, 6):
+        step = 2 ** (m.levels - level)
+        coarse = m.frames(T101[::10], level=level)
+        np.testing.assert_allclose(coarse, f[::10, m.level_offset(level) :: step], atol=1e-9 * s)
+
+
+def test_mr_has_the_fewest_self_intersecting_frames_on_the_data():
+    """The paper's claim, on every pair of data/ (41 frames): fewer self-intersecting frames than every baseline."""
+    t = np.linspace(0, 1, 41)
+    totals = dict.fromkeys(METHODS, 0)
+    for a, b in DATA_PAIRS:
+        src, tgt = data_contour(a), data_contour(b)
+        for method in METHODS:
+            totals[method] += report(morph(src, tgt, t, method=method), src, tgt, t=t)["self_intersecting_frames"]
+    assert all(totals["mr"] < totals[m] for m in METHODS if m != "mr"), totals
+
+
+@settings(max_examples=40, deadline=None)
+@given(polygons(max_level=6, min_level=2), polygons(max_level=6, min_level=2))
+def test_mr_on_random_polygons_with_collinear_runs(a, b):
+    n = min(len(a), len(b))
+    a, b = a[:: len(a) // n], b[:: len(b) // n]
+    m = MRMorph(a, b)
+    t = np.linspace(0, 1, 21)
+    f = m.frames(t)
+    assert np.all(np.isfinite(f))
+    s = size(a, b)
+    assert_contours_equal(f[0], a, rtol=1e-9)
+    assert_contours_equal(f[-1], b, rtol=1e-9)
+    # all frames together equal frames one at a time (no hidden state across the frame axis)
+    np.testing.assert_allclose(m.frames(t[7]), f[7], atol=1e-12 * s)
+    # a coarser level is the finest frame subsampled
+    step = 2 ** (m.levels - 1)
+    np.testing.assert_allclose(m.frames(t, level=1), f[:, m.level_offset(1) :: step], atol=1e-9 * s)
+
+
+def test_rotating_both_shapes_rotates_every_frame():
+    src, tgt = data_contour("mpeg7/camel-1"), data_contour("mpeg7/camel-2")
+    c, s = np.cos(1.1), np.sin(1.1)
+    r = np.array([[c, -s], [s, c]])
+    f = morph(src, tgt, T101[::5])
+    m = MRMorph(src @ r.T, tgt @ r.T, shift=MRMorph(src, tgt).shift)
+    np.testing.assert_allclose(m.frames(T101[::5]), f @ r.T, atol=1e-9 * size(src, tgt))
+
+
+def test_translating_and_scaling_both_shapes_does_the_same_to_the_frames():
+    src, tgt = data_contour("mpeg7/frog-1"), data_contour("mpeg7/frog-2")
+    f = morph(src, tgt, T101[::10])
+    g = morph(3 * src + [100.0, -50.0], 3 * tgt + [100.0, -50.0], T101[::10])
+    np.testing.assert_allclose(g, 3 * f + [100.0, -50.0], atol=1e-9 * 3 * size(src, tgt))
+
+
+def test_spiral_gets_other_coarse_vertices_and_no_reflection():
+    src = spiral(96)
+    tgt = star(96, depth=0.2)
+    assert signed_area(src[::32]) < 0  # the default coarse triangle is clockwise
+    m = MRMorph(src, tgt)
+    assert m.shift != 0
+    coarse = m.coarse_path(T101)
+    assert np.all(signed_area(coarse) > 0)  # no mirrored coarse triangle on the way
+    f = m.frames(np.array([0.0, 1.0]))
+    assert_contours_equal(f[0], src, rtol=1e-9)  # vertex k is still vertex k
+    assert_contours_equal(f[1], tgt, rtol=1e-9)
+
+
+def test_forced_shift_keeps_the_vertex_order():
+    src, tgt = data_contour("mpeg7/bird-1", 192), data_contour("mpeg7/bird-2", 192)
+    for shift in (0, 5, 33):
+        m = MRMorph(src, tgt, shift=shift)
+        assert m.shift == shift
+        f = m.frames(np.array([0.0, 0.5, 1.0]))
+        np.testing.assert_allclose(f[0], src, atol=1e-9 * 300)
+        np.testing.assert_allclose(f[2], tgt, atol=1e-9 * 300)
+
+
+def _chunky(radii):
+    """12-gon with vertex k at angle 2 pi k / 12 and radius radii[k % len(radii)]."""
+    k = np.arange(12)
+    r = np.asarray(radii)[k % len(radii)]
+    a = 2 * np.pi * k / 12
+    return np.c_[r * np.cos(a), r * np.sin(a)]
+
+
+def test_stable_details_follow_formula_5_exactly():
+    """Every detail on the same side in both shapes: frames equal the paper's synthesis from
+    linearly interpolated (alpha, beta) over the as-rigid-as-possible coarse triangle."""
+    src, tgt = _chunky([1.0, 1.6, 1.2, 1.5]), _chunky([1.0, 1.3, 0.9, 1.9]) * [1.4, 0.8]
+    m = MRMorph(src, tgt, shift=0)
+    assert all(r["formula5"] == sum(r.values()) for r in m.rules)
+    t = np.linspace(0, 1, 7)
+    p = m.coarse_path(t)
+    for ds, dt in zip(m.source_mr.details, m.target_mr.details):
+        tt = t[:, None]
+        lerp = Details((1 - tt) * ds.alpha + tt * dt.alpha, (1 - tt) * ds.beta + tt * dt.beta,
+                       np.zeros_like(tt * ds.alpha, dtype=bool), 0 * tt * ds.u, 0 * tt * ds.v)
+        p = synthesize_step(p, lerp)
+    np.testing.assert_allclose(m.frames(t), p, atol=1e-12)
+
+
+def test_detail_that_flips_side_does_not_blow_up():
+    """Vertex 1 bulges out of segment 0-2 in the source and into it in the target: formula (5)
+    alone passes alpha_t + beta_t = 0 with beta_t != 0 (an infinite length)."""
+    src = _chunky([1.0, 1.3])
+    tgt = src.copy()
+    tgt[1] = 0.5 * tgt[1] + 0.2 * (src[2] - src[0])  # now inside the segment 0-2, off its middle
+    m = MRMorph(src, tgt, shift=0)
+    d_s, d_t = m.source_mr.details[-1], m.target_mr.details[-1]
+    assert d_s.alpha[0] * d_t.alpha[0] < 0  # the detail flips side
+    sum_s, sum_t = d_s.alpha[0] + d_s.beta[0], d_t.alpha[0] + d_t.beta[0]
+    t_star = sum_s / (sum_s - sum_t)  # plain formula (5): alpha_t + beta_t = 0 here ...
+    beta_star = (1 - t_star) * d_s.beta[0] + t_star * d_t.beta[0]
+    assert 0 < t_star < 1 and abs(np.sin(beta_star)) > 0.01  # ... with sin(beta_t) != 0: infinite length
+    f = m.frames(np.linspace(0, 1, 201))
+    assert np.all(np.isfinite(f))
+    s = size(src, tgt)
+    assert extent(f).max() <= 1.01 * s
+    assert np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() < 0.02 * s
+    path = f[:, 1]  # ... while the vertex moves straight in, between its end positions
+    assert np.all(np.linalg.norm(path - src[1], axis=1) <= np.linalg.norm(src[1] - tgt[1]) + 1e-9)
+
+
+def test_baseline_intrinsic_is_open_and_its_closings_close():
+    src, tgt = data_contour("mpeg7/deer-1", 384), data_contour("mpeg7/horse-1", 384)
+    t = np.array([0.5])
+    chain = morph(src, tgt, t, method="intrinsic")[0]
+    gap = np.linalg.norm(chain[-1] - chain[0])
+    assert chain.shape == (385, 2) and gap > 1.0  # the open chain misses its start
+    affine = morph(src, tgt, t, method="intrinsic-affine")[0]
+    k = np.arange(384)[:, None] / 384
+    np.testing.assert_allclose(affine, chain[:-1] - k * (chain[-1] - chain[0]), atol=1e-9)
+    tweak = morph(src, tgt, t, method="intrinsic-tweak")[0]
+    # edge tweaking changes lengths only: every edge keeps the direction of the open chain's edge
+    e_chain = np.diff(chain, axis=0)
+    e_tweak = np.roll(tweak, -1, axis=0) - tweak
+    cross = e_chain[:, 0] * e_tweak[:, 1] - e_chain[:, 1] * e_tweak[:, 0]
+    np.testing.assert_allclose(cross, 0, atol=1e-6 * np.linalg.norm(e_chain, axis=1).max() ** 2)
+    assert np.abs(np.linalg.norm(e_tweak, axis=1) - np.linalg.norm(e_chain, axis=1)).sum() < 2 * gap
+
+
+def test_baseline_levels_subsample():
+    src, tgt = star(96), star(96, phase=1.0)
+    full = morph(src, tgt, T101[:3], method="linear")
+    np.testing.assert_array_equal(morph(src, tgt, T101[:3], method="linear", level=2), full[:, ::8])
+    assert morph(src, tgt, T101[:3], method="intrinsic", level=2).shape == (3, 13, 2)
+
+
+def test_sequence_is_continuous_at_the_keys():
+    keys = [data_contour(f"mpeg7/{n}", 384) for n in ("bat-1", "bird-1", "ray-1")]
+    f = morph_sequence(keys, 20)
+    assert f.shape == (41, 384, 2)
+    for i, key in enumerate(keys):
+        assert_contours_equal(f[20 * i], key, rtol=1e-9)
+    step = np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max()
+    assert step < 0.1 * extent(np.concatenate(keys))
+
+
+def test_frames_broadcast_over_time_shapes():
+    src, tgt = star(48), star(48, depth=0.1)
+    assert morph(src, tgt, 0.3).shape == (48, 2)
+    assert morph(src, tgt, np.zeros((2, 3))).shape == (2, 3, 48, 2)
+
+
+def test_inputs_are_not_modified():
+    src, tgt = star(48), star(48, depth=0.1)
+    before = src.copy(), tgt.copy()
+    for method in METHODS:
+        morph(src, tgt, T101, method=method)
+    np.testing.assert_array_equal(src, before[0])
+    np.testing.assert_array_equal(tgt, before[1])
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"method": "cubic"}, "'cubic' is not a valid method, must be one of 'mr', 'linear'"),
+        ({"level": 9}, "level must be an integer from 0 to 4"),
+        ({"coarse": 4}, "not coarse \\* 2\\*\\*n"),
+    ],
+)
+def test_bad_options_are_clear_errors(kwargs, message):
+    with pytest.raises(InputError, match=message):
+        morph(star(48), star(48, depth=0.1), T101, **kwargs)
+
+
+def test_bad_inputs_are_clear_errors():
+    with pytest.raises(InputError, match="same number of vertices"):
+        morph(star(48), star(96), T101)
+    with pytest.raises(InputError, match="between 0 and 1"):
+        morph(star(48), star(48), [0.0, 1.5])
+    with pytest.raises(InputError, match="orient_ccw"):
+        morph(star(48), star(48)[::-1], T101)
+    with pytest.raises(InputError, match="at least 2 key shapes"):
+        morph_sequence([star(48)], 10)
