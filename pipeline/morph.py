@@ -14,7 +14,10 @@ possible (:class:`pipeline.arap.RigidPath`), and each detail triangle is interpo
   every detail whose triangle is proper (``|sin(alpha + beta)| >= MORPH_SINE``) in both shapes
   and on the same side of its coarse segment. Then ``alpha_t + beta_t`` stays between its end
   values, inside (0, pi) or (-pi, 0), and as the sine is concave there the length factor
-  ``sin(beta_t) / sin(alpha_t + beta_t)`` never exceeds ``1 / MORPH_SINE``.
+  ``sin(beta_t) / sin(alpha_t + beta_t)`` never exceeds ``1 / MORPH_SINE``. Nearly flat triangles
+  are left out on purpose: where ``alpha + beta`` nearly vanishes at one end, the factor tends to
+  the ratio of two vanishing angles and the vertex slides along its segment in the last frames
+  (measured: a jump of 12% of the shapes' size between frames 99 and 100 on an MPEG-7 pair).
 * by the **two-ended ratio rule** for the others (the triangle flips side, or is flat or a fold in
   either shape). Formula (5) is singular there: on the way ``alpha_t + beta_t`` passes through 0
   while ``beta_t`` does not. Instead the removed vertex is placed twice, from each end of its
@@ -64,7 +67,7 @@ import numpy as np
 from .arap import RigidPath, _quality, common_triangulation
 from .errors import InputError
 from .geometry import check_points, crossing_frames, extent, require_ccw
-from .multires import apex_from_angles, check_resolution, decompose, from_angle_length, interleave, to_angle_length
+from .multires import check_resolution, decompose, from_angle_length, to_angle_length
 
 __all__ = ["MRMorph", "morph", "morph_sequence", "check_method", "METHODS", "MORPH_SINE"]
 
@@ -82,18 +85,18 @@ MORPH_SINE = 0.1
 GOOD_COARSE_QUALITY = 0.2
 MIN_COARSE_QUALITY = 1e-3
 
-#: Times at which a candidate hierarchy is previewed for crossings.
+#: Times at which a candidate hierarchy is previewed for crossings (19 frames: 9 found measurably
+#: fewer crossing-free hierarchies), and the most vertices a preview frame has: finer contours are
+#: previewed at the finest level with at most that many vertices, which keeps the search cheap
+#: at 10,000 points and more, where crossings come from the coarser levels.
 PREVIEW_TIMES = np.linspace(0, 1, 21)[1:-1]
+PREVIEW_POINTS = 3072
 
 
 def _wrap(a):
     """Angles to [-pi, pi)."""
     return (a + np.pi) % (2 * np.pi) - np.pi
 
-
-def _rotate(v, c, s):
-    """Rotate vectors v (..., 2) by the angle whose cosine and sine are c, s (...)."""
-    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
 
 def check_times(t):
@@ -128,8 +131,40 @@ def _sides(poly):
     return a, c, np.hypot(*(b - a).T), np.hypot(*(c - a).T), np.hypot(*(c - b).T)
 
 
+def _phases(phi0, dphi, t):
+    """``exp(i (phi0 + t * dphi))`` for times ``t`` (...) and angles (m,): shape ``t.shape + (m,)``.
+
+    On an evenly spaced 1-D ``t`` (the usual case) the phases are ``exp(i (phi0 + t0 dphi))``
+    times the powers of one step ``exp(i h dphi)``, taken by doubling: frames ``n .. 2n-1`` are
+    frames ``0 .. n-1`` times the step to the power n. That is one complex multiplication per
+    value instead of a cosine and a sine, and each value is a product of at most
+    ``log2(T) + 1`` rounded factors, so the rounding stays within a few units in the last place.
+    """
+    if t.ndim == 1 and len(t) > 2:
+        h = np.diff(t)
+        if np.all(np.abs(h - h[0]) <= 1e-12):
+            out = np.empty((len(t), len(phi0)), dtype=np.complex128)
+            out[0] = np.exp(1j * (phi0 + t[0] * dphi))
+            step = np.exp(1j * h[0] * dphi)
+            done = 1
+            while done < len(t):
+                k = min(done, len(t) - done)
+                np.multiply(out[:k], step, out=out[done : done + k])
+                step = step * step
+                done += k
+            return out
+    angle = phi0 + t[..., None] * dphi
+    return np.cos(angle) + 1j * np.sin(angle)
+
+
 class _DetailPath:
-    """How the details of one level move from source to target (precomputed once)."""
+    """How the details of one level move from source to target (precomputed once).
+
+    Points are complex numbers ``x + iy`` here: a turn by ``alpha`` is a product with
+    ``exp(i alpha)``. Every removed vertex is ``base + coef * (B - A)`` with, for formula (5),
+    ``base = A`` and ``coef = sin(beta) exp(i alpha) / sin(alpha + beta)``; for the ratio rule
+    ``base = (A + B) / 2`` and ``coef = (rho_a exp(i alpha) - rho_b exp(-i beta)) / 2``.
+    """
 
     def __init__(self, ds, dt, poly_s, poly_t):
         a_s, c_s, len_s, ca_s, cb_s = _sides(poly_s)
@@ -137,40 +172,63 @@ class _DetailPath:
         proper = lambda d: ~d.flat & (np.abs(np.sin(d.alpha + d.beta)) >= MORPH_SINE)  # noqa: E731
         stable = proper(ds) & proper(dt) & (np.sign(ds.alpha) == np.sign(dt.alpha))
         based = (len_s > 0) & (len_t > 0)
-        # formula (5) on every entry; the others get harmless values and are overwritten in apex()
-        self.alpha0 = np.where(stable, ds.alpha, 0.0)
-        self.dalpha = np.where(stable, dt.alpha - ds.alpha, 0.0)
-        self.beta0 = np.where(stable, ds.beta, 1.0)
-        self.dbeta = np.where(stable, dt.beta - ds.beta, 0.0)
-        self.ratio = r = np.flatnonzero(~stable & based)
-        self.r_alpha0, self.r_dalpha = ds.alpha[r], dt.alpha[r] - ds.alpha[r]
-        self.r_beta0, self.r_dbeta = ds.beta[r], dt.beta[r] - ds.beta[r]
-        self.rho_a0, self.drho_a = ca_s[r] / len_s[r], ca_t[r] / len_t[r] - ca_s[r] / len_s[r]
-        self.rho_b0, self.drho_b = cb_s[r] / len_s[r], cb_t[r] / len_t[r] - cb_s[r] / len_s[r]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rho_a = np.where(based, ca_s / len_s, 0.0), np.where(based, ca_t / len_t, 0.0)
+            rho_b = np.where(based, cb_s / len_s, 0.0), np.where(based, cb_t / len_t, 0.0)
+        # The rule that most entries use is computed on all of them (no gather, no scatter);
+        # the other rule overwrites its few entries.
+        self.formula5 = np.flatnonzero(stable)
+        self.ratio = np.flatnonzero(~stable & based)
+        self.dense = "formula5" if len(self.formula5) > len(self.ratio) else "ratio"
+        self.alpha = ds.alpha, dt.alpha - ds.alpha
+        self.beta = ds.beta, dt.beta - ds.beta
+        self.rho_a = rho_a[0], rho_a[1] - rho_a[0]
+        self.rho_b = rho_b[0], rho_b[1] - rho_b[0]
         self.offset = o = np.flatnonzero(~based)
-        self.off0, self.doff = (c_s - a_s)[o], (c_t - a_t)[o] - (c_s - a_s)[o]
-        self.counts = {"formula5": int(stable.sum()), "ratio": len(r), "offset": len(o)}
+        as_complex = lambda v: v[..., 0] + 1j * v[..., 1]  # noqa: E731
+        self.off0 = as_complex(c_s - a_s)[o]
+        self.doff = as_complex(c_t - a_t)[o] - self.off0
+        self.counts = {"formula5": len(self.formula5), "ratio": len(self.ratio), "offset": len(o)}
 
-    def apex(self, a, t):
-        """Removed vertices for coarse polygons a (..., m, 2) at times t (...)."""
-        b = np.roll(a, -1, axis=-2)
+    def _formula5(self, t, idx=None):
+        """``sin(beta) / sin(alpha + beta) * exp(i alpha)``: formula (3) with the angles of formula (5)."""
+        pick = (lambda v: v) if idx is None else (lambda v: v[idx])  # noqa: E731
+        ea = _phases(pick(self.alpha[0]), pick(self.alpha[1]), t)
+        eb = _phases(pick(self.beta[0]), pick(self.beta[1]), t)
+        with np.errstate(divide="ignore", invalid="ignore"):  # entries of the other rules are overwritten
+            scale = eb.imag / (ea * eb).imag
+        ea *= scale
+        return ea
+
+    def _ratio(self, t, idx=None):
+        """``(rho_a exp(i alpha) - rho_b exp(-i beta) + 1) / 2``: the ratio rule, seen from the midpoint."""
+        pick = (lambda v: v) if idx is None else (lambda v: v[idx])  # noqa: E731
         tt = t[..., None]
-        c = apex_from_angles(a, b, self.alpha0 + tt * self.dalpha, self.beta0 + tt * self.dbeta)
-        r = self.ratio
-        if len(r):
-            ar, br = a[..., r, :], b[..., r, :]
-            e = br - ar
-            al = self.r_alpha0 + tt * self.r_dalpha
-            be = self.r_beta0 + tt * self.r_dbeta
-            ra = (self.rho_a0 + tt * self.drho_a)[..., None]
-            rb = (self.rho_b0 + tt * self.drho_b)[..., None]
-            from_a = ar + ra * _rotate(e, np.cos(al), np.sin(al))
-            from_b = br - rb * _rotate(e, np.cos(be), -np.sin(be))
-            c[..., r, :] = 0.5 * (from_a + from_b)
+        from_a = _phases(pick(self.alpha[0]), pick(self.alpha[1]), t)
+        from_a *= pick(self.rho_a[0]) + tt * pick(self.rho_a[1])
+        from_b = _phases(-pick(self.beta[0]), -pick(self.beta[1]), t)
+        from_b *= pick(self.rho_b[0]) + tt * pick(self.rho_b[1])
+        from_a -= from_b
+        from_a += 1
+        from_a *= 0.5
+        return from_a
+
+    def apex(self, a, t, out):
+        """Write the removed vertices (complex) for coarse polygons ``a`` (complex, ``t.shape + (m,)``) into ``out``."""
+        if self.dense == "formula5":
+            coef = self._formula5(t)
+            if len(self.ratio):
+                coef[..., self.ratio] = self._ratio(t, self.ratio)
+        else:
+            coef = self._ratio(t)
+            if len(self.formula5):
+                coef[..., self.formula5] = self._formula5(t, self.formula5)
         o = self.offset
+        coef[..., o] = 0
+        np.multiply(coef, np.roll(a, -1, axis=-1) - a, out=out)
+        out += a
         if len(o):
-            c[..., o, :] = a[..., o, :] + self.off0 + tt[..., None] * self.doff
-        return c
+            out[..., o] += self.off0 + t[..., None] * self.doff
 
 
 class MRMorph:
@@ -234,12 +292,13 @@ class MRMorph:
         if not isinstance(search, (int, np.integer)) or search < 1:
             raise InputError(f"search must be a positive integer, got {search!r}")
         candidates = self._candidates(src, tgt, n)[:search]
+        preview_level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
         best = None
         for s in candidates:
             self._build(src, tgt, s)
             if len(candidates) == 1:
                 break
-            preview = self.frames(PREVIEW_TIMES)
+            preview = self.frames(PREVIEW_TIMES, level=preview_level)
             score = (int(crossing_frames(preview).sum()), float(extent(preview).max()))
             if best is None or score < best[0]:
                 best = (score, s)
@@ -315,11 +374,17 @@ class MRMorph:
         """
         t = check_times(t)
         level = self.source_mr._level(level)
-        p = self.coarse_path(t)
+        coarse = self.coarse_path(t)
+        p = coarse[..., 0] + 1j * coarse[..., 1]  # complex x + iy from here to the end
         for d in self._details[:level]:
-            p = interleave(p, d.apex(p, t))
-        step = 2 ** (self.levels - level)
-        return np.roll(p, self.shift // step, axis=-2)
+            fine = np.empty(p.shape[:-1] + (2 * p.shape[-1],), dtype=np.complex128)
+            fine[..., 0::2] = p
+            d.apex(p, t, out=fine[..., 1::2])
+            p = fine
+        roll = self.shift // 2 ** (self.levels - level)
+        if roll:
+            p = np.roll(p, roll, axis=-1)
+        return p.view(np.float64).reshape(p.shape + (2,))
 
     def level_offset(self, level):
         """Index in the finest frame of vertex 0 of the frames at ``level``: ``shift % 2**(n-level)``."""

@@ -1,0 +1,60 @@
+"""Throughput of pipeline.morph against linear interpolation, measured in the same run.
+
+    python scripts/bench_core.py [--frames 101] [--repeat 5]
+
+For N in {3*2**8, 3*2**10, 3*2**12} points and T frames, times the MR morph (preparation: both
+decompositions, the coarse-vertex search and the detail paths; and the frames themselves) and
+linear vertex interpolation of the same two contours, best of --repeat runs, and prints a
+Markdown table: vertex-frames per second and the ratio mr / linear.
+"""
+
+import argparse
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from pipeline import MRMorph, morph
+from pipeline.contour import largest_contour
+from pipeline.resample import resample
+
+DATA = Path(__file__).resolve().parent.parent / "data"
+
+
+def contour(name, n):
+    img = cv2.imread(str(DATA / name), cv2.IMREAD_GRAYSCALE)
+    return resample(largest_contour(img > 127), n)
+
+
+def best_of(repeat, fn):
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--frames", type=int, default=101)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    t = np.linspace(0, 1, args.frames)
+    print(f"France -> Germany, T = {args.frames} frames, best of {args.repeat}\n")
+    print("| N | linear (s) | mr total (s) | mr prepare (s) | mr frames (s) | linear Mvf/s | mr Mvf/s | mr / linear |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n in (3 * 2**8, 3 * 2**10, 3 * 2**12):
+        src, tgt = contour("maps/france.png", n), contour("maps/germany.png", n)
+        lin = best_of(args.repeat, lambda: morph(src, tgt, t, method="linear"))
+        prep = best_of(args.repeat, lambda: MRMorph(src, tgt))
+        m = MRMorph(src, tgt)
+        frames = best_of(args.repeat, lambda: m.frames(t))
+        total = best_of(args.repeat, lambda: morph(src, tgt, t))
+        vf = n * args.frames / 1e6
+        print(f"| {n} | {lin:.4f} | {total:.4f} | {prep:.4f} | {frames:.4f} | {vf / lin:.1f} | {vf / total:.1f} | {total / lin:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
