@@ -88,9 +88,9 @@ MIN_COARSE_QUALITY = 1e-3
 #: Times at which a candidate hierarchy is previewed for crossings (19 frames: 9 found measurably
 #: fewer crossing-free hierarchies), and the most vertices a preview frame has: finer contours are
 #: previewed at the finest level with at most that many vertices, which keeps the search cheap
-#: at 10,000 points and more, where crossings come from the coarser levels.
+#: at 10,000 points and more (crossings mostly start at the coarser levels).
 PREVIEW_TIMES = np.linspace(0, 1, 21)[1:-1]
-PREVIEW_POINTS = 3072
+PREVIEW_POINTS = 1536
 
 
 def _wrap(a):
@@ -157,6 +157,26 @@ def _phases(phi0, dphi, t):
     return np.cos(angle) + 1j * np.sin(angle)
 
 
+def _even_paced(alpha_s, beta_s, alpha_t, beta_t, *, samples=21, slack=5.0):
+    """Whether formula (5) moves each removed vertex at an even pace along its coarse segment.
+
+    The side ratios ``sin(beta_t) / sin(alpha_t + beta_t)`` and ``sin(alpha_t) / sin(alpha_t + beta_t)``
+    are sampled at ``samples`` times; no step may exceed ``slack`` times the mean step needed to
+    go from the first to the last value, plus 1% of the segment. Triangles close to a needle at one
+    end (``alpha + beta`` near +-pi) fail it: there the ratios change fastest in the last frames.
+    """
+    t = np.linspace(0, 1, samples)[:, None]
+    a = (1 - t) * alpha_s + t * alpha_t
+    b = (1 - t) * beta_s + t * beta_t
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = np.ones(alpha_s.shape, dtype=bool)
+        for ratio in (np.sin(b) / np.sin(a + b), np.sin(a) / np.sin(a + b)):
+            steps = np.abs(np.diff(ratio, axis=0))
+            mean = np.abs(ratio[-1] - ratio[0]) / (samples - 1)
+            ok &= np.all(steps <= slack * mean + 0.01, axis=0)
+    return ok
+
+
 class _DetailPath:
     """How the details of one level move from source to target (precomputed once).
 
@@ -171,6 +191,8 @@ class _DetailPath:
         a_t, c_t, len_t, ca_t, cb_t = _sides(poly_t)
         proper = lambda d: ~d.flat & (np.abs(np.sin(d.alpha + d.beta)) >= MORPH_SINE)  # noqa: E731
         stable = proper(ds) & proper(dt) & (np.sign(ds.alpha) == np.sign(dt.alpha))
+        idx = np.flatnonzero(stable)
+        stable[idx] = _even_paced(ds.alpha[idx], ds.beta[idx], dt.alpha[idx], dt.beta[idx])
         based = (len_s > 0) & (len_t > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             rho_a = np.where(based, ca_s / len_s, 0.0), np.where(based, ca_t / len_t, 0.0)
@@ -325,13 +347,14 @@ class MRMorph:
                 tri = common_triangulation(src[idx[s]], tgt[idx[s]])
                 if tri is not None:
                     q[s] = np.minimum(_quality(src[idx[s]], tri), _quality(tgt[idx[s]], tri)).min()
-        ok = [int(s) for s in shifts if q[s] > MIN_COARSE_QUALITY]
-        if not ok:
+        if not np.any(q > MIN_COARSE_QUALITY):
             raise InputError(
                 f"no choice of {d} coarse vertices is positively oriented in both shapes; "
                 "try another number of coarse vertices or other anchors"
             )
-        return sorted(ok, key=lambda s: (q[s] < GOOD_COARSE_QUALITY, -_trailing_zeros(s), s))
+        zeros = np.array([_trailing_zeros(int(s)) for s in shifts])
+        order = np.lexsort((shifts, -zeros, q < GOOD_COARSE_QUALITY))  # last key first
+        return [int(s) for s in order if q[s] > MIN_COARSE_QUALITY]
 
     def _build(self, src, tgt, shift):
         self.shift = shift
