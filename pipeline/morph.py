@@ -391,27 +391,27 @@ class MRMorph:
         Returns
         -------
         frames : ndarray of shape ``t.shape + (D * 2**level, 2)``, float64
-            At level j the frame holds the vertices ``r, r + 2**(n-j), r + 2 * 2**(n-j), ...``
-            of the finest frame, with ``r = shift % 2**(n-j)``: every ``2**(n-j)``-th vertex from
-            vertex 0 when ``shift`` is 0 (or a multiple of ``2**(n-j)``).
+            Every ``2**(levels - level)``-th vertex of the finest frame, from vertex 0. With
+            ``shift = 0`` this is the level's polygon of the hierarchy, synthesised no further.
+            With a shift whose lowest set bit is ``2**z``, the hierarchy's polygons only contain
+            vertex 0 from level ``levels - z`` up, so coarser frames are synthesised to that level
+            and subsampled.
         """
         t = check_times(t)
         level = self.source_mr._level(level)
+        upto = max(level, self.levels - _trailing_zeros(self.shift)) if self.shift else level
         coarse = self.coarse_path(t)
         p = coarse[..., 0] + 1j * coarse[..., 1]  # complex x + iy from here to the end
-        for d in self._details[:level]:
+        for d in self._details[:upto]:
             fine = np.empty(p.shape[:-1] + (2 * p.shape[-1],), dtype=np.complex128)
             fine[..., 0::2] = p
             d.apex(p, t, out=fine[..., 1::2])
             p = fine
-        roll = self.shift // 2 ** (self.levels - level)
+        roll = self.shift // 2 ** (self.levels - upto)
         if roll:
             p = np.roll(p, roll, axis=-1)
+        p = np.ascontiguousarray(p[..., :: 2 ** (upto - level)])
         return p.view(np.float64).reshape(p.shape + (2,))
-
-    def level_offset(self, level):
-        """Index in the finest frame of vertex 0 of the frames at ``level``: ``shift % 2**(n-level)``."""
-        return self.shift % 2 ** (self.levels - self.source_mr._level(level))
 
 
 def _linear(src, tgt, t):

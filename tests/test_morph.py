@@ -36,7 +36,7 @@ def test_mr_is_continuous_bounded_and_consistent_across_levels(data_pair):
     for level in (0, 3, 6):
         step = 2 ** (m.levels - level)
         coarse = m.frames(T101[::10], level=level)
-        np.testing.assert_allclose(coarse, f[::10, m.level_offset(level) :: step], atol=1e-9 * s)
+        np.testing.assert_allclose(coarse, f[::10, ::step], atol=1e-9 * s)
 
 
 def test_mr_has_the_fewest_self_intersecting_frames_on_the_data():
@@ -66,7 +66,7 @@ def test_mr_on_random_polygons_with_collinear_runs(a, b):
     np.testing.assert_allclose(m.frames(t[7]), f[7], atol=1e-12 * s)
     # a coarser level is the finest frame subsampled
     step = 2 ** (m.levels - 1)
-    np.testing.assert_allclose(m.frames(t, level=1), f[:, m.level_offset(1) :: step], atol=1e-9 * s)
+    np.testing.assert_allclose(m.frames(t, level=1), f[:, ::step], atol=1e-9 * s)
 
 
 def test_rotating_both_shapes_rotates_every_frame():
@@ -106,6 +106,9 @@ def test_forced_shift_keeps_the_vertex_order():
         f = m.frames(np.array([0.0, 0.5, 1.0]))
         np.testing.assert_allclose(f[0], src, atol=1e-9 * 300)
         np.testing.assert_allclose(f[2], tgt, atol=1e-9 * 300)
+        for level in range(m.levels + 1):  # whatever the shift, a level is the finest frame subsampled
+            step = 2 ** (m.levels - level)
+            np.testing.assert_allclose(m.frames(np.array([0.0, 0.5, 1.0]), level=level), f[:, ::step], atol=1e-9 * 300)
 
 
 def _chunky(radii):
