@@ -131,6 +131,13 @@ def _sides(poly):
     return a, c, np.hypot(*(b - a).T), np.hypot(*(c - a).T), np.hypot(*(c - b).T)
 
 
+def _lerp(v0, dv, t):
+    """``v0 + t * dv`` for times ``t`` (...) and values (m,): shape ``t.shape + (m,)``, one allocation."""
+    out = np.multiply.outer(t, dv)
+    out += v0
+    return out
+
+
 def _phases(phi0, dphi, t):
     """``exp(i (phi0 + t * dphi))`` for times ``t`` (...) and angles (m,): shape ``t.shape + (m,)``.
 
@@ -204,8 +211,8 @@ class _DetailPath:
         self.dense = "formula5" if len(self.formula5) > len(self.ratio) else "ratio"
         self.alpha = ds.alpha, dt.alpha - ds.alpha
         self.beta = ds.beta, dt.beta - ds.beta
-        self.rho_a = rho_a[0], rho_a[1] - rho_a[0]
-        self.rho_b = rho_b[0], rho_b[1] - rho_b[0]
+        self.half_rho_a = 0.5 * rho_a[0], 0.5 * (rho_a[1] - rho_a[0])
+        self.half_rho_b = 0.5 * rho_b[0], 0.5 * (rho_b[1] - rho_b[0])
         self.offset = o = np.flatnonzero(~based)
         as_complex = lambda v: v[..., 0] + 1j * v[..., 1]  # noqa: E731
         self.off0 = as_complex(c_s - a_s)[o]
@@ -225,14 +232,12 @@ class _DetailPath:
     def _ratio(self, t, idx=None):
         """``(rho_a exp(i alpha) - rho_b exp(-i beta) + 1) / 2``: the ratio rule, seen from the midpoint."""
         pick = (lambda v: v) if idx is None else (lambda v: v[idx])  # noqa: E731
-        tt = t[..., None]
         from_a = _phases(pick(self.alpha[0]), pick(self.alpha[1]), t)
-        from_a *= pick(self.rho_a[0]) + tt * pick(self.rho_a[1])
+        from_a *= _lerp(pick(self.half_rho_a[0]), pick(self.half_rho_a[1]), t)
         from_b = _phases(-pick(self.beta[0]), -pick(self.beta[1]), t)
-        from_b *= pick(self.rho_b[0]) + tt * pick(self.rho_b[1])
+        from_b *= _lerp(pick(self.half_rho_b[0]), pick(self.half_rho_b[1]), t)
         from_a -= from_b
-        from_a += 1
-        from_a *= 0.5
+        from_a += 0.5
         return from_a
 
     def apex(self, a, t, out):
@@ -247,8 +252,11 @@ class _DetailPath:
                 coef[..., self.formula5] = self._formula5(t, self.formula5)
         o = self.offset
         coef[..., o] = 0
-        np.multiply(coef, np.roll(a, -1, axis=-1) - a, out=out)
-        out += a
+        e = np.empty_like(a)  # the coarse segments B - A
+        np.subtract(a[..., 1:], a[..., :-1], out=e[..., :-1])
+        np.subtract(a[..., 0], a[..., -1], out=e[..., -1])
+        coef *= e
+        np.add(coef, a, out=out)
         if len(o):
             out[..., o] += self.off0 + t[..., None] * self.doff
 
