@@ -8,11 +8,16 @@ Contour convention, everywhere in the package: ``points : ndarray of shape (N, 2
 coordinates given (in image coordinates, y down, that is clockwise on the screen).
 """
 
+__version__ = "0.1.0"
+
 from .arap import RigidPath, common_triangulation
+from .compose import load_contour, morph_images
+from .contour import largest_contour, start_at_min_x
 from .errors import InputError
 from .geometry import crossing_frames, extent, orient_ccw, signed_area
 from .morph import METHODS, MRMorph, morph, morph_sequence
 from .multires import Details, MRCurve, decompose, from_angle_length, to_angle_length
+from .io import NotBinaryWarning, open_writer, read_mask
 from .resample import resample
 
 __all__ = [
@@ -33,4 +38,11 @@ __all__ = [
     "morph",
     "morph_sequence",
     "resample",
+    "load_contour",
+    "morph_images",
+    "largest_contour",
+    "start_at_min_x",
+    "NotBinaryWarning",
+    "open_writer",
+    "read_mask",
 ]

@@ -7,15 +7,12 @@ coordinates. Because y points down, such a contour runs *clockwise on the screen
 one place where scikit-image's (row, col) arrays are converted to (x, y).
 """
 
-import cv2
 import numpy as np
-from skimage import measure
-from skimage.filters import gaussian
 
 from .errors import InputError
-from .geometry import orient_ccw
+from .geometry import extent, orient_ccw
 
-__all__ = ["largest_component", "largest_contour", "start_at_min_x"]
+__all__ = ["largest_component", "largest_contour", "start_at_min_x", "contour_length", "snap_anchors"]
 
 
 def largest_component(mask):
@@ -29,6 +26,8 @@ def largest_component(mask):
     -------
     component : ndarray of shape (H, W), bool
     """
+    import cv2
+
     mask = np.asarray(mask, dtype=bool)
     if mask.ndim != 2:
         raise InputError(f"mask must be 2-D, got shape {mask.shape}")
@@ -85,6 +84,9 @@ def largest_contour(mask, *, smooth=0.0):
     >>> p[0].tolist(), len(p)
     ([0.5, 2.0], 12)
     """
+    from skimage import measure
+    from skimage.filters import gaussian
+
     comp = largest_component(mask)
     pad = 2 + int(np.ceil(3 * smooth))
     field = np.pad(comp.astype(np.float64), pad)
@@ -103,3 +105,68 @@ def largest_contour(mask, *, smooth=0.0):
 def _area_rc(rc):
     r, c = rc[:, 0], rc[:, 1]
     return 0.5 * np.sum(r * np.roll(c, -1) - np.roll(r, -1) * c)
+
+
+def contour_length(points):
+    """Perimeter of a closed contour.
+
+    Examples
+    --------
+    >>> float(contour_length(np.array([[0., 0.], [3., 0.], [3., 4.]])))
+    12.0
+    """
+    p = np.asarray(points, dtype=np.float64)
+    return float(np.hypot(*(np.roll(p, -1, axis=0) - p).T).sum())
+
+
+def snap_anchors(points, anchors, *, name="the shape"):
+    """Indices of the contour vertices nearest to each anchor, checked to lie on the outline in order.
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 2), float64
+        The contour (dense: vertices about a pixel apart).
+    anchors : array_like of shape (K, 2)
+        Points (x, y) in the same coordinates, in the order of the contour: clockwise on the
+        screen for image coordinates (counterclockwise in (x, y) with y down).
+    name : str
+        What to call the shape in error messages (the file name).
+
+    Returns
+    -------
+    indices : ndarray of shape (K,), int
+        The first anchor's vertex first; the others follow in contour order.
+
+    Raises
+    ------
+    InputError
+        An anchor farther from the outline than 2% of the shape's size (and 3 pixels), two anchors
+        on the same vertex, or anchors out of contour order.
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [1., 0.], [2., 0.], [2., 1.], [2., 2.], [1., 2.], [0., 2.], [0., 1.]])
+    >>> snap_anchors(sq, [[2.1, 0.1], [0.0, 2.2], [0.1, 0.9]]).tolist()
+    [2, 6, 7]
+    """
+    p = np.asarray(points, dtype=np.float64)
+    a = np.asarray(anchors, dtype=np.float64)
+    d = np.hypot(p[None, :, 0] - a[:, None, 0], p[None, :, 1] - a[:, None, 1])
+    idx = np.argmin(d, axis=1)
+    far = d[np.arange(len(a)), idx]
+    limit = max(3.0, 0.02 * float(extent(p)))
+    for (x, y), dist in zip(a, far):
+        if dist > limit:
+            raise InputError(
+                f"{name}: anchor {x:g},{y:g} is {dist:.1f} px from the outline (at most {limit:.1f}); "
+                "anchors must lie on the shape's boundary"
+            )
+    order = (idx - idx[0]) % len(p)
+    if len(set(order.tolist())) < len(order):
+        raise InputError(f"{name}: two anchors fall on the same point of the outline")
+    if np.any(np.diff(order) <= 0):
+        raise InputError(
+            f"{name}: anchors are not in contour order; list them going round the outline "
+            "clockwise as seen on the screen (the contour's direction in image coordinates)"
+        )
+    return idx

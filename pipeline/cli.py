@@ -1,0 +1,150 @@
+"""The ``mrmorph`` command.
+
+Bad input (a missing or unreadable file, an impossible option) is reported as one line on
+stderr, naming the file and the problem, with exit status 2 and no output file; an existing
+output survives. Anything else is a bug and keeps its traceback.
+"""
+
+import argparse
+import logging
+import sys
+import warnings
+
+from . import __version__
+from .errors import InputError
+
+__all__ = ["main"]
+
+SUBCOMMANDS = ("morph",)
+
+EXAMPLES = """\
+examples:
+  mrmorph                                     France to Germany (data/) -> morph.gif
+  mrmorph morph a.png b.png -o ab.mp4         two silhouettes, H.264 video
+  mrmorph morph a.png b.png c.png -o abc.gif  a keyframe sequence
+  mrmorph morph a.png b.png -o out/ --levels 8,6,4 --sheet sheet.png
+  mrmorph morph a.png b.png --points 1536 --method intrinsic-affine
+  mrmorph morph a.png b.png --anchors "10,40 200,35 120,300" --anchors "5,60 180,20 90,250"
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but errors are one line (and say where the help is)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _levels(text):
+    try:
+        return [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a list of levels such as 13,10,8") from None
+
+
+def build_parser():
+    from .morph import METHODS
+
+    top = _Parser(
+        prog="mrmorph",
+        description="Multiresolution morphing of planar shapes (Hahmann et al. 2007): binary images in, "
+        "a morph out. With no command, 'morph' is meant.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    top.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = top.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    m = sub.add_parser(
+        "morph",
+        help="morph two or more binary images into a GIF, an MP4 or PNG frames",
+        description="Morph binary images: largest contour of each, counterclockwise, from its vertex of "
+        "minimal x (or the first anchor), resampled to N = D * 2**n points, morphed, rendered and written. "
+        "With no image, morphs France to Germany from the package's data/.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    m.add_argument("images", nargs="*", metavar="IMAGE", help="PNG, GIF, JPEG, TIFF or BMP silhouettes (2 or more)")
+    m.add_argument("-o", "--output", default="morph.gif", help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
+    g = m.add_argument_group("contours")
+    g.add_argument("--points", type=int, help="points per contour, rounded up to D * 2**n (default: the smallest not below the outline's length)")
+    g.add_argument("--coarse", type=int, default=3, help="coarse vertices D (default: 3; with --anchors, their number)")
+    g.add_argument("--anchors", action="append", metavar='"x,y x,y x,y"',
+                   help="3 to 8 corresponding points on the outline, in pixels, clockwise on the screen; give it once per image")
+    g.add_argument("--smooth", type=float, default=0.0, metavar="SIGMA", help="blur the mask by SIGMA pixels first")
+    g.add_argument("--foreground", choices=("auto", "white", "black"), default="auto",
+                   help="which side is the shape (default: the one not dominating the image border)")
+    g = m.add_argument_group("morph")
+    g.add_argument("--method", choices=METHODS, default="mr", help="mr (default) or a baseline of the paper's comparisons")
+    g.add_argument("--level", type=int, help="render at this level of detail (default: the finest)")
+    g.add_argument("--levels", type=_levels, metavar="L1,L2,...", help="render these levels side by side (the paper's Figure 5)")
+    g = m.add_argument_group("timing")
+    g.add_argument("--frames", type=int, default=60, help="frames per transition (default: 60)")
+    g.add_argument("--fps", type=float, default=30.0, help="frames per second (default: 30)")
+    g.add_argument("--hold", type=int, default=0, metavar="K", help="extra frames on every key shape")
+    g.add_argument("--pingpong", action="store_true", help="there and back")
+    g.add_argument("--ease", choices=("linear", "smooth"), default="linear", help="time easing within a transition")
+    g = m.add_argument_group("picture")
+    g.add_argument("--outline", action="store_true", help="draw outlines instead of filled shapes")
+    g.add_argument("--thickness", type=int, default=2, help="outline width in pixels (default: 2)")
+    g.add_argument("--color", default="white", help="shape colour: a name, #rrggbb or r,g,b (default: white)")
+    g.add_argument("--background", default="black", help="background colour (default: black)")
+    g.add_argument("--size", metavar="WxH", help="scale the picture to fit WxH (default: the inputs' size)")
+    g = m.add_argument_group("other outputs")
+    g.add_argument("--curves", metavar="FILE.npz", help="also write the curves: t, points (T, M, 2), source, target, options")
+    g.add_argument("--sheet", metavar="FILE.png", help="also write a contact sheet of evenly spaced frames")
+    g.add_argument("--sheet-frames", type=int, default=6, metavar="K", help="frames on the contact sheet (default: 6)")
+    m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    return top
+
+
+def _run_morph(args):
+    from .compose import DEFAULT_PAIR, morph_images, parse_anchors
+
+    images = args.images or list(DEFAULT_PAIR)
+    if len(images) == 1:
+        raise InputError(f"{images[0]}: a morph needs a second image")
+    anchors = None if args.anchors is None else [parse_anchors(a) for a in args.anchors]
+    summary = morph_images(
+        images, args.output, method=args.method, points=args.points, coarse=args.coarse, anchors=anchors,
+        smooth=args.smooth, foreground=args.foreground, frames=args.frames, fps=args.fps, hold=args.hold,
+        pingpong=args.pingpong, ease=args.ease, level=args.level, levels=args.levels, outline=args.outline,
+        thickness=args.thickness, color=args.color, background=args.background, size=args.size,
+        curves=args.curves, sheet=args.sheet, sheet_frames=args.sheet_frames,
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
+    if not args.quiet:
+        for note in summary["notes"]:
+            print(f"mrmorph: note: {note}", file=sys.stderr)
+        w, h = summary["size"]
+        extra = "".join(f", {k} {v}" for k, v in (("curves", args.curves), ("sheet", args.sheet)) if v)
+        print(
+            f"wrote {summary['output']}: {summary['frames']} frames of {w}x{h}, {summary['points']} points, "
+            f"method {summary['method']}, level {','.join(map(str, summary['levels']))}{extra}"
+        )
+    return 0
+
+
+def main(argv=None):
+    """Entry point of ``mrmorph``; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or (argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version")):
+        argv.insert(0, "morph")
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(format="mrmorph: note: %(message)s", level=logging.WARNING)
+
+    def show_warning(message, category, filename, lineno, file=None, line=None):
+        print(f"mrmorph: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = show_warning
+    try:
+        return _run_morph(args)
+    except InputError as exc:
+        print(f"mrmorph: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("mrmorph: interrupted; no output was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
