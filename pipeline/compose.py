@@ -288,13 +288,13 @@ def _chunks(seg, ts):
 
 def _check_output(out, inputs, extra):
     out = Path(out)
-    kind = output_kind(out)
-    if not out.parent.is_dir():
-        raise InputError(f"{out}: the output folder {out.parent} does not exist")
     for p in [out] + [Path(e) for e in extra if e is not None]:
         for src in inputs:
             if p.resolve() == Path(src).resolve():
                 raise InputError(f"{p}: the output would overwrite an input image")
+    kind = output_kind(out)
+    if not out.parent.is_dir():
+        raise InputError(f"{out}: the output folder {out.parent} does not exist")
     for e in extra:
         if e is not None and not Path(e).parent.is_dir():
             raise InputError(f"{e}: the output folder {Path(e).parent} does not exist")
@@ -377,11 +377,11 @@ def morph_images(
     paths = [Path(p) for p in paths]
     if len(paths) < 2:
         raise InputError(f"a morph needs at least 2 images, got {len(paths)}")
+    out, _ = _check_output(out, paths, [curves, sheet])
     if curves is not None and Path(curves).suffix.lower() != ".npz":
         raise InputError(f"{curves}: the curves file must end in .npz")
     if sheet is not None and Path(sheet).suffix.lower() != ".png":
         raise InputError(f"{sheet}: the contact sheet must end in .png")
-    out, _ = _check_output(out, paths, [curves, sheet])
     fg, bg = parse_color(color), parse_color(background)
     seg, ts = timeline(len(paths), frames, hold=hold, pingpong=pingpong, ease=ease)
     if not (isinstance(sheet_frames, (int, np.integer)) and 1 <= sheet_frames <= 64):

@@ -56,7 +56,8 @@ def _read_pixels(path):
     if path.is_dir():
         raise InputError(f"{path}: is a folder, not an image")
     try:
-        img = iio.imread(path, index=0)
+        data = path.read_bytes()  # imageio, given a path, leaves files open when no plugin can read it
+        img = iio.imread(data, index=0)
     except Exception as exc:  # imageio raises many types for unreadable files
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{path}: cannot read it as an image ({reason})") from None

@@ -18,6 +18,10 @@ __all__ = ["Canvas", "fit_canvas", "rasterize", "panels", "contact_sheet", "pars
 
 #: Fractional bits of the vertex coordinates given to OpenCV (1/16 pixel).
 SHIFT = 4
+#: Anti-aliasing: shapes are filled at this many times the resolution and area-averaged down.
+#: (OpenCV's own LINE_AA fill grows shapes by about half a pixel, which costs 2 to 4% IoU on
+#: thin MPEG-7 shapes; 4x4 supersampling is exact to a quarter pixel and gives 17 grey levels.)
+SUPERSAMPLE = 4
 
 _NAMED = {
     "white": (255, 255, 255), "black": (0, 0, 0), "red": (220, 30, 30), "green": (30, 160, 60),
@@ -120,13 +124,15 @@ def rasterize(points, canvas, *, outline=False, thickness=1):
     """
     import cv2
 
-    img = np.zeros((canvas.height, canvas.width), dtype=np.uint8)
-    pts = np.round(canvas.to_pixels(points) * (1 << SHIFT)).astype(np.int32)
+    k = SUPERSAMPLE
+    big = np.zeros((canvas.height * k, canvas.width * k), dtype=np.uint8)
+    # pixel centres of the fine grid: fine (i + 0.5) / k - 0.5 = coarse i
+    pts = np.round(((canvas.to_pixels(points) + 0.5) * k - 0.5) * (1 << SHIFT)).astype(np.int32)
     if outline:
-        cv2.polylines(img, [pts], True, 255, int(thickness), cv2.LINE_AA, SHIFT)
+        cv2.polylines(big, [pts], True, 255, max(1, int(round(thickness * k))), cv2.LINE_8, SHIFT)
     else:
-        cv2.fillPoly(img, [pts], 255, cv2.LINE_AA, SHIFT)
-    return img
+        cv2.fillPoly(big, [pts], 255, cv2.LINE_8, SHIFT)
+    return cv2.resize(big, (canvas.width, canvas.height), interpolation=cv2.INTER_AREA)
 
 
 def panels(images, *, gap=0):

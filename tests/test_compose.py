@@ -1,0 +1,131 @@
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+from shapes import DATA
+
+from pipeline import InputError, load_contour, morph_images, signed_area
+from pipeline.compose import choose_points, parse_anchors, timeline
+
+BAT, BIRD, RAY = (DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1"))
+
+
+def test_default_points_follow_the_outline_length():
+    from pipeline.contour import contour_length, largest_contour
+    from pipeline.io import read_mask
+
+    length = contour_length(largest_contour(read_mask(BIRD)))
+    p = load_contour(BIRD)
+    n = len(p)
+    assert n >= length and n // 2 < length and n % 3 == 0 and (n // 3) & (n // 3 - 1) == 0
+    assert signed_area(p) > 0
+    assert choose_points(1e9, 3) == (3 * 2**13, None)  # capped at the largest 3 * 2**n not above 2**15
+
+
+def test_points_are_rounded_up_and_said_so():
+    assert choose_points(100.0, 3, 768) == (768, None)
+    n, note = choose_points(100.0, 4, 1000)
+    assert n == 1024 and "rounded up to 1024" in note
+    for bad in (2, 10**7):
+        with pytest.raises(InputError, match="--points"):
+            choose_points(100.0, 3, bad)
+
+
+def test_anchors_become_coarse_vertices_on_equal_arcs():
+    from pipeline.contour import largest_contour
+    from pipeline.io import read_mask
+
+    dense = largest_contour(read_mask(BAT))
+    anchors = dense[[30, 700, 1200, 1500]]
+    p = load_contour(BAT, anchors=anchors, points=1024)
+    assert len(p) == 1024
+    np.testing.assert_allclose(p[[0, 256, 512, 768]], anchors)  # the first anchor is vertex 0
+    arcs = [np.hypot(*np.diff(p[i * 256 : (i + 1) * 256 + 1], axis=0).T).std() for i in range(3)]
+    assert max(arcs) < 0.5  # each arc evenly resampled
+
+
+@pytest.mark.parametrize(
+    "anchors, message",
+    [
+        ([[[0, 0], [1, 1]]] * 2, "3 to 8 points"),
+        ([[[float(i), 0.0] for i in range(9)]] * 2, "3 to 8 points"),
+        ([[[0, 0], [1, 1], [2, 2]], [[0, 0], [1, 1], [2, 2], [3, 3]]], "same number of anchors"),
+        ([[[0, 0], [1, 1], [2, 2]]], "once per image"),
+    ],
+)
+def test_bad_anchor_sets(tmp_path, anchors, message):
+    with pytest.raises(InputError, match=message):
+        morph_images([BAT, BIRD], tmp_path / "x.gif", anchors=anchors)
+
+
+def test_timeline_hold_pingpong_ease():
+    seg, t = timeline(3, 2)
+    assert seg.tolist() == [0, 0, 1, 1, 1] and t.tolist() == [0.0, 0.5, 0.0, 0.5, 1.0]
+    seg, t = timeline(2, 4, pingpong=True)
+    assert t.tolist() == [0.0, 0.25, 0.5, 0.75, 1.0, 0.75, 0.5, 0.25]
+    _, t = timeline(2, 4, ease="smooth")
+    np.testing.assert_allclose(t, [0.0, 0.15625, 0.5, 0.84375, 1.0])
+    with pytest.raises(InputError, match="ease"):
+        timeline(2, 4, ease="bounce")
+
+
+def test_end_to_end_gif_with_curves_and_sheet(tmp_path):
+    out, curves, sheet = tmp_path / "m.gif", tmp_path / "c.npz", tmp_path / "s.png"
+    summary = morph_images([BAT, BIRD], out, frames=6, points=384, fps=20, curves=curves, sheet=sheet, sheet_frames=4)
+    with Image.open(out) as im:
+        assert im.n_frames == 7 and im.info["loop"] == 0 and im.info["duration"] == 50
+        w, h = im.size
+    assert (w, h) == summary["size"]
+    with np.load(curves) as z:
+        assert z["points"].shape == (7, 384, 2) and z["t"].tolist() == [i / 6 for i in range(7)]
+        np.testing.assert_allclose(z["points"][0], z["source"], atol=1e-9)
+        np.testing.assert_allclose(z["points"][-1], z["target"], atol=1e-9)
+        np.testing.assert_allclose(z["source"], load_contour(BAT, points=384))
+        assert json.loads(str(z["options"]))["method"] == "mr"
+    with Image.open(sheet) as s:
+        assert s.size[0] > 3 * s.size[1]  # four frames in a row
+
+
+def test_sequence_levels_and_colours_to_png_frames(tmp_path):
+    out = tmp_path / "frames"
+    summary = morph_images([BAT, BIRD, RAY], out, frames=3, points=192, levels=[6, 3], hold=1, color="red", background="white")
+    files = sorted(out.glob("*.png"))
+    assert len(files) == summary["frames"] == 2 * (3 + 1) + 1 + 1
+    with Image.open(files[0]) as im:
+        img = np.asarray(im)
+    w, h = summary["size"]
+    assert img.shape == (h, w, 3) and w >= 1.5 * h  # two panels side by side
+    assert (img == [255, 255, 255]).all(axis=-1).any() and (img == [220, 30, 30]).all(axis=-1).any()
+
+
+def test_images_of_different_sizes_get_a_common_canvas(tmp_path):
+    summary = morph_images([BAT, DATA / "mpeg7" / "tree-1.png"], tmp_path / "m.gif", frames=2, points=192)
+    w, h = summary["size"]
+    assert w >= 500 and h >= 400  # covers the larger bat, not the 256 x 256 tree
+
+
+def test_mp4_end_to_end(tmp_path):
+    import imageio_ffmpeg
+
+    out = tmp_path / "m.mp4"
+    morph_images([BAT, BIRD], out, frames=5, points=192, size="320x240", method="linear")
+    assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 6
+
+
+def test_output_must_not_overwrite_an_input(tmp_path):
+    src = tmp_path / "a.gif"
+    with Image.open(BAT) as im:
+        im.save(src)
+    before = src.read_bytes()
+    with pytest.raises(InputError, match="overwrite an input"):
+        morph_images([src, BIRD], src, frames=2)
+    with pytest.raises(InputError, match="overwrite an input"):
+        morph_images([src, BIRD], tmp_path / "m.gif", sheet=tmp_path / "a.gif", frames=2)
+    assert src.read_bytes() == before
+
+
+def test_parse_anchors():
+    assert parse_anchors("1,2 3,4 5,6").shape == (3, 2)
+    with pytest.raises(InputError, match="x,y"):
+        parse_anchors("1;2 3")

@@ -1,0 +1,157 @@
+import json
+import subprocess
+
+import imageio.v3 as iio
+import imageio_ffmpeg
+import numpy as np
+import pytest
+from PIL import Image
+from shapes import DATA
+
+from pipeline import InputError, NotBinaryWarning, open_writer, read_mask
+from pipeline.io import palette, write_curves, write_png
+
+MASK = iio.imread(DATA / "mpeg7" / "bird-1.png") > 127  # white shape on black
+
+
+def _save(path, array, **kw):
+    Image.fromarray(array).save(path, **kw)
+    return path
+
+
+@pytest.mark.parametrize("suffix", [".png", ".gif", ".tif", ".bmp"])
+def test_lossless_formats_give_the_mask_back(tmp_path, suffix):
+    path = _save(tmp_path / f"bird{suffix}", MASK.astype(np.uint8) * 255)
+    np.testing.assert_array_equal(read_mask(path), MASK)
+
+
+def test_sixteen_bit_rgb_and_inverted_images(tmp_path):
+    sixteen = tmp_path / "bird16.png"
+    iio.imwrite(sixteen, MASK.astype(np.uint16) * 65535)
+    assert iio.imread(sixteen).dtype == np.uint16
+    np.testing.assert_array_equal(read_mask(sixteen), MASK)
+    rgb = _save(tmp_path / "rgb.png", np.stack([MASK * 200, MASK * 30, MASK * 90], axis=-1).astype(np.uint8))
+    np.testing.assert_array_equal(read_mask(rgb), MASK)
+    # black on white: the foreground is the side that does not dominate the border
+    inverted = _save(tmp_path / "inv.png", (~MASK).astype(np.uint8) * 255)
+    np.testing.assert_array_equal(read_mask(inverted), MASK)
+    np.testing.assert_array_equal(read_mask(inverted, foreground="white"), ~MASK)
+    np.testing.assert_array_equal(read_mask(inverted, foreground="black"), MASK)
+
+
+def test_alpha_channel_is_the_mask_when_it_says_something(tmp_path):
+    rgba = np.zeros(MASK.shape + (4,), np.uint8)
+    rgba[..., :3] = 90  # one colour everywhere: only alpha tells the shape
+    rgba[..., 3] = MASK * 255
+    np.testing.assert_array_equal(read_mask(_save(tmp_path / "a.png", rgba)), MASK)
+    opaque = np.dstack([MASK.astype(np.uint8) * 255] * 3 + [np.full(MASK.shape, 255, np.uint8)])
+    np.testing.assert_array_equal(read_mask(_save(tmp_path / "b.png", opaque)), MASK)
+
+
+def test_jpeg_is_thresholded_with_a_warning(tmp_path):
+    path = _save(tmp_path / "bird.jpg", MASK.astype(np.uint8) * 255, quality=70)
+    with pytest.warns(NotBinaryWarning, match="bird.jpg"):
+        mask = read_mask(path)
+    iou = (mask & MASK).sum() / (mask | MASK).sum()
+    assert iou > 0.99
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda p: None, "no such file"),
+        (lambda p: p.write_text("hello"), "cannot read it as an image"),
+        (lambda p: p.write_bytes((DATA / "mpeg7" / "bird-1.png").read_bytes()[:300]), "cannot read it as an image"),
+        (lambda p: _save(p, np.full((20, 30), 77, np.uint8)), "one colour"),
+    ],
+    ids=["missing", "text", "truncated", "one-colour"],
+)
+def test_bad_images_name_the_file(tmp_path, make, message):
+    path = tmp_path / "input.png"
+    make(path)
+    with pytest.raises(InputError, match=message) as info:
+        read_mask(path)
+    assert "input.png" in str(info.value)
+
+
+def _frames(n, shape=(31, 45)):
+    """Coverage frames with a moving white bar, odd size on purpose."""
+    out = []
+    for k in range(n):
+        f = np.zeros(shape, np.uint8)
+        f[5:20, 2 + 3 * k : 10 + 3 * k] = 255
+        f[21, :] = 128
+        out.append(f)
+    return out
+
+
+def test_gif_frames_loop_and_duration_read_back_by_pillow(tmp_path):
+    out = tmp_path / "m.gif"
+    frames = _frames(7)
+    with open_writer(out, fps=25, foreground=(255, 128, 0), background=(0, 0, 40)) as w:
+        for f in frames:
+            w.append(f)
+    with Image.open(out) as im:
+        assert im.n_frames == 7 and im.info["loop"] == 0 and im.info["duration"] == 40
+        assert im.size == (45, 31)
+        colours = palette((255, 128, 0), (0, 0, 40))
+        for k in range(7):
+            im.seek(k)
+            np.testing.assert_array_equal(np.asarray(im.convert("RGB")), colours[frames[k]])
+
+
+def test_mp4_read_back_by_ffmpeg(tmp_path):
+    out = tmp_path / "m.mp4"
+    with open_writer(out, fps=30) as w:
+        for f in _frames(9):
+            w.append(f)
+    info = _ffmpeg_stream_info(out)
+    assert "h264" in info and "yuv420p" in info
+    assert "46x32" in info  # odd sizes padded to even for yuv420p
+    assert "30 fps" in info
+    assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 9
+
+
+def _ffmpeg_stream_info(path):
+    """The video stream line that the ffmpeg binary itself prints for a file."""
+    run = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-i", str(path)], capture_output=True, text=True)
+    return next(line for line in run.stderr.splitlines() if "Video:" in line)
+
+
+def test_png_folder(tmp_path):
+    out = tmp_path / "frames"
+    with open_writer(out) as w:
+        for f in _frames(3):
+            w.append(f)
+    files = sorted(out.glob("*.png"))
+    assert [f.name for f in files] == ["frame_00000.png", "frame_00001.png", "frame_00002.png"]
+    img = iio.imread(files[1])
+    assert img.shape == (31, 45, 3) and img.dtype == np.uint8
+
+
+def test_failed_write_keeps_the_old_output_and_leaves_no_temporary(tmp_path):
+    out = tmp_path / "m.gif"
+    out.write_bytes(b"old result")
+    with pytest.raises(RuntimeError):
+        with open_writer(out) as w:
+            w.append(_frames(1)[0])
+            raise RuntimeError("crash in the middle")
+    assert out.read_bytes() == b"old result"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.gif"]
+
+
+def test_writer_refuses_bad_targets(tmp_path):
+    with pytest.raises(InputError, match="does not exist"):
+        open_writer(tmp_path / "nowhere" / "m.gif")
+    with pytest.raises(InputError, match="'.avi' is not a valid output"):
+        open_writer(tmp_path / "m.avi")
+
+
+def test_curves_and_png(tmp_path):
+    pts = np.random.default_rng(0).normal(size=(4, 12, 2))
+    write_curves(tmp_path / "c.npz", t=np.linspace(0, 1, 4), points=pts, source=pts[0], target=pts[-1], options={"a": 1})
+    with np.load(tmp_path / "c.npz") as z:
+        np.testing.assert_array_equal(z["points"], pts)
+        assert json.loads(str(z["options"])) == {"a": 1}
+    write_png(tmp_path / "x.png", np.zeros((5, 6, 3), np.uint8))
+    assert iio.imread(tmp_path / "x.png").shape == (5, 6, 3)
