@@ -10,6 +10,9 @@ coordinates (clockwise on the screen).
 """
 
 import logging
+import queue
+import threading
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -78,6 +81,31 @@ def choose_points(length, coarse, points=None):
     return n, note
 
 
+class Stopwatch:
+    """Seconds spent per stage, summed: ``with watch("render"): ...``; ``watch.seconds`` is a dict."""
+
+    def __init__(self):
+        self.seconds = {}
+
+    def __call__(self, stage):
+        return _Lap(self, stage)
+
+    def add(self, stage, seconds):
+        self.seconds[stage] = self.seconds.get(stage, 0.0) + seconds
+
+
+class _Lap:
+    def __init__(self, watch, stage):
+        self.watch, self.stage = watch, stage
+
+    def __enter__(self):
+        self.start = time.perf_counter()
+
+    def __exit__(self, *exc):
+        self.watch.add(self.stage, time.perf_counter() - self.start)
+        return False
+
+
 @dataclass
 class Shape:
     """One input image and its contour."""
@@ -89,12 +117,14 @@ class Shape:
     anchors: np.ndarray = None  # vertex indices of the anchors in ``contour``
 
 
-def _read_shape(path, *, smooth, foreground, coarse):
+def _read_shape(path, *, smooth, foreground, coarse, watch):
     path = Path(path)
-    mask = read_mask(path, foreground=foreground)
+    with watch("read"):
+        mask = read_mask(path, foreground=foreground)
     if not mask.any():
         raise InputError(f"{path}: the image has no foreground pixels")
-    contour = largest_contour(mask, smooth=smooth)
+    with watch("contour"):
+        contour = largest_contour(mask, smooth=smooth)
     if len(contour) < max(coarse, 8):
         raise InputError(
             f"{path}: the foreground is too small: its outline has {len(contour)} points, at least {max(coarse, 8)} needed"
@@ -131,7 +161,7 @@ def parse_anchors(text):
         raise InputError(f"{text!r} are not anchors: write them as \"x,y x,y x,y\" in pixels") from None
 
 
-def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, foreground="auto"):
+def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, foreground="auto", watch=None):
     """Read every image and resample every contour to the same N (the first five stages).
 
     Returns
@@ -147,18 +177,20 @@ def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, fo
         raise InputError(f"coarse must be a whole number of at least 3, got {coarse!r}")
     if not (isinstance(smooth, (int, float)) and 0 <= smooth <= 50):
         raise InputError(f"smooth must be a number of pixels from 0 to 50, got {smooth!r}")
-    shapes = [_read_shape(p, smooth=smooth, foreground=foreground, coarse=coarse) for p in paths]
+    watch = watch or Stopwatch()
+    shapes = [_read_shape(p, smooth=smooth, foreground=foreground, coarse=coarse, watch=watch) for p in paths]
     length = max(contour_length(s.contour) for s in shapes)
     n, note = choose_points(length, coarse, points)
     notes = [note] if note else []
-    for i, s in enumerate(shapes):
-        if anchors is None:
-            s.points = resample(s.contour, n)
-        else:
-            idx = snap_anchors(s.contour, anchors[i], name=str(s.path))
-            ring = np.roll(s.contour, -int(idx[0]), axis=0)
-            s.anchors = idx
-            s.points = resample(ring, n, anchors=(idx - idx[0]) % len(ring))
+    with watch("resample"):
+        for i, s in enumerate(shapes):
+            if anchors is None:
+                s.points = resample(s.contour, n)
+            else:
+                idx = snap_anchors(s.contour, anchors[i], name=str(s.path))
+                ring = np.roll(s.contour, -int(idx[0]), axis=0)
+                s.anchors = idx
+                s.points = resample(ring, n, anchors=(idx - idx[0]) % len(ring))
     return shapes, notes
 
 
@@ -275,6 +307,55 @@ class _Plan:
         return morph(src, tgt, t, method=self.method, level=level, coarse=self.coarse)
 
 
+class _Failure:
+    def __init__(self, exc):
+        self.exc = exc
+
+
+def _ahead(items, depth=4):
+    """Iterate over ``items``, produced in a background thread at most ``depth`` items ahead.
+
+    OpenCV and the encoders release the GIL, so rendering the next frames overlaps with writing
+    this one; memory stays bounded by ``depth`` frames. An exception in the producer is raised
+    here; stopping early (an exception in the consumer) stops the producer.
+    """
+    box = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+    done = object()
+
+    def put(item):
+        while not stop.is_set():
+            try:
+                box.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                pass
+        return False
+
+    def work():
+        try:
+            for item in items:
+                if not put(item):
+                    return
+            put(done)
+        except BaseException as exc:  # noqa: BLE001 - handed to the consumer
+            put(_Failure(exc))
+
+    worker = threading.Thread(target=work, name="pipeline-render", daemon=True)
+    worker.start()
+    try:
+        while True:
+            item = box.get()
+            if item is done:
+                return
+            if isinstance(item, _Failure):
+                raise item.exc
+            yield item
+    finally:
+        stop.set()
+        worker.join()
+
+
 def _chunks(seg, ts):
     """Runs of at most CHUNK consecutive frames of one transition: (start, stop, transition)."""
     start = 0
@@ -371,7 +452,8 @@ def morph_images(
     -------
     dict
         What was written: ``output``, ``frames``, ``size`` (width, height), ``points``,
-        ``method``, ``levels``, ``notes`` and, for ``mr``, the coarse-vertex ``shifts``.
+        ``method``, ``levels``, ``notes``, for ``mr`` the coarse-vertex ``shifts``, and ``seconds``
+        spent per stage (read, contour, resample, morph, render, encode).
     """
     check_method(method)
     paths = [Path(p) for p in paths]
@@ -388,7 +470,10 @@ def morph_images(
         raise InputError(f"sheet frames must be 1 to 64, got {sheet_frames!r}")
     fixed = parse_size(size) if isinstance(size, str) else size
 
-    shapes, notes = prepare_shapes(paths, points=points, coarse=coarse, anchors=anchors, smooth=smooth, foreground=foreground)
+    watch = Stopwatch()
+    shapes, notes = prepare_shapes(
+        paths, points=points, coarse=coarse, anchors=anchors, smooth=smooth, foreground=foreground, watch=watch
+    )
     coarse = len(anchors[0]) if anchors is not None else coarse
     n_points = len(shapes[0].points)
     top = (n_points // coarse).bit_length() - 1
@@ -400,12 +485,14 @@ def morph_images(
 
     plan = _Plan(shapes, method, coarse, wanted)
     if method == "mr":
-        plan.morphers = [MRMorph(a.points, b.points, coarse=coarse) for a, b in zip(shapes[:-1], shapes[1:])]
+        with watch("morph"):
+            plan.morphers = [MRMorph(a.points, b.points, coarse=coarse) for a, b in zip(shapes[:-1], shapes[1:])]
         for i, m in enumerate(plan.morphers):
             if m.shift:
                 notes.append(f"transition {i + 1}: coarse vertices shifted by {m.shift} (see pipeline.MRMorph)")
 
-    canvas = _canvas(plan, seg, ts, fixed)
+    with watch("morph"):
+        canvas = _canvas(plan, seg, ts, fixed)
     if fixed is not None:
         canvas = canvas.resized(fixed)
     style = {"outline": outline, "thickness": thickness}
@@ -414,18 +501,27 @@ def morph_images(
     sheet_cells = {}
     sheet_canvas = canvas.resized((max(8, int(canvas.width * min(1.0, 240 / canvas.height))), min(240, canvas.height)))
 
-    bar = tqdm(total=len(ts), desc="rendering", unit="frame", disable=not progress, leave=False)
-    with open_writer(out, fps=fps, foreground=fg, background=bg) as writer:
+    def rendered():
         for start, stop, i in _chunks(seg, ts):
-            t = ts[start:stop]
-            per_level = [plan.frames(i, t, lv) for lv in wanted]
+            with watch("morph"):
+                per_level = [plan.frames(i, ts[start:stop], lv) for lv in wanted]
             if keep is not None:
                 keep.append(per_level[0])
             for k in range(stop - start):
-                writer.append(panels([rasterize(f[k], canvas, **style) for f in per_level]))
-                if start + k in picks:
-                    sheet_cells[start + k] = [rasterize(f[k], sheet_canvas, **style) for f in per_level]
-                bar.update(1)
+                with watch("render"):
+                    image = panels([rasterize(f[k], canvas, **style) for f in per_level])
+                    if start + k in picks:
+                        sheet_cells[start + k] = [rasterize(f[k], sheet_canvas, **style) for f in per_level]
+                yield image
+
+    bar = tqdm(total=len(ts), desc="rendering", unit="frame", disable=not progress, leave=False)
+    with open_writer(out, fps=fps, foreground=fg, background=bg) as writer:
+        for image in _ahead(rendered()):  # rendering runs beside encoding, a few frames ahead
+            with watch("encode"):
+                writer.append(image)
+            bar.update(1)
+        closing = time.perf_counter()  # the writer's close (flushing the encoder) counts as encoding
+    watch.add("encode", time.perf_counter() - closing)
     bar.close()
     if curves is not None:
         options = {
@@ -440,7 +536,7 @@ def morph_images(
     return {
         "output": str(out), "frames": len(ts), "size": (canvas.width * len(wanted), canvas.height),
         "points": n_points, "method": method, "levels": wanted, "notes": notes,
-        "shifts": [m.shift for m in plan.morphers],
+        "shifts": [m.shift for m in plan.morphers], "seconds": watch.seconds,
     }
 
 

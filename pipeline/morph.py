@@ -321,18 +321,17 @@ class MRMorph:
             return
         if not isinstance(search, (int, np.integer)) or search < 1:
             raise InputError(f"search must be a positive integer, got {search!r}")
-        candidates = self._candidates(src, tgt, n)[:search]
         preview_level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
         best = None
-        for s in candidates:
+        for tried, s in enumerate(self._candidates(src, tgt, n), start=1):
             self._build(src, tgt, s)
-            if len(candidates) == 1:
+            if search == 1:
                 break
             preview = self.frames(PREVIEW_TIMES, level=preview_level)
             score = (int(crossing_frames(preview).sum()), float(extent(preview).max()))
             if best is None or score < best[0]:
                 best = (score, s)
-            if score[0] == 0:
+            if score[0] == 0 or tried >= search:
                 break
         if best is not None:
             if best[1] != self.shift:
@@ -342,27 +341,40 @@ class MRMorph:
             log.info("coarse vertices shifted by %d (preview crossings: %d)", self.shift, self.preview_crossings)
 
     def _candidates(self, src, tgt, n):
-        """Shifts whose coarse polygons are positively oriented in both shapes, best first."""
+        """Shifts whose coarse polygons are positively oriented in both shapes, best first (lazily).
+
+        First the well-shaped ones, then the poorly shaped ones, each in order of the power of
+        two that divides the shift (so that coarse levels keep vertex 0), then of the shift.
+        """
         d, step = self.coarse, 2**n
         shifts = np.arange(step)
+        zeros = np.array([_trailing_zeros(int(s)) for s in shifts])
+        order = np.lexsort((shifts, -zeros))  # the last key first
         idx = (shifts[:, None] + step * np.arange(d)) % len(src)
-        if d == 3:
+        if d == 3:  # one triangle: every shift's quality at once
             tri = np.array([[0, 1, 2]])
             q = np.minimum(_quality(src[idx], tri), _quality(tgt[idx], tri))[:, 0]
+            quality = q.__getitem__
         else:
-            q = np.full(step, -1.0)
-            for s in sorted(range(step), key=lambda s: -_trailing_zeros(s))[:256]:
+
+            def quality(s):
                 tri = common_triangulation(src[idx[s]], tgt[idx[s]])
-                if tri is not None:
-                    q[s] = np.minimum(_quality(src[idx[s]], tri), _quality(tgt[idx[s]], tri)).min()
-        if not np.any(q > MIN_COARSE_QUALITY):
+                return -1.0 if tri is None else float(np.minimum(_quality(src[idx[s]], tri), _quality(tgt[idx[s]], tri)).min())
+
+        poor, found = [], False
+        for s in order if d == 3 else order[:256]:  # a triangulation per shift costs more for D > 3
+            q_s = quality(s)
+            if q_s >= GOOD_COARSE_QUALITY:
+                found = True
+                yield int(s)
+            elif q_s > MIN_COARSE_QUALITY:
+                poor.append(int(s))
+        if not poor and not found:
             raise InputError(
                 f"no choice of {d} coarse vertices is positively oriented in both shapes; "
                 "try another number of coarse vertices or other anchors"
             )
-        zeros = np.array([_trailing_zeros(int(s)) for s in shifts])
-        order = np.lexsort((shifts, -zeros, q < GOOD_COARSE_QUALITY))  # last key first
-        return [int(s) for s in order if q[s] > MIN_COARSE_QUALITY]
+        yield from poor
 
     def _build(self, src, tgt, shift):
         self.shift = shift

@@ -21,6 +21,7 @@ SHIFT = 4
 #: Anti-aliasing: shapes are filled at this many times the resolution and area-averaged down.
 #: (OpenCV's own LINE_AA fill grows shapes by about half a pixel, which costs 2 to 4% IoU on
 #: thin MPEG-7 shapes; 4x4 supersampling is exact to a quarter pixel and gives 17 grey levels.)
+#: A power of two.
 SUPERSAMPLE = 4
 
 _NAMED = {
@@ -132,7 +133,9 @@ def rasterize(points, canvas, *, outline=False, thickness=1):
         cv2.polylines(big, [pts], True, 255, max(1, int(round(thickness * k))), cv2.LINE_8, SHIFT)
     else:
         cv2.fillPoly(big, [pts], 255, cv2.LINE_8, SHIFT)
-    return cv2.resize(big, (canvas.width, canvas.height), interpolation=cv2.INTER_AREA)
+    for _ in range(k.bit_length() - 1):  # halving twice is 6 times faster than one 4x area resize
+        big = cv2.resize(big, (big.shape[1] // 2, big.shape[0] // 2), interpolation=cv2.INTER_AREA)
+    return big
 
 
 def panels(images, *, gap=0):
