@@ -88,6 +88,9 @@ def largest_contour(mask, *, smooth=0.0):
     from skimage.filters import gaussian
 
     comp = largest_component(mask)
+    rows, cols = np.flatnonzero(comp.any(axis=1)), np.flatnonzero(comp.any(axis=0))
+    r0, c0 = rows[0], cols[0]  # work on the component's bounding box only
+    comp = comp[r0 : rows[-1] + 1, c0 : cols[-1] + 1]
     pad = 2 + int(np.ceil(3 * smooth))
     field = np.pad(comp.astype(np.float64), pad)
     if smooth > 0:
@@ -98,7 +101,7 @@ def largest_contour(mask, *, smooth=0.0):
     # the outer boundary encloses the largest area; holes give smaller ones
     areas = [abs(_area_rc(c)) for c in contours]
     rc = contours[int(np.argmax(areas))][:-1]  # closed: the first point is repeated at the end
-    xy = np.stack([rc[:, 1] - pad, rc[:, 0] - pad], axis=-1)
+    xy = np.stack([rc[:, 1] - pad + c0, rc[:, 0] - pad + r0], axis=-1)
     return start_at_min_x(orient_ccw(xy))
 
 
