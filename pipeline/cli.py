@@ -15,7 +15,7 @@ from .errors import InputError
 
 __all__ = ["main"]
 
-SUBCOMMANDS = ("morph",)
+SUBCOMMANDS = ("morph", "sweep", "compare", "regress")
 
 EXAMPLES = """\
 examples:
@@ -25,6 +25,9 @@ examples:
   mrmorph morph a.png b.png -o out/ --levels 8,6,4 --sheet sheet.png
   mrmorph morph a.png b.png --points 1536 --method intrinsic-affine
   mrmorph morph a.png b.png --anchors "10,40 200,35 120,300" --anchors "5,60 180,20 90,250"
+  mrmorph sweep data/mpeg7 -o results --pairs random:40 --methods mr,linear
+  mrmorph compare a.gif b.gif --tolerance 0.99 --diff diff.png
+  mrmorph regress tests/cases.toml --reference tests/reference
 """
 
 
@@ -94,6 +97,56 @@ def build_parser():
     g.add_argument("--sheet", metavar="FILE.png", help="also write a contact sheet of evenly spaced frames")
     g.add_argument("--sheet-frames", type=int, default=6, metavar="K", help="frames on the contact sheet (default: 6)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+
+    s = sub.add_parser(
+        "sweep",
+        help="morph many pairs by several methods and tabulate the quality figures",
+        description="Morph pairs of images by every method asked for and write RESULTS_DIR/results.csv "
+        "(one row per pair and method: the figures of pipeline.metrics, seconds, status) and summary.json. "
+        "Running the same command again skips the rows already written.",
+        epilog="examples:\n  mrmorph sweep data/mpeg7/*.png -o results --pairs consecutive\n"
+        "  mrmorph sweep mpeg7/ -o results --pairs random:200 --workers 2\n"
+        "  mrmorph sweep -o results --pairs pairs.csv --scheduler tcp://10.0.0.5:8786",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    s.add_argument("images", nargs="*", metavar="IMAGES", help="image files, folders or glob patterns")
+    s.add_argument("-o", "--output", required=True, metavar="RESULTS_DIR", help="folder for results.csv, summary.json, sheets/")
+    s.add_argument("--pairs", default="consecutive", help="all, consecutive (default), random:K[:SEED], or a CSV file of source,target")
+    s.add_argument("--methods", default=",".join(METHODS), help=f"comma-separated (default: {','.join(METHODS)})")
+    s.add_argument("--points", type=int, default=768, help="points per contour, rounded up to D * 2**n (default: 768)")
+    s.add_argument("--frames", type=int, default=101, help="frames per morph (default: 101)")
+    s.add_argument("--coarse", type=int, default=3, help="coarse vertices (default: 3)")
+    s.add_argument("--workers", type=int, help="processes on this machine (default: the number of cores)")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster, e.g. tcp://host:8786 (pip install -e '.[dask]')")
+    s.add_argument("--sheets", action="store_true", help="also write a contact sheet per pair, one row per method")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table")
+
+    c = sub.add_parser(
+        "compare",
+        help="compare two renders frame by frame (IoU of the foreground)",
+        description="Compare A and B: two images, two GIF or MP4 files, or two folders of PNG frames. Prints, per "
+        "frame, the IoU of the foreground masks and the largest pixel difference; exits 1 when a frame is below "
+        "the tolerance (or the frame counts differ), 0 otherwise, 2 on bad input.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    c.add_argument("a", metavar="A")
+    c.add_argument("b", metavar="B")
+    c.add_argument("--tolerance", type=float, default=0.99, metavar="IOU", help="smallest acceptable IoU (default: 0.99)")
+    c.add_argument("--diff", metavar="OUT.png", help="write the worst frame's difference: A only red, B only blue, both white")
+    c.add_argument("-q", "--quiet", action="store_true", help="only the verdict line")
+
+    r = sub.add_parser(
+        "regress",
+        help="render the cases of a TOML file and compare them with stored reference frames",
+        description="Render every [[case]] of CASES.toml (images and morph options, paths relative to the file) to PNG "
+        "frames and compare them with DIR/<case name>/. --update writes the references instead.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    r.add_argument("cases", metavar="CASES.toml")
+    r.add_argument("--reference", required=True, metavar="DIR", help="folder of reference frames, one subfolder per case")
+    r.add_argument("--update", action="store_true", help="(re)write the reference frames")
+    r.add_argument("--tolerance", type=float, default=0.99, metavar="IOU", help="smallest acceptable IoU (default: 0.99)")
+    r.add_argument("-q", "--quiet", action="store_true", help="only the verdict lines")
     return top
 
 
@@ -124,6 +177,40 @@ def _run_morph(args):
     return 0
 
 
+def _run_sweep(args):
+    from .sweep import format_summary, sweep
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    result = sweep(
+        args.images, args.output, pairs=args.pairs, methods=methods, points=args.points, frames=args.frames,
+        coarse=args.coarse, workers=args.workers, scheduler=args.scheduler, sheets=args.sheets,
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
+    if not args.quiet:
+        failed = sum(r["status"] != "ok" for r in result["rows"])
+        print(f"{result['pairs']} pairs: {len(result['rows'])} rows written ({failed} failed), {result['skipped']} already done")
+        print(format_summary(result["summary"]))
+    return 0
+
+
+def _run_compare(args):
+    from .regress import compare, format_comparison
+
+    result = compare(args.a, args.b, tolerance=args.tolerance, diff=args.diff)
+    print(format_comparison(result, quiet=args.quiet))
+    return 0 if result["passed"] else 1
+
+
+def _run_regress(args):
+    from .regress import regress
+
+    results = regress(args.cases, args.reference, update=args.update, tolerance=args.tolerance)
+    for r in results:
+        if not args.quiet or not r["passed"]:
+            print(r["line"])
+    return 0 if all(r["passed"] for r in results) else 1
+
+
 def main(argv=None):
     """Entry point of ``mrmorph``; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -136,8 +223,9 @@ def main(argv=None):
         print(f"mrmorph: warning: {message}", file=sys.stderr)
 
     warnings.showwarning = show_warning
+    run = {"morph": _run_morph, "sweep": _run_sweep, "compare": _run_compare, "regress": _run_regress}[args.command]
     try:
-        return _run_morph(args)
+        return run(args)
     except InputError as exc:
         print(f"mrmorph: error: {exc}", file=sys.stderr)
         return 2

@@ -31,6 +31,8 @@ from .errors import InputError
 __all__ = [
     "NotBinaryWarning",
     "read_mask",
+    "mask_from_pixels",
+    "read_frames",
     "palette",
     "open_writer",
     "write_png",
@@ -115,32 +117,36 @@ def read_mask(path, *, foreground="auto"):
     if foreground not in ("auto", "white", "black"):
         raise InputError(f"{foreground!r} is not a valid foreground, must be one of 'auto', 'white', 'black'")
     path = Path(path)
-    img = _read_pixels(path)
-    gray, alpha = _gray_and_alpha(img)
+    return mask_from_pixels(_read_pixels(path), foreground=foreground, name=path)
+
+
+def mask_from_pixels(img, *, foreground="auto", name="the image", warn=True):
+    """The foreground mask of an image array (H, W) or (H, W, C), as :func:`read_mask` takes it."""
+    gray, alpha = _gray_and_alpha(np.asarray(img))
     if alpha is not None and alpha.min() != alpha.max():
         values = alpha.astype(np.float64)
-        mask = values > _split(values, path)
+        mask = values > _split(values, name, warn)
         if foreground == "black":
             mask = ~mask
         return mask
-    mask = gray > _split(gray, path)
+    mask = gray > _split(gray, name, warn)
     if foreground == "black" or (foreground == "auto" and _border_share(mask) > 0.5):
         mask = ~mask
     return mask
 
 
-def _split(values, path):
+def _split(values, path, warn=True):
     """The threshold between background and foreground values."""
     lo, hi = values.min(), values.max()
     if lo == hi:
         raise InputError(f"{path}: the image has one colour only; a silhouette needs a shape and a background")
     distinct = np.unique(values) if values.size <= 4_000_000 else np.unique(values[::7])
-    if len(distinct) == 2:
-        return (lo + hi) / 2
+    if len(distinct) == 2 or not warn:
+        return (lo + hi) / 2 if len(distinct) == 2 else _otsu(values)
     warnings.warn(
         f"{path}: the image is not binary ({len(distinct)} values); thresholded by Otsu's method",
         NotBinaryWarning,
-        stacklevel=3,
+        stacklevel=4,
     )
     return _otsu(values)
 
@@ -388,3 +394,51 @@ def write_curves(path, *, t, points, source, target, options):
     except BaseException:
         place.discard()
         raise
+
+
+def read_frames(path):
+    """Every frame of an image, a GIF, a video (MP4 and other ffmpeg formats) or a folder of images.
+
+    Returns
+    -------
+    list of ndarray (H, W) or (H, W, C), uint8
+        Folders: their images sorted by name. Videos: gray frames (decoded by ffmpeg).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder")
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        if not files:
+            raise InputError(f"{path}: the folder holds no image frames")
+        return [_read_pixels(p) for p in files]
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        from PIL import Image, ImageSequence
+
+        try:
+            with Image.open(path) as im:
+                return [np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)]
+        except Exception as exc:  # noqa: BLE001 - Pillow's errors vary
+            raise InputError(f"{path}: cannot read it as a GIF ({exc})") from None
+    if suffix in IMAGE_SUFFIXES:
+        return [_read_pixels(path)]
+    return _read_video(path)
+
+
+def _read_video(path):
+    import re
+    import subprocess
+
+    import imageio_ffmpeg
+
+    exe = imageio_ffmpeg.get_ffmpeg_exe()
+    probe = subprocess.run([exe, "-hide_banner", "-i", str(path)], capture_output=True, text=True)
+    found = re.search(r"Video:.*?(\d{2,5})x(\d{2,5})", probe.stderr)
+    if found is None:
+        raise InputError(f"{path}: cannot read it as a video or an image")
+    w, h = int(found.group(1)), int(found.group(2))
+    run = subprocess.run([exe, "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "gray", "-"], capture_output=True)
+    if run.returncode != 0 or len(run.stdout) % (w * h):
+        raise InputError(f"{path}: cannot decode the video ({run.stderr.decode(errors='replace').strip()[:200]})")
+    return list(np.frombuffer(run.stdout, dtype=np.uint8).reshape(-1, h, w))
