@@ -33,6 +33,7 @@ def crossings(points, *, closed=True):
     points : ndarray of shape (M, 2), float64
         A closed polygon (``closed=True``) or an open chain.
     closed : bool, keyword-only
+        False: an open chain (one that ends where it starts, to rounding, counts as closed).
 
     Returns
     -------
@@ -45,6 +46,8 @@ def crossings(points, *, closed=True):
     (1, 0)
     """
     p = np.asarray(points, dtype=np.float64)
+    if not closed and _closes(p):
+        p, closed = p[:-1], True
     segs = _segments(p, closed)
     i, j = shapely.STRtree(segs).query(segs, predicate="intersects")
     k = len(segs)
@@ -53,12 +56,19 @@ def crossings(points, *, closed=True):
     return int(np.count_nonzero((gap > 0) & ~adjacent))
 
 
+def _closes(chain):
+    """Whether an open chain ends where it starts (to rounding): it is then a closed polygon."""
+    return bool(np.hypot(*(chain[-1] - chain[0])) <= 1e-9 * max(float(extent(chain)), 1e-300))
+
+
 def self_intersecting(frames, *, closed=True):
     """Which frames are not simple curves.
 
     Parameters
     ----------
     frames : ndarray of shape (T, M, 2), float64
+        Closed polygons, or open chains with ``closed=False`` (a chain that ends where it starts,
+        to rounding, is taken as the closed polygon it is).
 
     Returns
     -------
@@ -66,10 +76,12 @@ def self_intersecting(frames, *, closed=True):
     """
     f = np.asarray(frames, dtype=np.float64)
     if closed:
-        rings = shapely.linearrings(np.concatenate([f, f[:, :1]], axis=1))
-    else:
-        rings = shapely.linestrings(f)
-    return ~shapely.is_simple(rings)
+        return ~shapely.is_simple(shapely.linearrings(np.concatenate([f, f[:, :1]], axis=1)))
+    out = ~shapely.is_simple(shapely.linestrings(f))
+    for k in np.flatnonzero(out):
+        if _closes(f[k]):
+            out[k] = not shapely.is_simple(shapely.LinearRing(f[k, :-1]))
+    return out
 
 
 def report(frames, source, target, *, t=None):

@@ -103,7 +103,7 @@ def fit_canvas(lower, upper, *, margin=0.05):
     return Canvas(int(w), int(h), 1.0, (float(lo[0]), float(lo[1])))
 
 
-def rasterize(points, canvas, *, outline=False, thickness=1):
+def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     """Anti-aliased coverage image of a closed polygon.
 
     Parameters
@@ -112,6 +112,8 @@ def rasterize(points, canvas, *, outline=False, thickness=1):
     canvas : Canvas
     outline : bool, keyword-only
         Draw the outline only (``thickness`` pixels wide) instead of filling.
+    closed : bool, keyword-only
+        With ``outline``: False draws an open chain (the frames of the ``'intrinsic'`` baseline).
 
     Returns
     -------
@@ -130,7 +132,7 @@ def rasterize(points, canvas, *, outline=False, thickness=1):
     # pixel centres of the fine grid: fine (i + 0.5) / k - 0.5 = coarse i
     pts = np.round(((canvas.to_pixels(points) + 0.5) * k - 0.5) * (1 << SHIFT)).astype(np.int32)
     if outline:
-        cv2.polylines(big, [pts], True, 255, max(1, int(round(thickness * k))), cv2.LINE_8, SHIFT)
+        cv2.polylines(big, [pts], bool(closed), 255, max(1, int(round(thickness * k))), cv2.LINE_8, SHIFT)
     else:
         cv2.fillPoly(big, [pts], 255, cv2.LINE_8, SHIFT)
     for _ in range(k.bit_length() - 1):  # halving twice is 6 times faster than one 4x area resize

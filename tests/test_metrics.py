@@ -59,3 +59,12 @@ def test_crossing_count_agrees_with_shapely_on_a_morph():
     for f in frames:
         ring = shapely.LinearRing(f)
         assert (crossings(f) > 0) == (not ring.is_simple)
+
+
+def test_an_open_chain_that_closes_is_judged_as_the_polygon_it_is():
+    src = data_contour("mpeg7/bird-1", 192)
+    chain = np.concatenate([src, src[:1] + 1e-12])  # what the intrinsic baseline returns at t = 0
+    assert not self_intersecting(chain[None], closed=False)[0]
+    assert crossings(chain, closed=False) == 0
+    frames = morph(src, data_contour("mpeg7/bird-2", 192), np.array([0.0, 1.0]), method="intrinsic")
+    assert not self_intersecting(frames, closed=False).any()

@@ -1,0 +1,119 @@
+"""Reproduce the paper's figures from data/ as PNG files in data/figures/, and the sweep table.
+
+    python scripts/paper_figures.py [--skip-sweep]
+
+* Figure 4: a keyframe sequence of three MPEG-7 animals at 1536 points (camel, elephant, horse;
+  the paper's crocodile, hedgehog and sea horse are not in the data set).
+* Figure 5: France to Germany at 8192 points (4 coarse vertices), at the paper's levels
+  n = 13, 10, 8, 6, 4, i.e. 2**n points, one row each.
+* Figures 6 and 9: MPEG-7 horse-1 to horse-2 at 768 points (the paper's pairs are not in the
+  data set; this one shows every failure the paper names) by mr, intrinsic (open chains, not
+  closed), intrinsic with affine closing and with edge tweaking, one row each;
+  self-intersecting frames are drawn in red.
+* The table: ``mrmorph sweep`` over the 45 consecutive pairs of the 46 images of data/ by every
+  method, written to data/figures/sweep/ (results.csv, summary.json) and printed.
+"""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+import pipeline
+from pipeline.io import write_png
+from pipeline.metrics import self_intersecting
+from pipeline.render import contact_sheet, fit_canvas, rasterize
+from pipeline.sweep import format_summary, sweep
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "data"
+OUT = DATA / "figures"
+WHITE, RED = np.array([255, 255, 255], np.uint8), np.array([230, 40, 40], np.uint8)
+
+
+def _canvas(frames, height):
+    pts = np.concatenate([f.reshape(-1, 2) for f in frames])
+    c = fit_canvas(pts.min(axis=0), pts.max(axis=0))
+    return c.resized((max(8, int(height * c.width / c.height)), height))
+
+
+def _colour_rows(rows, colours):
+    """Coverage rows -> one RGB sheet; colours[r][k] is the colour of cell k of row r."""
+    gap = 6
+    sheet = contact_sheet(rows, gap=gap).astype(np.float64) / 255
+    rgb = np.zeros(sheet.shape + (3,), np.float64)
+    h, w = rows[0][0].shape
+    for r, row in enumerate(rows):
+        for k in range(len(row)):
+            y, x = r * (h + gap), k * (w + gap)
+            rgb[y : y + h, x : x + w] = sheet[y : y + h, x : x + w, None] * colours[r][k]
+    return np.round(rgb).astype(np.uint8)
+
+
+def figure4(k=11, height=200):
+    names = ["camel-1", "elephant-1", "horse-1"]
+    keys = [pipeline.load_contour(DATA / "mpeg7" / f"{n}.png", points=1536) for n in names]
+    frames = pipeline.morph_sequence(keys, 50)
+    pick = np.linspace(0, len(frames) - 1, k).round().astype(int)
+    canvas = _canvas(frames[pick], height)
+    row = [rasterize(frames[i], canvas) for i in pick]
+    write_png(OUT / "figure4_sequence.png", _colour_rows([row], [[WHITE] * k]))
+    return "figure4_sequence.png"
+
+
+def figure5(k=6, height=170):
+    src = pipeline.load_contour(DATA / "maps" / "france.png", points=8192, coarse=4)
+    tgt = pipeline.load_contour(DATA / "maps" / "germany.png", points=8192, coarse=4)
+    m = pipeline.MRMorph(src, tgt, coarse=4)
+    t = np.linspace(0, 1, k)
+    levels = [11, 8, 6, 4, 2]  # 4 * 2**j points = 2**13, 2**10, 2**8, 2**6, 2**4: the paper's n
+    rows_frames = [m.frames(t, level=lv) for lv in levels]
+    canvas = _canvas(rows_frames[0], height)
+    rows = [[rasterize(f, canvas, outline=True, thickness=1.5) for f in frames] for frames in rows_frames]
+    write_png(OUT / "figure5_levels.png", _colour_rows(rows, [[WHITE] * k] * len(rows)))
+    return "figure5_levels.png"
+
+
+def figure6_9(k=8, height=170):
+    src = pipeline.load_contour(DATA / "mpeg7" / "horse-1.png", points=768)
+    tgt = pipeline.load_contour(DATA / "mpeg7" / "horse-2.png", points=768)
+    t = np.linspace(0, 1, k)
+    methods = ["mr", "intrinsic", "intrinsic-affine", "intrinsic-tweak"]
+    per = {m: pipeline.morph(src, tgt, t, method=m) for m in methods}
+    canvas = _canvas([per["mr"], per["intrinsic-affine"]], height)
+    rows, colours, counts = [], [], {}
+    for m in methods:
+        closed = m != "intrinsic"
+        bad = self_intersecting(per[m], closed=closed)
+        counts[m] = int(bad.sum())
+        rows.append([rasterize(f, canvas, outline=True, thickness=1.5, closed=closed) for f in per[m]])
+        colours.append([RED if b else WHITE for b in bad])
+    write_png(OUT / "figure6_9_methods.png", _colour_rows(rows, colours))
+    return "figure6_9_methods.png", counts
+
+
+def sweep_table():
+    images = sorted((DATA / "maps").glob("*.png")) + sorted((DATA / "mpeg7").glob("*.png"))
+    for old in ("results.csv", "summary.json"):  # a fresh sweep, not a resumed one
+        (OUT / "sweep" / old).unlink(missing_ok=True)
+    result = sweep(images, OUT / "sweep", pairs="consecutive", points=768, frames=101, workers=None)
+    return format_summary(result["summary"]), result["pairs"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--skip-sweep", action="store_true", help="only the figures")
+    args = ap.parse_args()
+    OUT.mkdir(exist_ok=True)
+    print("wrote", figure4())
+    print("wrote", figure5())
+    name, counts = figure6_9()
+    print("wrote", name, "self-intersecting frames of 8:", counts)
+    if not args.skip_sweep:
+        table, pairs = sweep_table()
+        print(f"\nmrmorph sweep over the {pairs} consecutive pairs of data/ (768 points, 101 frames):\n")
+        print(table)
+
+
+if __name__ == "__main__":
+    main()
