@@ -230,7 +230,10 @@ def main(argv=None):
         print(f"mrmorph: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("mrmorph: interrupted; no output was written", file=sys.stderr)
+        if args.command == "sweep":
+            print("mrmorph: interrupted; the rows written so far are kept: run the same command to resume", file=sys.stderr)
+        else:
+            print("mrmorph: interrupted; no output was written", file=sys.stderr)
         return 130
 
 

@@ -120,6 +120,18 @@ def _check_pair(source, target):
     return src, tgt
 
 
+def _preview_score(preview, size):
+    """How bad a previewed hierarchy is: (crossing frames, plus all of them again when the morph runs
+    wild, i.e. grows beyond 1.3 times the shapes' extent or moves a vertex by more than 15% of it
+    between two preview frames; then the largest extent). Smaller is better; 0 first is accepted."""
+    crossing = int(crossing_frames(preview).sum())
+    grow = float(extent(preview).max()) / size
+    steps = np.diff(preview, axis=0)
+    jump = float(np.hypot(steps[..., 0], steps[..., 1]).max()) / size
+    wild = grow > 1.3 or jump > 0.15
+    return (crossing + (len(preview) if wild else 0), grow)
+
+
 def _trailing_zeros(s):
     return (s & -s).bit_length() - 1 if s else 64
 
@@ -322,13 +334,14 @@ class MRMorph:
         if not isinstance(search, (int, np.integer)) or search < 1:
             raise InputError(f"search must be a positive integer, got {search!r}")
         preview_level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
+        size = float(extent(np.concatenate([src, tgt])))
         best = None
         for tried, s in enumerate(self._candidates(src, tgt, n), start=1):
             self._build(src, tgt, s)
             if search == 1:
                 break
             preview = self.frames(PREVIEW_TIMES, level=preview_level)
-            score = (int(crossing_frames(preview).sum()), float(extent(preview).max()))
+            score = _preview_score(preview, size)
             if best is None or score < best[0]:
                 best = (score, s)
             if score[0] == 0 or tried >= search:

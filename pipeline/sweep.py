@@ -21,6 +21,7 @@ import json
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -351,6 +352,13 @@ def _execute(tasks, *, workers, scheduler):
     try:
         futures = [pool.submit(_task, task) for task in tasks]
         for fut in as_completed(futures):
-            yield fut.result()
+            try:
+                rows = fut.result()
+            except BrokenProcessPool:
+                raise InputError(
+                    "a worker process died (killed, or out of memory); the rows written so far are kept: "
+                    "run the same command again to resume"
+                ) from None
+            yield rows
     finally:
         pool.shutdown(wait=True, cancel_futures=True)

@@ -105,3 +105,27 @@ def test_sweep_command_prints_the_table(tmp_path, capsys):
     assert code == 0 and "2 pairs: 4 rows written (0 failed)" in out and "| mr | 2 | 0 |" in out
     assert main(["sweep", str(IMAGES[0]), "-o", str(tmp_path / "r2"), "--methods", "cubic"]) == 2
     assert "'cubic' is not a valid method" in capsys.readouterr().err
+
+
+def test_a_killed_worker_loses_no_written_row(tmp_path, monkeypatch):
+    import os
+
+    import pipeline.sweep as sw
+
+    real = sw.run_pair
+
+    def dies_on_ray(source, target, *args, **kwargs):
+        if "ray" in str(source):
+            os._exit(9)  # the worker process is killed in the middle of its task
+        return real(source, target, *args, **kwargs)
+
+    monkeypatch.setattr(sw, "run_pair", dies_on_ray)  # the forked workers inherit it
+    out = tmp_path / "res"
+    with pytest.raises(InputError, match="worker process died"):
+        sweep(IMAGES, out, methods=["linear"], workers=2, **FAST)
+    kept = _rows(out / "results.csv")
+    assert all(r["status"] == "ok" for r in kept) and not any("ray-1" in r["source"] for r in kept)
+    assert (out / "results.csv").read_text().endswith("\n")
+    monkeypatch.setattr(sw, "run_pair", real)
+    again = sweep(IMAGES, out, methods=["linear"], workers=2, **FAST)
+    assert again["skipped"] == len(kept) and len(_rows(out / "results.csv")) == 3
