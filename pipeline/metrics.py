@@ -16,7 +16,7 @@ import shapely
 
 from .geometry import extent, signed_area
 
-__all__ = ["crossings", "self_intersecting", "report"]
+__all__ = ["crossings", "self_intersecting", "frame_figures", "report"]
 
 
 def _segments(points, closed):
@@ -84,6 +84,38 @@ def self_intersecting(frames, *, closed=True):
     return out
 
 
+def frame_figures(frames, *, closed=True):
+    """Figures of every frame: crossing pairs, closure gap, signed area and extent.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (T, M, 2), float64
+        Closed polygons, or open chains with ``closed=False``.
+
+    Returns
+    -------
+    dict of ndarray of shape (T,)
+        ``self_intersecting`` (not a simple curve, by GEOS), ``crossings`` (pairs of non-adjacent
+        edges that intersect), ``closure_gap``
+        (distance between the ends of an open chain; 0 for closed frames), ``area`` (signed,
+        of the polygon the frame closes to) and ``extent`` (bounding-box diagonal).
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])
+    >>> {k: v.tolist() for k, v in frame_figures(np.stack([sq, 2 * sq])).items()}
+    {'self_intersecting': [False, False], 'crossings': [0, 0], 'closure_gap': [0.0, 0.0], 'area': [1.0, 4.0], 'extent': [1.4142135623730951, 2.8284271247461903]}
+    """
+    f = np.asarray(frames, dtype=np.float64)
+    bad = self_intersecting(f, closed=closed)
+    count = np.zeros(len(f), dtype=np.int64)
+    for k in np.flatnonzero(bad):
+        count[k] = crossings(f[k], closed=closed)
+    gap = np.zeros(len(f)) if closed else np.hypot(*(f[:, -1] - f[:, 0]).T)
+    body = f if closed else f[:, :-1]
+    return {"self_intersecting": bad, "crossings": count, "closure_gap": gap, "area": signed_area(body), "extent": extent(f)}
+
+
 def report(frames, source, target, *, t=None):
     """Quality figures of a morph, each relative to the shapes' size where it is a length.
 
@@ -120,21 +152,19 @@ def report(frames, source, target, *, t=None):
     closed = f.shape[1] == n
     t = np.linspace(0, 1, len(f)) if t is None else np.asarray(t, dtype=np.float64)
     size = float(extent(np.concatenate([src, tgt])))
-    bad = self_intersecting(f, closed=closed)
-    count = sum(crossings(f[k], closed=closed) for k in np.flatnonzero(bad))
+    per = frame_figures(f, closed=closed)
     body = f if closed else f[:, :n]
-    gap = 0.0 if closed else float(np.hypot(*(f[:, -1] - f[:, 0]).T).max()) / size
     a_s, a_t = signed_area(src), signed_area(tgt)
-    area_dev = np.abs(signed_area(body) - ((1 - t) * a_s + t * a_t)).max() / max(abs(a_s), abs(a_t))
+    area_dev = np.abs(per["area"] - ((1 - t) * a_s + t * a_t)).max() / max(abs(a_s), abs(a_t))
     jump = np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() / size if len(f) > 1 else 0.0
     end = max(np.hypot(*(body[0] - src).T).max(), np.hypot(*(body[-1] - tgt).T).max()) / size
     return {
         "frames": int(len(f)),
-        "self_intersecting_frames": int(bad.sum()),
-        "crossings": int(count),
-        "closure_gap": gap,
+        "self_intersecting_frames": int(per["self_intersecting"].sum()),
+        "crossings": int(per["crossings"].sum()),
+        "closure_gap": float(per["closure_gap"].max()) / size,
         "area_deviation": float(area_dev),
         "max_jump": float(jump),
-        "extent_ratio": float(extent(f).max() / size),
+        "extent_ratio": float(per["extent"].max() / size),
         "end_error": float(end),
     }

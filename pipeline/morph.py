@@ -48,8 +48,10 @@ correspondence unchanged but builds another hierarchy. It matters: on real silho
 hierarchy decides whether thin parts cross on the way. So :class:`MRMorph` tries up to
 ``search`` shifts, first those whose coarse polygons are well shaped in both shapes and that
 are multiples of large powers of two (so that the coarse levels keep vertex 0), previews each
-on a few frames with :func:`pipeline.geometry.crossing_frames`, and keeps the first without a
-crossing (or the one with the fewest). ``shift=0`` with ``search=1`` is the paper's plain choice.
+on 19 frames with :func:`pipeline.geometry.crossing_frames`, and keeps the first without a
+crossing that does not run wild (grow beyond 1.3 times the shapes' extent, or move a vertex by
+more than 15% of it between preview frames); failing that, the one with the fewest crossing
+frames. ``shift=0`` with ``search=1`` is the paper's plain choice.
 
 Baselines (Figures 6 and 9)
 ---------------------------
