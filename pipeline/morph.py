@@ -100,7 +100,6 @@ def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-
 def check_times(t):
     """Times as a float64 array, all finite and in [0, 1]."""
     t = np.asarray(t, dtype=np.float64)

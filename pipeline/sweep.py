@@ -149,7 +149,7 @@ def run_pair(source, target, methods, options, sheet=None):
 
 def _write_sheet(path, per_method, shape, src, tgt, k=6):
     from .io import palette, write_png
-    from .render import Canvas, contact_sheet, fit_canvas, rasterize
+    from .render import contact_sheet, fit_canvas, rasterize
 
     allp = np.concatenate([f[:, : len(src)].reshape(-1, 2) for f in per_method])
     lo, hi = np.percentile(allp, 0.5, axis=0), np.percentile(allp, 99.5, axis=0)

@@ -84,7 +84,7 @@ def main():
         print(f"| {fmt} | {sec} | {full['wall']:.2f} | {enc['wall']:.2f} | {full['wall'] / enc['wall']:.2f} "
               f"| {full['rss_mb']:.0f} | {full['children_rss_mb']:.0f} |")
     if args.memory_frames:
-        print(f"\nPeak memory against the number of frames (same pair, 1024x1024):\n")
+        print("\nPeak memory against the number of frames (same pair, 1024x1024):\n")
         print("| output | frames | wall (s) | peak RSS (MB) | ffmpeg RSS (MB) | file (MB) |")
         print("|---|---|---|---|---|---|")
         for fmt in ("mp4", "gif"):

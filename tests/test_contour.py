@@ -1,3 +1,6 @@
+import pathlib
+import tempfile
+
 import imageio.v3 as iio
 import numpy as np
 import pytest
@@ -32,9 +35,7 @@ def test_start_vertex_is_invariant_to_cyclic_shifts_and_square_orders():
 
 def test_both_polarities_give_the_same_contour():
     m = _mask("mpeg7/horse-1")
-    np.testing.assert_array_equal(largest_contour(m), largest_contour(~(~m)))
     from pipeline.io import read_mask
-    import tempfile, pathlib
 
     d = pathlib.Path(tempfile.mkdtemp())
     iio.imwrite(d / "w.png", m.astype(np.uint8) * 255)
