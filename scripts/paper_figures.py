@@ -6,10 +6,10 @@
   the paper's crocodile, hedgehog and sea horse are not in the data set).
 * Figure 5: France to Germany at 8192 points (4 coarse vertices), at the paper's levels
   n = 13, 10, 8, 6, 4, i.e. 2**n points, one row each.
-* Figures 6 and 9: MPEG-7 horse-1 to horse-2 at 768 points (the paper's pairs are not in the
-  data set; this one shows every failure the paper names) by mr, intrinsic (open chains, not
-  closed), intrinsic with affine closing and with edge tweaking, one row each;
-  self-intersecting frames are drawn in red.
+* Figures 6 and 9: the same pair, France to Germany, and MPEG-7 horse-1 to horse-2 (the paper's
+  own pairs are not in the data set; the horses show every failure the paper names), at 768
+  points, by mr, intrinsic (open chains, not closed), intrinsic with affine closing and with
+  edge tweaking, one row each; self-intersecting frames are drawn in red.
 * The table: ``mrmorph sweep`` over the 45 consecutive pairs of the 46 images of data/ by every
   method, written to data/figures/sweep/ (results.csv, summary.json) and printed.
 """
@@ -74,9 +74,9 @@ def figure5(k=6, height=170):
     return "figure5_levels.png"
 
 
-def figure6_9(k=8, height=170):
-    src = pipeline.load_contour(DATA / "mpeg7" / "horse-1.png", points=768)
-    tgt = pipeline.load_contour(DATA / "mpeg7" / "horse-2.png", points=768)
+def figure6_9(pair, name, k=8, height=170, points=768):
+    src = pipeline.load_contour(pair[0], points=points)
+    tgt = pipeline.load_contour(pair[1], points=points)
     t = np.linspace(0, 1, k)
     methods = ["mr", "intrinsic", "intrinsic-affine", "intrinsic-tweak"]
     per = {m: pipeline.morph(src, tgt, t, method=m) for m in methods}
@@ -88,8 +88,8 @@ def figure6_9(k=8, height=170):
         counts[m] = int(bad.sum())
         rows.append([rasterize(f, canvas, outline=True, thickness=1.5, closed=closed) for f in per[m]])
         colours.append([RED if b else WHITE for b in bad])
-    write_png(OUT / "figure6_9_methods.png", _colour_rows(rows, colours))
-    return "figure6_9_methods.png", counts
+    write_png(OUT / name, _colour_rows(rows, colours))
+    return name, counts
 
 
 def sweep_table():
@@ -107,8 +107,10 @@ def main():
     OUT.mkdir(exist_ok=True)
     print("wrote", figure4())
     print("wrote", figure5())
-    name, counts = figure6_9()
-    print("wrote", name, "self-intersecting frames of 8:", counts)
+    for pair, name in (((DATA / "maps" / "france.png", DATA / "maps" / "germany.png"), "figure6_9_france_germany.png"),
+                       ((DATA / "mpeg7" / "horse-1.png", DATA / "mpeg7" / "horse-2.png"), "figure6_9_methods.png")):
+        name, counts = figure6_9(pair, name)
+        print("wrote", name, "self-intersecting frames of 8:", counts)
     if not args.skip_sweep:
         table, pairs = sweep_table()
         print(f"\nmrmorph sweep over the {pairs} consecutive pairs of data/ (768 points, 101 frames):\n")
