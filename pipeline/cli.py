@@ -106,7 +106,7 @@ def build_parser():
         "Running the same command again skips the rows already written.",
         epilog="examples:\n  mrmorph sweep data/mpeg7/*.png -o results --pairs consecutive\n"
         "  mrmorph sweep mpeg7/ -o results --pairs random:200 --workers 2\n"
-        "  mrmorph sweep -o results --pairs pairs.csv --scheduler tcp://10.0.0.5:8786",
+        "  mrmorph sweep -o results --pairs pairs.csv --scheduler tcp://scheduler-host:8786",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     s.add_argument("images", nargs="*", metavar="IMAGES", help="image files, folders or glob patterns")
