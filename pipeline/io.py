@@ -19,6 +19,7 @@ package imports without them.
 
 import json
 import os
+import re
 import shutil
 import tempfile
 import warnings
@@ -313,9 +314,21 @@ class Mp4Writer(_Writer):
 
 
 class PngFolderWriter(_Writer):
-    """A folder of ``frame_00000.png``, ``frame_00001.png``, ... (RGB)."""
+    """A folder of ``frame_00000.png``, ``frame_00001.png``, ... (RGB).
+
+    An existing folder is replaced on success only if it holds nothing but such frames: a folder
+    with other files in it (the current folder, say) is refused rather than emptied.
+    """
 
     def __init__(self, target, colours):
+        target = Path(target)
+        if target.is_dir():
+            others = [p.name for p in target.iterdir() if not re.fullmatch(r"frame_\d{5}\.png", p.name)]
+            if others:
+                raise InputError(
+                    f"{target}: the folder exists and holds other files ({others[0]}, ...); "
+                    "give a new folder, or one that holds only frame_*.png"
+                )
         super().__init__(target, colours, folder=True)
 
     def _append(self, coverage):
@@ -427,7 +440,6 @@ def read_frames(path):
 
 
 def _read_video(path):
-    import re
     import subprocess
 
     import imageio_ffmpeg

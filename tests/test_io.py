@@ -129,6 +129,19 @@ def test_png_folder(tmp_path):
     assert img.shape == (31, 45, 3) and img.dtype == np.uint8
 
 
+def test_a_folder_with_other_files_is_not_replaced(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(InputError, match="holds other files"):
+        open_writer(tmp_path)
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    frames = tmp_path / "frames"
+    for n in (2, 1):  # a folder of our own frames is replaced whole
+        with open_writer(frames) as w:
+            for f in _frames(n):
+                w.append(f)
+    assert sorted(p.name for p in frames.iterdir()) == ["frame_00000.png"]
+
+
 def test_failed_write_keeps_the_old_output_and_leaves_no_temporary(tmp_path):
     out = tmp_path / "m.gif"
     out.write_bytes(b"old result")
