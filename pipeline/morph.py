@@ -92,7 +92,7 @@ MIN_COARSE_QUALITY = 1e-3
 #: previewed at the finest level with at most that many vertices, which keeps the search cheap
 #: at 10,000 points and more (crossings mostly start at the coarser levels).
 PREVIEW_TIMES = np.linspace(0, 1, 21)[1:-1]
-PREVIEW_POINTS = 1536
+PREVIEW_POINTS = 1024
 
 
 def _wrap(a):
@@ -362,7 +362,8 @@ class MRMorph:
         """
         d, step = self.coarse, 2**n
         shifts = np.arange(step)
-        zeros = np.array([_trailing_zeros(int(s)) for s in shifts])
+        low_bit = np.bitwise_and(shifts, -shifts)  # 2**(trailing zeros); 0 for the shift 0
+        zeros = np.where(shifts > 0, np.log2(np.maximum(low_bit, 1)), 64)
         order = np.lexsort((shifts, -zeros))  # the last key first
         idx = (shifts[:, None] + step * np.arange(d)) % len(src)
         if d == 3:  # one triangle: every shift's quality at once
