@@ -68,7 +68,7 @@ import numpy as np
 
 from .arap import RigidPath, _quality, common_triangulation
 from .errors import InputError
-from .geometry import check_points, crossing_frames, extent, require_ccw
+from .geometry import check_points, crossing_frames, extent, require_ccw, signed_area
 from .multires import check_resolution, decompose, from_angle_length, to_angle_length
 
 __all__ = ["MRMorph", "morph", "morph_sequence", "check_method", "METHODS", "MORPH_SINE"]
@@ -119,6 +119,21 @@ def _check_pair(source, target):
     require_ccw(src, name="source", func="pipeline.morph")
     require_ccw(tgt, name="target", func="pipeline.morph")
     return src, tgt
+
+
+class LinearPath:
+    """Coarse vertices moved in straight lines: the last resort when no rigid path exists."""
+
+    def __init__(self, source, target):
+        self.source, self.target = np.asarray(source, float), np.asarray(target, float)
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=np.float64)[..., None, None]
+        return (1 - t) * self.source + t * self.target
+
+
+class _NoCoarse(Exception):
+    """No shift makes the polygons of a level positively oriented in both shapes."""
 
 
 def _preview_score(preview, size):
@@ -295,6 +310,12 @@ class MRMorph:
     shift : int
         The cyclic shift applied to both shapes before decomposing (0: the coarse vertices are
         ``0, N/D, 2N/D, ...``).
+    rigid_level : int
+        The level whose polygon moves as rigidly as possible: 0 (the coarse polygon) unless no
+        shift makes the coarse polygons positively oriented in both shapes; then the first finer
+        level whose polygons have a triangulation valid in both.
+    linear_coarse : bool
+        True in the last resort where not even those exist and the coarse polygon moves linearly.
     preview_crossings : int
         Self-intersecting frames among the preview frames of the chosen hierarchy (-1 when not
         previewed).
@@ -337,30 +358,53 @@ class MRMorph:
         preview_level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
         size = float(extent(np.concatenate([src, tgt])))
         best = None
-        for tried, s in enumerate(self._candidates(src, tgt, n), start=1):
-            self._build(src, tgt, s)
+        for tried, choice in enumerate(self._choices(src, tgt, n), start=1):
+            self._build(src, tgt, *choice)
             if search == 1:
                 break
-            preview = self.frames(PREVIEW_TIMES, level=preview_level)
+            preview = self.frames(PREVIEW_TIMES, level=max(preview_level, choice[1]))
             score = _preview_score(preview, size)
             if best is None or score < best[0]:
-                best = (score, s)
+                best = (score, choice)
             if score[0] == 0 or tried >= search:
                 break
         if best is not None:
-            if best[1] != self.shift:
-                self._build(src, tgt, best[1])
+            if best[1] != (self.shift, self.rigid_level, self.linear_coarse):
+                self._build(src, tgt, *best[1])
             self.preview_crossings = best[0][0]
-        if self.shift:
-            log.info("coarse vertices shifted by %d (preview crossings: %d)", self.shift, self.preview_crossings)
+        if self.shift or self.rigid_level or self.linear_coarse:
+            log.info("coarse vertices shifted by %d, rigid level %d%s (preview crossings: %d)", self.shift,
+                     self.rigid_level, ", linear coarse path" if self.linear_coarse else "", self.preview_crossings)
 
-    def _candidates(self, src, tgt, n):
-        """Shifts whose coarse polygons are positively oriented in both shapes, best first (lazily).
+    def _choices(self, src, tgt, n):
+        """(shift, rigid level, linear) choices to try, best first.
 
-        First the well-shaped ones, then the poorly shaped ones, each in order of the power of
-        two that divides the shift (so that coarse levels keep vertex 0), then of the shift.
+        The coarse polygon itself first; only if no shift makes it positively oriented in both
+        shapes, the polygons of levels 1, 2, 3 (6, 12, 24 vertices for D = 3), moved as rigidly as
+        possible on a triangulation valid in both shapes. As a last resort (24 of the 980,000 pairs
+        of MPEG-7 images, spirals all) the least inverted coarse polygons move linearly: they pass
+        through a flat polygon on the way, but never through a reflection.
         """
-        d, step = self.coarse, 2**n
+        for rigid in range(0, min(n, 3) + 1):
+            try:
+                for s in self._candidates(src, tgt, n, rigid):
+                    yield s, rigid, False
+                return
+            except _NoCoarse:
+                continue
+        step = 2**n
+        idx = (np.arange(step)[:, None] + step * np.arange(self.coarse)) % len(src)
+        q = np.minimum(signed_area(src[idx]), signed_area(tgt[idx]))
+        for s in np.argsort(-q, kind="stable"):
+            yield int(s), 0, True
+
+    def _candidates(self, src, tgt, n, rigid=0):
+        """Shifts whose level-``rigid`` polygons are positively oriented in both shapes (a valid common
+        triangulation), best first, lazily: first the well-shaped ones, then the poorly shaped ones,
+        each in order of the power of two that divides the shift (so that coarse levels keep vertex
+        0), then of the shift. Raises _NoCoarse when there is none.
+        """
+        d, step = self.coarse * 2**rigid, 2 ** (n - rigid)
         shifts = np.arange(step)
         low_bit = np.bitwise_and(shifts, -shifts)  # 2**(trailing zeros); 0 for the shift 0
         zeros = np.where(shifts > 0, np.log2(np.maximum(low_bit, 1)), 64)
@@ -385,22 +429,20 @@ class MRMorph:
             elif q_s > MIN_COARSE_QUALITY:
                 poor.append(int(s))
         if not poor and not found:
-            raise InputError(
-                f"no choice of {d} coarse vertices is positively oriented in both shapes; "
-                "try another number of coarse vertices or other anchors"
-            )
+            raise _NoCoarse()
         yield from poor
 
-    def _build(self, src, tgt, shift):
-        self.shift = shift
+    def _build(self, src, tgt, shift, rigid=0, linear=False):
+        self.shift, self.rigid_level, self.linear_coarse = shift, rigid, linear
         src, tgt = np.roll(src, -shift, axis=0), np.roll(tgt, -shift, axis=0)
         self.source_mr = decompose(src, coarse=self.coarse)
         self.target_mr = decompose(tgt, coarse=self.coarse)
-        self.coarse_path = RigidPath(self.source_mr.coarse, self.target_mr.coarse)
         polys_s, polys_t = self.source_mr.polygons(), self.target_mr.polygons()
-        self._details = [
+        self.coarse_path = LinearPath(polys_s[0], polys_t[0]) if linear else RigidPath(polys_s[rigid], polys_t[rigid])
+        self._details = [None] * rigid + [
             _DetailPath(ds, dt, polys_s[j + 1], polys_t[j + 1])
             for j, (ds, dt) in enumerate(zip(self.source_mr.details, self.target_mr.details))
+            if j >= rigid
         ]
 
     @property
@@ -411,7 +453,7 @@ class MRMorph:
     @property
     def rules(self):
         """How many details per level use formula (5), the ratio rule and the offset rule."""
-        return [d.counts for d in self._details]
+        return [d.counts for d in self._details if d is not None]
 
     def frames(self, t, *, level=None):
         """The morph at times ``t``, synthesised up to ``level``.
@@ -435,9 +477,10 @@ class MRMorph:
         t = check_times(t)
         level = self.source_mr._level(level)
         upto = max(level, self.levels - _trailing_zeros(self.shift)) if self.shift else level
+        upto = max(upto, self.rigid_level)
         coarse = self.coarse_path(t)
         p = coarse[..., 0] + 1j * coarse[..., 1]  # complex x + iy from here to the end
-        for d in self._details[:upto]:
+        for d in self._details[self.rigid_level : upto]:
             fine = np.empty(p.shape[:-1] + (2 * p.shape[-1],), dtype=np.complex128)
             fine[..., 0::2] = p
             d.apex(p, t, out=fine[..., 1::2])
