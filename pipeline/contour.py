@@ -10,7 +10,7 @@ one place where scikit-image's (row, col) arrays are converted to (x, y).
 import numpy as np
 
 from .errors import InputError
-from .geometry import extent, orient_ccw
+from .geometry import extent, orient_ccw, signed_area
 
 __all__ = ["largest_component", "largest_contour", "start_at_min_x", "contour_length", "snap_anchors"]
 
@@ -99,15 +99,10 @@ def largest_contour(mask, *, smooth=0.0):
     if not contours:
         raise InputError("the mask gives no contour")
     # the outer boundary encloses the largest area; holes give smaller ones
-    areas = [abs(_area_rc(c)) for c in contours]
+    areas = [abs(signed_area(c)) for c in contours]  # (row, col) only flips the sign
     rc = contours[int(np.argmax(areas))][:-1]  # closed: the first point is repeated at the end
     xy = np.stack([rc[:, 1] - pad + c0, rc[:, 0] - pad + r0], axis=-1)
     return start_at_min_x(orient_ccw(xy))
-
-
-def _area_rc(rc):
-    r, c = rc[:, 0], rc[:, 1]
-    return 0.5 * np.sum(r * np.roll(c, -1) - np.roll(r, -1) * c)
 
 
 def contour_length(points):

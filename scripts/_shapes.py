@@ -1,21 +1,15 @@
-"""Helpers shared by the scripts: a plain largest-contour extraction of the PNGs in data/."""
+"""Helpers shared by the scripts: the shapes of data/ and the pairs the README's tables use."""
 
 from pathlib import Path
 
-import cv2
-
-from pipeline.contour import largest_contour
-from pipeline.resample import resample
+from pipeline import load_contour
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
 
 def contour(path, n):
-    """Largest contour of a white-on-black PNG, resampled to n points from its minimal-x vertex."""
-    img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-    if img is None:
-        raise ValueError(f"{path}: cannot read")
-    return resample(largest_contour(img > 127), n)
+    """The contour of an image, resampled to n = 3 * 2**k points from its minimal-x vertex."""
+    return load_contour(path, points=n)
 
 
 def data_pairs():

@@ -12,19 +12,15 @@ import argparse
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from pipeline import MRMorph, morph
-from pipeline.contour import largest_contour
-from pipeline.resample import resample
+from pipeline import MRMorph, load_contour, morph
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
 
 def contour(name, n):
-    img = cv2.imread(str(DATA / name), cv2.IMREAD_GRAYSCALE)
-    return resample(largest_contour(img > 127), n)
+    return load_contour(DATA / name, points=n)
 
 
 def best_of(repeat, fn):

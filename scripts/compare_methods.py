@@ -21,6 +21,7 @@ from _shapes import DATA, contour, data_pairs
 import pipeline.metrics as metrics
 from pipeline import METHODS, morph
 from pipeline.contour import largest_contour
+from pipeline.io import mask_from_pixels
 from pipeline.resample import resample
 
 
@@ -48,9 +49,8 @@ def heldout_pairs(count, *, cross_class, seed, n):
                 a, b = rng.choice(names, 2, replace=False)
             pair = []
             for stem in (a, b):
-                img = np.asarray(iio.imread(io.BytesIO(tar.extractfile(members[stem]).read()), index=0))
-                mask = (img[..., 0] if img.ndim == 3 else img) > 127
-                pair.append(resample(largest_contour(mask), n))
+                img = iio.imread(io.BytesIO(tar.extractfile(members[stem]).read()), index=0)
+                pair.append(resample(largest_contour(mask_from_pixels(img, name=stem)), n))
             out.append((a, b, *pair))
     return out
 
