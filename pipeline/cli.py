@@ -45,6 +45,12 @@ def _levels(text):
         raise argparse.ArgumentTypeError(f"{text!r} is not a list of levels such as 13,10,8") from None
 
 
+def _command(sub, name, *, help, description, epilog=None):
+    """A subcommand whose description and examples keep their line breaks."""
+    return sub.add_parser(name, help=help, description=description, epilog=epilog,
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def build_parser():
     from .morph import METHODS
 
@@ -57,14 +63,14 @@ def build_parser():
     )
     top.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = top.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-    m = sub.add_parser(
+    m = _command(
+        sub,
         "morph",
         help="morph two or more binary images into a GIF, an MP4 or PNG frames",
         description="Morph binary images: largest contour of each, counterclockwise, from its vertex of "
         "minimal x (or the first anchor), resampled to N = D * 2**n points, morphed, rendered and written. "
         "With no image, morphs France to Germany from the package's data/.",
         epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     m.add_argument("images", nargs="*", metavar="IMAGE", help="PNG, GIF, JPEG, TIFF or BMP silhouettes (2 or more)")
     m.add_argument("-o", "--output", default="morph.gif", help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
@@ -98,7 +104,8 @@ def build_parser():
     g.add_argument("--sheet-frames", type=int, default=6, metavar="K", help="frames on the contact sheet (default: 6)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
 
-    s = sub.add_parser(
+    s = _command(
+        sub,
         "sweep",
         help="morph many pairs by several methods and tabulate the quality figures",
         description="Morph pairs of images by every method asked for and write RESULTS_DIR/results.csv "
@@ -107,7 +114,6 @@ def build_parser():
         epilog="examples:\n  mrmorph sweep data/mpeg7/*.png -o results --pairs consecutive\n"
         "  mrmorph sweep mpeg7/ -o results --pairs random:200 --workers 2\n"
         "  mrmorph sweep -o results --pairs pairs.csv --scheduler tcp://scheduler-host:8786",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     s.add_argument("images", nargs="*", metavar="IMAGES", help="image files, folders or glob patterns")
     s.add_argument("-o", "--output", required=True, metavar="RESULTS_DIR", help="folder for results.csv, summary.json, sheets/")
@@ -121,13 +127,13 @@ def build_parser():
     s.add_argument("--sheets", action="store_true", help="also write a contact sheet per pair, one row per method")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table")
 
-    c = sub.add_parser(
+    c = _command(
+        sub,
         "compare",
         help="compare two renders frame by frame (IoU of the foreground)",
         description="Compare A and B: two images, two GIF or MP4 files, or two folders of PNG frames. Prints, per "
         "frame, the IoU of the foreground masks and the largest pixel difference; exits 1 when a frame is below "
         "the tolerance (or the frame counts differ), 0 otherwise, 2 on bad input.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     c.add_argument("a", metavar="A")
     c.add_argument("b", metavar="B")
@@ -135,12 +141,12 @@ def build_parser():
     c.add_argument("--diff", metavar="OUT.png", help="write the worst frame's difference: A only red, B only blue, both white")
     c.add_argument("-q", "--quiet", action="store_true", help="only the verdict line")
 
-    r = sub.add_parser(
+    r = _command(
+        sub,
         "regress",
         help="render the cases of a TOML file and compare them with stored reference frames",
         description="Render every [[case]] of CASES.toml (images and morph options, paths relative to the file) to PNG "
         "frames and compare them with DIR/<case name>/. --update writes the references instead.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     r.add_argument("cases", metavar="CASES.toml")
     r.add_argument("--reference", required=True, metavar="DIR", help="folder of reference frames, one subfolder per case")

@@ -373,13 +373,11 @@ def _check_output(out, inputs, extra):
         for src in inputs:
             if p.resolve() == Path(src).resolve():
                 raise InputError(f"{p}: the output would overwrite an input image")
-    kind = output_kind(out)
-    if not out.parent.is_dir():
-        raise InputError(f"{out}: the output folder {out.parent} does not exist")
-    for e in extra:
-        if e is not None and not Path(e).parent.is_dir():
-            raise InputError(f"{e}: the output folder {Path(e).parent} does not exist")
-    return out, kind
+    output_kind(out)  # refuses an unknown ending
+    for p in [out] + [Path(e) for e in extra if e is not None]:
+        if not p.parent.is_dir():
+            raise InputError(f"{p}: the output folder {p.parent} does not exist")
+    return out
 
 
 def morph_images(
@@ -459,7 +457,7 @@ def morph_images(
     paths = [Path(p) for p in paths]
     if len(paths) < 2:
         raise InputError(f"a morph needs at least 2 images, got {len(paths)}")
-    out, _ = _check_output(out, paths, [curves, sheet])
+    out = _check_output(out, paths, [curves, sheet])
     if curves is not None and Path(curves).suffix.lower() != ".npz":
         raise InputError(f"{curves}: the curves file must end in .npz")
     if sheet is not None and Path(sheet).suffix.lower() != ".png":
@@ -474,7 +472,8 @@ def morph_images(
     shapes, notes = prepare_shapes(
         paths, points=points, coarse=coarse, anchors=anchors, smooth=smooth, foreground=foreground, watch=watch
     )
-    coarse = len(anchors[0]) if anchors is not None else coarse
+    if shapes[0].anchors is not None:  # the anchors are the coarse vertices
+        coarse = len(shapes[0].anchors)
     n_points = len(shapes[0].points)
     top = (n_points // coarse).bit_length() - 1
     wanted = [level] if levels is None else list(levels)

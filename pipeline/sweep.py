@@ -102,7 +102,7 @@ def make_pairs(images, spec="consecutive"):
 
 def _one_line(exc):
     text = str(exc).strip().splitlines()
-    return (text[0] if text else type(exc).__name__).replace(",", ";")
+    return text[0] if text else type(exc).__name__  # the csv module quotes any commas
 
 
 def run_pair(source, target, methods, options, sheet=None):
@@ -112,6 +112,7 @@ def run_pair(source, target, methods, options, sheet=None):
     """
     from .compose import prepare_shapes
     from .metrics import report
+    from .morph import MRMorph, morph
 
     base = {"source": str(source), "target": str(target), **{k: options[k] for k in OPTIONS}}
     t = np.linspace(0, 1, options["frames"])
@@ -120,20 +121,16 @@ def run_pair(source, target, methods, options, sheet=None):
         shapes, _ = prepare_shapes([source, target], points=options["points"], coarse=options["coarse"])
         load = time.perf_counter() - start
     except Exception as exc:  # noqa: BLE001 - a bad image fails its own rows only
-        return [{**base, "method": m, "status": _one_line(exc)} for m in methods], None
+        return [{**base, "method": m, "status": _one_line(exc)} for m in methods]
     src, tgt = shapes[0].points, shapes[1].points
     rows, sheet_rows = [], []
     for m in methods:
         start = time.perf_counter()
         try:
             if m == "mr":
-                from .morph import MRMorph
-
                 morpher = MRMorph(src, tgt, coarse=options["coarse"])
                 frames, shift = morpher.frames(t), morpher.shift
             else:
-                from .morph import morph
-
                 frames, shift = morph(src, tgt, t, method=m, coarse=options["coarse"]), ""
             figures = report(frames, src, tgt, t=t)
             rows.append({**base, "method": m, "status": "ok", "seconds": round(time.perf_counter() - start + load, 4),
@@ -143,20 +140,20 @@ def run_pair(source, target, methods, options, sheet=None):
         except Exception as exc:  # noqa: BLE001 - one failing method fails its own row only
             rows.append({**base, "method": m, "status": _one_line(exc)})
     if sheet is not None and sheet_rows:
-        _write_sheet(sheet, sheet_rows, shapes[0].image_shape, src, tgt)
-    return rows, (str(sheet) if sheet is not None else None)
+        _write_sheet(sheet, sheet_rows, len(src))
+    return rows
 
 
-def _write_sheet(path, per_method, shape, src, tgt, k=6):
+def _write_sheet(path, per_method, n, k=6):
     from .io import palette, write_png
     from .render import contact_sheet, fit_canvas, rasterize
 
-    allp = np.concatenate([f[:, : len(src)].reshape(-1, 2) for f in per_method])
+    allp = np.concatenate([f[:, :n].reshape(-1, 2) for f in per_method])
     lo, hi = np.percentile(allp, 0.5, axis=0), np.percentile(allp, 99.5, axis=0)
     canvas = fit_canvas(lo, hi)
     canvas = canvas.resized((max(8, int(160 * canvas.width / canvas.height)), 160))
     pick = np.linspace(0, len(per_method[0]) - 1, k).round().astype(int)
-    rows = [[rasterize(f[i, : len(src)], canvas) for i in pick] for f in per_method]
+    rows = [[rasterize(f[i, :n], canvas) for i in pick] for f in per_method]
     write_png(path, palette()[contact_sheet(rows)])
 
 
@@ -315,9 +312,7 @@ def sweep(images, out_dir, *, pairs="consecutive", methods=METHODS, points=768, 
 
 
 def _task(args):
-    source, target, methods, options, sheet = args
-    rows, _ = run_pair(source, target, methods, options, sheet)
-    return rows
+    return run_pair(*args)
 
 
 def _execute(tasks, *, workers, scheduler):
