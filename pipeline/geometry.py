@@ -171,26 +171,29 @@ def crossing_frames(frames):
     f = np.asarray(frames, dtype=np.float64)
     single = f.ndim == 2
     f = f[None] if single else f
-    out = np.zeros(len(f), dtype=bool)
-    n = f.shape[1]
-    for k, p in enumerate(f):
-        q = np.roll(p, -1, axis=0)
-        xlo, xhi = np.minimum(p[:, 0], q[:, 0]), np.maximum(p[:, 0], q[:, 0])
-        order = np.argsort(xlo, kind="stable")
-        sorted_lo = xlo[order]
-        hi = np.searchsorted(sorted_lo, xhi[order], side="right")
-        count = hi - np.arange(n) - 1
-        first = np.repeat(np.arange(n), count)
-        second = np.arange(len(first)) - np.repeat(np.cumsum(count) - count, count) + first + 1
-        i, j = order[first], order[second]
-        gap = np.abs(i - j)
-        keep = (gap > 1) & (gap < n - 1)
-        i, j = i[keep], j[keep]
-        ylo_i, yhi_i = np.minimum(p[i, 1], q[i, 1]), np.maximum(p[i, 1], q[i, 1])
-        ylo_j, yhi_j = np.minimum(p[j, 1], q[j, 1]), np.maximum(p[j, 1], q[j, 1])
-        keep = (ylo_i <= yhi_j) & (ylo_j <= yhi_i)
-        i, j = i[keep], j[keep]
-        a, b, c, d = p[i], q[i], p[j], q[j]
-        hit = (_orient(c, d, a) * _orient(c, d, b) < 0) & (_orient(a, b, c) * _orient(a, b, d) < 0)
-        out[k] = bool(hit.any())
+    frames_count, n = f.shape[:2]
+    q = np.roll(f, -1, axis=1)
+    p, q = f.reshape(-1, 2), q.reshape(-1, 2)  # every frame's edges in one list
+    # shift each frame along x by more than the frames' width, so that one sweep serves them all
+    # and no pair of edges from two different frames is ever a candidate
+    width = float(np.ptp(f[..., 0])) + 1.0
+    offset = np.repeat(np.arange(frames_count) * 2.0 * width, n)
+    xlo = np.minimum(p[:, 0], q[:, 0]) + offset
+    xhi = np.maximum(p[:, 0], q[:, 0]) + offset + 1e-9 * width
+    order = np.argsort(xlo, kind="stable")
+    hi = np.searchsorted(xlo[order], xhi[order], side="right")
+    count = hi - np.arange(len(order)) - 1
+    first = np.repeat(np.arange(len(order)), count)
+    second = np.arange(len(first)) - np.repeat(np.cumsum(count) - count, count) + first + 1
+    i, j = order[first], order[second]
+    gap = np.abs(i % n - j % n)
+    keep = (gap > 1) & (gap < n - 1)
+    i, j = i[keep], j[keep]
+    ylo_i, yhi_i = np.minimum(p[i, 1], q[i, 1]), np.maximum(p[i, 1], q[i, 1])
+    ylo_j, yhi_j = np.minimum(p[j, 1], q[j, 1]), np.maximum(p[j, 1], q[j, 1])
+    keep = (ylo_i <= yhi_j) & (ylo_j <= yhi_i)
+    i, j = i[keep], j[keep]
+    a, b, c, d = p[i], q[i], p[j], q[j]
+    hit = (_orient(c, d, a) * _orient(c, d, b) < 0) & (_orient(a, b, c) * _orient(a, b, d) < 0)
+    out = np.bincount(i[hit] // n, minlength=frames_count) > 0
     return out[0] if single else out
