@@ -13,8 +13,9 @@ __version__ = "0.1.0"
 from .arap import RigidPath, common_triangulation
 from .compose import load_contour, morph_images
 from .contour import largest_contour, start_at_min_x
+from .correspond import MATCHES, correspond
 from .errors import InputError
-from .geometry import crossing_frames, extent, orient_ccw, signed_area
+from .geometry import crossing_frames, extent, orient_ccw, procrustes_distance, signed_area
 from .morph import METHODS, MRMorph, morph, morph_sequence
 from .multires import Details, MRCurve, decompose, from_angle_length, to_angle_length
 from .io import NotBinaryWarning, open_writer, read_mask
@@ -26,6 +27,9 @@ __all__ = [
     "extent",
     "orient_ccw",
     "signed_area",
+    "procrustes_distance",
+    "MATCHES",
+    "correspond",
     "Details",
     "MRCurve",
     "decompose",

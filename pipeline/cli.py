@@ -24,11 +24,20 @@ examples:
   mrmorph morph a.png b.png c.png -o abc.gif  a keyframe sequence
   mrmorph morph a.png b.png -o out/ --levels 8,6,4 --sheet sheet.png
   mrmorph morph a.png b.png --points 1536 --method intrinsic-affine
+  mrmorph morph a.png b.png --match elastic    features meet features (nose to nose)
   mrmorph morph a.png b.png --anchors "10,40 200,35 120,300" --anchors "5,60 180,20 90,250"
   mrmorph sweep data/mpeg7 -o results --pairs random:40 --methods mr,linear
   mrmorph compare a.gif b.gif --tolerance 0.99 --diff diff.png
   mrmorph regress tests/cases.toml --reference tests/reference
 """
+
+
+MATCH_HELP = (
+    "which target point each source vertex meets: minx (default) starts both at their vertex of minimal x; "
+    "shift finds the best start under a rotation, scale and move (a shape and its turned copy turn); "
+    "elastic also lets the points slide along the outline so that features meet features; "
+    "not with --anchors, which fix the correspondence themselves"
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,6 +61,7 @@ def _command(sub, name, *, help, description, epilog=None):
 
 
 def build_parser():
+    from .correspond import MATCHES
     from .morph import METHODS
 
     top = _Parser(
@@ -82,6 +92,7 @@ def build_parser():
     g.add_argument("--smooth", type=float, default=0.0, metavar="SIGMA", help="blur the mask by SIGMA pixels first")
     g.add_argument("--foreground", choices=("auto", "white", "black"), default="auto",
                    help="which side is the shape (default: the one not dominating the image border)")
+    g.add_argument("--match", choices=MATCHES, default="minx", help=MATCH_HELP)
     g = m.add_argument_group("morph")
     g.add_argument("--method", choices=METHODS, default="mr", help="mr (default) or a baseline of the paper's comparisons")
     g.add_argument("--level", type=int, help="render at this level of detail (default: the finest)")
@@ -122,6 +133,7 @@ def build_parser():
     s.add_argument("--points", type=int, default=768, help="points per contour, rounded up to D * 2**n (default: 768)")
     s.add_argument("--frames", type=int, default=101, help="frames per morph (default: 101)")
     s.add_argument("--coarse", type=int, default=3, help="coarse vertices (default: 3)")
+    s.add_argument("--match", choices=MATCHES, default="minx", help="minx (default), shift or elastic: see mrmorph morph --help")
     s.add_argument("--workers", type=int, help="processes on this machine (default: the number of cores)")
     s.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster, e.g. tcp://host:8786 (pip install -e '.[dask]')")
     s.add_argument("--sheets", action="store_true", help="also write a contact sheet per pair, one row per method")
@@ -165,7 +177,7 @@ def _run_morph(args):
     anchors = None if args.anchors is None else [parse_anchors(a) for a in args.anchors]
     summary = morph_images(
         images, args.output, method=args.method, points=args.points, coarse=args.coarse, anchors=anchors,
-        smooth=args.smooth, foreground=args.foreground, frames=args.frames, fps=args.fps, hold=args.hold,
+        smooth=args.smooth, foreground=args.foreground, match=args.match, frames=args.frames, fps=args.fps, hold=args.hold,
         pingpong=args.pingpong, ease=args.ease, level=args.level, levels=args.levels, outline=args.outline,
         thickness=args.thickness, color=args.color, background=args.background, size=args.size,
         curves=args.curves, sheet=args.sheet, sheet_frames=args.sheet_frames,
@@ -189,7 +201,7 @@ def _run_sweep(args):
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     result = sweep(
         args.images, args.output, pairs=args.pairs, methods=methods, points=args.points, frames=args.frames,
-        coarse=args.coarse, workers=args.workers, scheduler=args.scheduler, sheets=args.sheets,
+        coarse=args.coarse, match=args.match, workers=args.workers, scheduler=args.scheduler, sheets=args.sheets,
         progress=not args.quiet and sys.stderr.isatty(),
     )
     if not args.quiet:

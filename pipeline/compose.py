@@ -1,10 +1,10 @@
 """From images to a morph video: the stages of the package, composed in order.
 
     read mask -> largest contour -> counterclockwise -> start vertex -> resample
-              -> morph -> render -> write
+              -> correspond -> morph -> render -> write
 
 :func:`load_contour` runs the first five stages for one image; :func:`morph_images` runs them
-all. Contours are ``points : ndarray of shape (N, 2), float64`` in the pixel coordinates of
+all (``correspond`` matches each image's contour to the one before it). Contours are ``points : ndarray of shape (N, 2), float64`` in the pixel coordinates of
 their image (x right, y down), closed, last vertex not repeated, counterclockwise in those
 coordinates (clockwise on the screen).
 """
@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .contour import contour_length, largest_contour, snap_anchors
+from .correspond import check_match, correspond
 from .errors import InputError
 from .io import open_writer, output_kind, palette, read_mask, write_curves, write_png
 from .morph import MRMorph, check_method, morph
@@ -161,8 +162,13 @@ def parse_anchors(text):
         raise InputError(f"{text!r} are not anchors: write them as \"x,y x,y x,y\" in pixels") from None
 
 
-def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, foreground="auto", watch=None):
-    """Read every image and resample every contour to the same N (the first five stages).
+def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, foreground="auto", match="minx",
+                   watch=None):
+    """Read every image, resample every contour to the same N and match each to the one before it.
+
+    The first six stages. ``match`` is the matching of :func:`pipeline.correspond`; with
+    ``anchors`` the anchors fix the correspondence themselves, so only ``'minx'`` (the default,
+    which anchors replace) goes with them.
 
     Returns
     -------
@@ -171,6 +177,9 @@ def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, fo
     """
     paths = [Path(p) for p in paths]
     anchors = _check_anchors(anchors, len(paths))
+    check_match(match)
+    if anchors is not None and match != "minx":
+        raise InputError(f"anchors and match {match!r} both fix the correspondence: give one or the other")
     if anchors is not None:
         coarse = len(anchors[0])
     if not isinstance(coarse, (int, np.integer)) or isinstance(coarse, bool) or coarse < 3:
@@ -182,15 +191,19 @@ def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, fo
     length = max(contour_length(s.contour) for s in shapes)
     n, note = choose_points(length, coarse, points)
     notes = [note] if note else []
-    with watch("resample"):
-        for i, s in enumerate(shapes):
-            if anchors is None:
-                s.points = resample(s.contour, n)
-            else:
+    for i, s in enumerate(shapes):
+        if anchors is not None:
+            with watch("resample"):
                 idx = snap_anchors(s.contour, anchors[i], name=str(s.path))
                 ring = np.roll(s.contour, -int(idx[0]), axis=0)
                 s.anchors = idx
                 s.points = resample(ring, n, anchors=(idx - idx[0]) % len(ring))
+        elif i == 0 or match == "minx":
+            with watch("resample"):
+                s.points = resample(s.contour, n)
+        else:  # the dense contour, so that an elastic match samples the traced outline itself
+            with watch("correspond"):
+                s.points = correspond(shapes[i - 1].points, s.contour, match=match)
     return shapes, notes
 
 
@@ -390,6 +403,7 @@ def morph_images(
     anchors=None,
     smooth=0.0,
     foreground="auto",
+    match="minx",
     frames=60,
     fps=30,
     hold=0,
@@ -419,6 +433,10 @@ def morph_images(
         One of :data:`pipeline.METHODS`.
     points, coarse, anchors, smooth, foreground
         As for :func:`load_contour`; ``anchors`` is one array per image.
+    match : {'minx', 'shift', 'elastic'}, keyword-only
+        How each image's contour is matched to the one before it (:func:`pipeline.correspond`):
+        from the vertices of minimal x (the default), by the best cyclic shift under a
+        similarity, or elastically. Not with ``anchors``, which fix the correspondence themselves.
     frames : int, keyword-only
         Frames per transition.
     fps : float, keyword-only
@@ -451,7 +469,7 @@ def morph_images(
     dict
         What was written: ``output``, ``frames``, ``size`` (width, height), ``points``,
         ``method``, ``levels``, ``notes``, for ``mr`` the coarse-vertex ``shifts``, and ``seconds``
-        spent per stage (read, contour, resample, morph, render, encode).
+        spent per stage (read, contour, resample, correspond, morph, render, encode).
     """
     check_method(method)
     paths = [Path(p) for p in paths]
@@ -470,7 +488,8 @@ def morph_images(
 
     watch = Stopwatch()
     shapes, notes = prepare_shapes(
-        paths, points=points, coarse=coarse, anchors=anchors, smooth=smooth, foreground=foreground, watch=watch
+        paths, points=points, coarse=coarse, anchors=anchors, smooth=smooth, foreground=foreground, match=match,
+        watch=watch,
     )
     if shapes[0].anchors is not None:  # the anchors are the coarse vertices
         coarse = len(shapes[0].anchors)
@@ -525,7 +544,7 @@ def morph_images(
     if curves is not None:
         options = {
             "method": method, "points": n_points, "coarse": coarse, "level": wanted[0], "frames": frames, "fps": fps,
-            "hold": hold, "pingpong": pingpong, "ease": ease, "smooth": smooth, "foreground": foreground,
+            "hold": hold, "pingpong": pingpong, "ease": ease, "smooth": smooth, "foreground": foreground, "match": match,
             "inputs": [str(p) for p in paths],
         }
         write_curves(curves, t=ts, points=np.concatenate(keep), source=shapes[0].points, target=shapes[-1].points, options=options)

@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["signed_area", "orient_ccw", "extent", "check_points"]
+__all__ = ["signed_area", "orient_ccw", "extent", "check_points", "procrustes_distance", "align_to"]
 
 
 def check_points(points, *, name="points", min_points=3, allow_frames=True):
@@ -130,6 +130,75 @@ def extent(points):
     p = np.asarray(points, dtype=np.float64)
     span = p.max(axis=-2) - p.min(axis=-2)
     return np.hypot(span[..., 0], span[..., 1])
+
+
+def _normalised(points):
+    """Complex coordinates, centred, scaled to unit norm (a zero shape stays zero)."""
+    p = np.asarray(points, dtype=np.float64)
+    z = p[..., 0] + 1j * p[..., 1]
+    z = z - z.mean(axis=-1, keepdims=True)
+    norm = np.linalg.norm(z, axis=-1, keepdims=True)
+    return z / np.where(norm > 0, norm, 1.0)
+
+
+def procrustes_distance(points, reference):
+    """How far shapes are from ``reference`` once the best similarity is removed (vertex k to vertex k).
+
+    Both are centred and scaled to unit norm; the distance is the norm of what is left after
+    the rotation and uniform scale that bring ``points`` closest to ``reference`` (never a
+    reflection): 0 for the same shape moved, turned or scaled, at most 1.
+
+    Parameters
+    ----------
+    points : ndarray of shape (..., N, 2), float64
+        One contour or a stack of frames.
+    reference : ndarray of shape (N, 2), float64
+
+    Returns
+    -------
+    distance : ndarray of shape (...), float64
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])
+    >>> turned = 3 * sq[:, ::-1] * [-1, 1] + 7   # turned by 90 degrees, scaled, moved
+    >>> float(procrustes_distance(turned, sq)) < 1e-12
+    True
+    >>> round(float(procrustes_distance(sq[[0, 2, 1, 3]], sq)), 6)   # the same points, other order
+    0.866025
+    """
+    z, w = _normalised(reference), _normalised(points)
+    c = np.sum(np.conj(w) * z, axis=-1, keepdims=True)  # the best similarity maps w to c * w
+    return np.linalg.norm(z - c * w, axis=-1)
+
+
+def align_to(points, reference):
+    """Shapes moved by the similarity that brings each closest to ``reference``, in its normalised frame.
+
+    ``reference`` is centred and scaled to a root-mean-square radius of 1; each shape of
+    ``points`` is mapped onto it by its own best rotation, uniform scale and translation.
+
+    Parameters
+    ----------
+    points : ndarray of shape (..., N, 2), float64
+    reference : ndarray of shape (N, 2), float64
+
+    Returns
+    -------
+    aligned : ndarray of shape (..., N, 2), float64
+        Comparable with each other whatever the frames' position, turn and size.
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])
+    >>> a = align_to(np.stack([sq, 5 * sq[[1, 2, 3, 0]]]), sq)
+    >>> bool(np.allclose(a[0], a[1]))
+    True
+    """
+    z, w = _normalised(reference), _normalised(points)
+    c = np.sum(np.conj(w) * z, axis=-1, keepdims=True)
+    a = c * w * np.sqrt(z.shape[-1])  # unit norm over N vertices: RMS radius 1 / sqrt(N)
+    return np.stack([a.real, a.imag], axis=-1)
 
 
 def require_ccw(points, *, name="points", func="this function"):

@@ -14,7 +14,7 @@ segments.
 import numpy as np
 import shapely
 
-from .geometry import extent, signed_area
+from .geometry import align_to, extent, signed_area
 
 __all__ = ["crossings", "self_intersecting", "frame_figures", "report"]
 
@@ -136,7 +136,10 @@ def report(frames, source, target, *, t=None):
         ``area_deviation``: largest ``|A(t) - ((1 - t) A_S + t A_T)|`` over ``max(|A_S|, |A_T|)``;
         ``max_jump``: largest move of one vertex between two consecutive frames;
         ``extent_ratio``: largest frame extent over the extent of source and target together;
-        ``end_error``: largest distance of the first frame to the source and the last to the target.
+        ``end_error``: largest distance of the first frame to the source and the last to the target;
+        ``travel``: how far a vertex moves on average once each frame's best similarity is
+        removed (its path length through frames aligned to the source, in root-mean-square radii
+        of the source): 0 for a morph that only moves, turns or scales the shape.
 
     Examples
     --------
@@ -158,6 +161,8 @@ def report(frames, source, target, *, t=None):
     area_dev = np.abs(per["area"] - ((1 - t) * a_s + t * a_t)).max() / max(abs(a_s), abs(a_t))
     jump = np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() / size if len(f) > 1 else 0.0
     end = max(np.hypot(*(body[0] - src).T).max(), np.hypot(*(body[-1] - tgt).T).max()) / size
+    aligned = align_to(body, src)
+    travel = np.hypot(*np.diff(aligned, axis=0).transpose(2, 0, 1)).sum(axis=0).mean() if len(f) > 1 else 0.0
     return {
         "frames": int(len(f)),
         "self_intersecting_frames": int(per["self_intersecting"].sum()),
@@ -167,4 +172,5 @@ def report(frames, source, target, *, t=None):
         "max_jump": float(jump),
         "extent_ratio": float(per["extent"].max() / size),
         "end_error": float(end),
+        "travel": float(travel),
     }

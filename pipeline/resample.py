@@ -9,7 +9,7 @@ import numpy as np
 from .errors import InputError
 from .geometry import check_points
 
-__all__ = ["resample"]
+__all__ = ["resample", "arc_fractions", "points_at"]
 
 
 def _resample_open(chain, count):
@@ -20,6 +20,61 @@ def _resample_open(chain, count):
         return np.repeat(chain[:1], count, axis=0)
     target = s[-1] * np.arange(count) / count
     return np.stack([np.interp(target, s, chain[:, 0]), np.interp(target, s, chain[:, 1])], axis=-1)
+
+
+def arc_fractions(points):
+    """Arc-length position of every vertex of a closed contour, as a fraction of its perimeter.
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 2), float64
+        Closed contour, last vertex not repeated.
+
+    Returns
+    -------
+    fractions : ndarray of shape (N + 1,), float64
+        ``0`` at vertex 0, increasing, ``1`` at the end of the closing segment (vertex 0 again).
+        All zeros but the last for a contour of zero length.
+
+    Examples
+    --------
+    >>> arc_fractions(np.array([[0., 0.], [2., 0.], [2., 2.], [0., 2.]])).tolist()
+    [0.0, 0.25, 0.5, 0.75, 1.0]
+    """
+    p = np.asarray(points, dtype=np.float64)
+    seg = np.hypot(*(np.roll(p, -1, axis=0) - p).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] == 0:
+        return np.r_[np.zeros(len(p)), 1.0]
+    return s / s[-1]
+
+
+def points_at(points, fractions):
+    """Points of a closed contour's polyline at arc-length fractions of its perimeter.
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 2), float64
+        Closed contour, last vertex not repeated.
+    fractions : ndarray of shape (...), float64
+        Positions along the perimeter from vertex 0, taken modulo 1 (so 1.25 is 0.25).
+
+    Returns
+    -------
+    ndarray of shape ``fractions.shape + (2,)``, float64
+        Each point on the segment that holds its fraction: exactly on the polyline.
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [2., 0.], [2., 2.], [0., 2.]])
+    >>> points_at(sq, np.array([0.125, 1.5])).tolist()
+    [[1.0, 0.0], [2.0, 2.0]]
+    """
+    p = np.asarray(points, dtype=np.float64)
+    s = arc_fractions(p)
+    ring = np.concatenate([p, p[:1]])
+    f = np.mod(np.asarray(fractions, dtype=np.float64), 1.0)
+    return np.stack([np.interp(f, s, ring[:, 0]), np.interp(f, s, ring[:, 1])], axis=-1)
 
 
 def resample(points, n, *, anchors=None):

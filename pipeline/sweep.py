@@ -27,12 +27,14 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .correspond import check_match
 from .morph import METHODS, check_method
 
 __all__ = ["find_images", "make_pairs", "run_pair", "sweep", "summarize", "COLUMNS"]
 
-OPTIONS = ("points", "frames", "coarse")
-FIGURES = ("self_intersecting_frames", "crossings", "closure_gap", "area_deviation", "max_jump", "extent_ratio", "end_error")
+OPTIONS = ("points", "frames", "coarse", "match")
+FIGURES = ("self_intersecting_frames", "crossings", "closure_gap", "area_deviation", "max_jump", "extent_ratio", "end_error",
+           "travel")
 COLUMNS = ("source", "target", "method") + OPTIONS + ("status", "seconds") + FIGURES + ("shift",)
 IMAGE_SUFFIXES = {".png", ".gif", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"}
 
@@ -118,7 +120,7 @@ def run_pair(source, target, methods, options, sheet=None):
     t = np.linspace(0, 1, options["frames"])
     try:
         start = time.perf_counter()
-        shapes, _ = prepare_shapes([source, target], points=options["points"], coarse=options["coarse"])
+        shapes, _ = prepare_shapes([source, target], points=options["points"], coarse=options["coarse"], match=options["match"])
         load = time.perf_counter() - start
     except Exception as exc:  # noqa: BLE001 - a bad image fails its own rows only
         return [{**base, "method": m, "status": _one_line(exc)} for m in methods]
@@ -216,7 +218,7 @@ def summarize(rows, methods):
             "self_intersecting_frames": int(sum(int(float(r["self_intersecting_frames"])) for r in ok)),
             "pairs_with_self_intersections": int(sum(int(float(r["self_intersecting_frames"])) > 0 for r in ok)),
             "crossings": int(sum(int(float(r["crossings"])) for r in ok)),
-            **{f"median_{k}": _median(r[k] for r in ok) for k in ("area_deviation", "max_jump", "extent_ratio", "closure_gap", "end_error", "seconds")},
+            **{f"median_{k}": _median(r[k] for r in ok) for k in ("area_deviation", "max_jump", "extent_ratio", "closure_gap", "end_error", "travel", "seconds")},
         }
     return out
 
@@ -234,7 +236,7 @@ def format_summary(summary):
     return "\n".join(lines)
 
 
-def sweep(images, out_dir, *, pairs="consecutive", methods=METHODS, points=768, frames=101, coarse=3,
+def sweep(images, out_dir, *, pairs="consecutive", methods=METHODS, points=768, frames=101, coarse=3, match="minx",
           workers=None, scheduler=None, sheets=False, progress=False):
     """Run a sweep and write ``results.csv``, ``summary.json`` (and ``sheets/``) in ``out_dir``.
 
@@ -249,6 +251,8 @@ def sweep(images, out_dir, *, pairs="consecutive", methods=METHODS, points=768, 
     methods : sequence of str, keyword-only
     points, frames, coarse : int, keyword-only
         Contour points (rounded up to ``coarse * 2**n``), frames per morph, coarse vertices.
+    match : {'minx', 'shift', 'elastic'}, keyword-only
+        How the target's contour is matched to the source's (:func:`pipeline.correspond`).
     workers : int, keyword-only
         Processes on this machine (default: the number of cores); 1 runs in this process.
     scheduler : str, optional, keyword-only
@@ -262,6 +266,7 @@ def sweep(images, out_dir, *, pairs="consecutive", methods=METHODS, points=768, 
         ``summary`` (per method), ``rows`` written now, ``skipped`` rows already done.
     """
     methods = [check_method(m) for m in methods]
+    check_match(match)
     for name, value, low in (("points", points, coarse), ("frames", frames, 2), ("coarse", coarse, 3)):
         if not isinstance(value, (int, np.integer)) or value < low:
             raise InputError(f"{name} must be a whole number of at least {low}, got {value!r}")
@@ -275,7 +280,7 @@ def sweep(images, out_dir, *, pairs="consecutive", methods=METHODS, points=768, 
     out_dir.mkdir(exist_ok=True)
     if sheets:
         (out_dir / "sheets").mkdir(exist_ok=True)
-    options = {"points": int(points), "frames": int(frames), "coarse": int(coarse)}
+    options = {"points": int(points), "frames": int(frames), "coarse": int(coarse), "match": match}
     results_path = out_dir / "results.csv"
     done = _read_done(results_path)
     done_keys = {_key(r) for r in done}

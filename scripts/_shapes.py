@@ -3,6 +3,8 @@
 from pathlib import Path
 
 from pipeline import load_contour
+from pipeline.contour import largest_contour
+from pipeline.io import read_mask
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
@@ -10,6 +12,12 @@ DATA = Path(__file__).resolve().parent.parent / "data"
 def contour(path, n):
     """The contour of an image, resampled to n = 3 * 2**k points from its minimal-x vertex."""
     return load_contour(path, points=n)
+
+
+def dense_contour(path):
+    """The traced outline of an image (marching squares, from its minimal-x vertex), not resampled:
+    what the pipeline hands to pipeline.correspond as the target."""
+    return largest_contour(read_mask(path))
 
 
 def data_pairs():

@@ -13,7 +13,9 @@ that its peak resident memory (``ru_maxrss``) is its own:
   same writer; only the writing is timed.
 
 Then one long run (``--memory-frames``, default 2000 frames) of each format checks that peak
-memory does not grow with the number of frames. Prints Markdown tables.
+memory does not grow with the number of frames, and the default run (``mrmorph`` with no
+arguments: France to Germany, 6144 points, 61 frames to GIF) is timed with each ``--match``,
+best of ``--repeat`` fresh processes. Prints Markdown tables.
 """
 
 import argparse
@@ -68,6 +70,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=120)
     ap.add_argument("--memory-frames", type=int, default=2000)
+    ap.add_argument("--repeat", type=int, default=5, help="runs of the default command per matching")
     ap.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -91,6 +94,22 @@ def main():
             for n in (args.frames, args.memory_frames):
                 r = run("pipeline", fmt, n)
                 print(f"| {fmt} | {r['frames']} | {r['wall']:.1f} | {r['rss_mb']:.0f} | {r['children_rss_mb']:.0f} | {r['bytes'] / 1e6:.1f} |")
+    print("\nThe default run (mrmorph -q, France to Germany, 6144 points, 61 frames to GIF) by --match, "
+          f"best of {args.repeat} fresh processes:\n")
+    print("| match | wall (s) | against minx |")
+    print("|---|---|---|")
+    base = None
+    for match in ("minx", "shift", "elastic"):
+        wall = min(default_run(match) for _ in range(args.repeat))
+        base = base or wall
+        print(f"| {match} | {wall:.2f} | {wall / base - 1:+.1%} |")
+
+
+def default_run(match):
+    with tempfile.TemporaryDirectory() as d:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pipeline", "-q", "-o", str(Path(d) / "morph.gif"), "--match", match], check=True)
+        return time.perf_counter() - start
 
 
 if __name__ == "__main__":

@@ -1,12 +1,16 @@
-"""Compare the morph methods with pipeline.metrics over shape pairs; prints the README's table.
+"""Compare the morph methods and the matchings with pipeline.metrics over shape pairs; prints the README's tables.
 
     python scripts/compare_methods.py                     # the 26 pairs of data/ (default)
     python scripts/compare_methods.py --heldout 60        # 60 random same-class MPEG-7 pairs
     python scripts/compare_methods.py --heldout 38 --cross-class
+    python scripts/compare_methods.py --matches minx      # one matching only
 
-Contours: the largest contour of each PNG (pipeline.contour), resampled to --points (default 768)
-from its vertex of minimal x; --frames frames (default 101). --heldout reads the original GIFs
-from data/mpeg7/full.tar.gz and never uses the images that are in data/ (numbers 1 to 3).
+Contours: the largest contour of each PNG (pipeline.contour); the source resampled to --points
+(default 768) from its vertex of minimal x, the target's traced outline matched to it by each of
+--matches (pipeline.correspond: minx, shift, elastic); --frames frames (default 101). --heldout
+reads the original GIFs from data/mpeg7/full.tar.gz and never uses the images that are in data/
+(numbers 1 to 3). "travel" is the median over pairs of how far a vertex moves once each frame's
+best similarity is removed (pipeline.metrics.report), in RMS radii of the source.
 """
 
 import argparse
@@ -16,10 +20,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _shapes import DATA, contour, data_pairs
+from _shapes import DATA, dense_contour, data_pairs
 
 import pipeline.metrics as metrics
-from pipeline import METHODS, morph
+from pipeline import MATCHES, METHODS, correspond, morph
 from pipeline.contour import largest_contour
 from pipeline.io import mask_from_pixels
 from pipeline.resample import resample
@@ -50,8 +54,8 @@ def heldout_pairs(count, *, cross_class, seed, n):
             pair = []
             for stem in (a, b):
                 img = iio.imread(io.BytesIO(tar.extractfile(members[stem]).read()), index=0)
-                pair.append(resample(largest_contour(mask_from_pixels(img, name=stem)), n))
-            out.append((a, b, *pair))
+                pair.append(largest_contour(mask_from_pixels(img, name=stem)))
+            out.append((a, b, resample(pair[0], n), pair[1]))
     return out
 
 
@@ -62,40 +66,46 @@ def main():
     ap.add_argument("--heldout", type=int, default=0, help="use this many random MPEG-7 pairs not in data/")
     ap.add_argument("--cross-class", action="store_true", help="held-out pairs from two different classes")
     ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--matches", default=",".join(MATCHES), help="comma-separated matchings (default: all)")
+    ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated methods (default: all)")
     ap.add_argument("--verbose", action="store_true", help="one line per pair")
     args = ap.parse_args()
     if args.heldout:
         pairs = heldout_pairs(args.heldout, cross_class=args.cross_class, seed=args.seed, n=args.points)
         what = f"{len(pairs)} held-out {'cross' if args.cross_class else 'same'}-class MPEG-7 pairs (seed {args.seed})"
     else:
-        pairs = [(a.stem, b.stem, contour(a, args.points), contour(b, args.points)) for a, b in data_pairs()]
+        pairs = [(a.stem, b.stem, resample(dense_contour(a), args.points), dense_contour(b)) for a, b in data_pairs()]
         what = f"the {len(pairs)} pairs of data/"
+    matches = [m for m in args.matches.split(",") if m]
+    methods = [m for m in args.methods.split(",") if m]
     t = np.linspace(0, 1, args.frames)
-    rows = {m: [] for m in METHODS}
-    seconds = dict.fromkeys(METHODS, 0.0)
-    for a, b, src, tgt in pairs:
+    rows = {(k, m): [] for k in matches for m in methods}
+    seconds = dict.fromkeys(rows, 0.0)
+    for a, b, src, dense in pairs:
         line = []
-        for m in METHODS:
-            start = time.perf_counter()
-            frames = morph(src, tgt, t, method=m)
-            seconds[m] += time.perf_counter() - start
-            r = metrics.report(frames, src, tgt, t=t)
-            rows[m].append(r)
-            line.append(f"{m}={r['self_intersecting_frames']}")
+        for k in matches:
+            tgt = correspond(src, dense, match=k)
+            for m in methods:
+                start = time.perf_counter()
+                frames = morph(src, tgt, t, method=m)
+                seconds[k, m] += time.perf_counter() - start
+                r = metrics.report(frames, src, tgt, t=t)
+                rows[k, m].append(r)
+                line.append(f"{k}/{m}={r['self_intersecting_frames']}")
         if args.verbose:
-            print(a, b, " ".join(line))
+            print(a, b, " ".join(line), flush=True)
     total = len(pairs) * args.frames
     print(f"\n{what}, {args.points} points, {args.frames} frames\n")
-    print("| method | self-intersecting frames | pairs with any | worst closure gap | median area deviation | worst jump | worst extent | worst end error | seconds |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for m in METHODS:
-        r = rows[m]
+    print("| match | method | self-intersecting frames | pairs with any | worst closure gap | median area deviation "
+          "| worst jump | worst extent | worst end error | median travel | morph seconds |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for (k, m), r in rows.items():
         bad = sum(x["self_intersecting_frames"] for x in r)
         print(
-            f"| {m} | {bad} ({bad / total:.1%}) | {sum(x['self_intersecting_frames'] > 0 for x in r)} of {len(r)} "
+            f"| {k} | {m} | {bad} ({bad / total:.1%}) | {sum(x['self_intersecting_frames'] > 0 for x in r)} of {len(r)} "
             f"| {max(x['closure_gap'] for x in r):.3f} | {np.median([x['area_deviation'] for x in r]):.3f} "
             f"| {max(x['max_jump'] for x in r):.3f} | {max(x['extent_ratio'] for x in r):.2f} "
-            f"| {max(x['end_error'] for x in r):.1e} | {seconds[m]:.1f} |"
+            f"| {max(x['end_error'] for x in r):.1e} | {np.median([x['travel'] for x in r]):.3f} | {seconds[k, m]:.1f} |"
         )
 
 

@@ -10,11 +10,14 @@
   own pairs are not in the data set; the horses show every failure the paper names), at 768
   points, by mr, intrinsic (open chains, not closed), intrinsic with affine closing and with
   edge tweaking, one row each; self-intersecting frames are drawn in red.
+* Matchings: horse-1 and a copy of it turned by 90 degrees, and horse-1 to horse-2, each morphed
+  after ``--match minx``, ``shift`` and ``elastic`` (pipeline.correspond), one row each.
 * The table: ``mrmorph sweep`` over the 45 consecutive pairs of the 46 images of data/ by every
   method, written to data/figures/sweep/ (results.csv, summary.json) and printed.
 """
 
 import argparse
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -92,6 +95,28 @@ def figure6_9(pair, name, k=8, height=170, points=768):
     return name, counts
 
 
+def figure_matching(k=6, height=150):
+    from PIL import Image
+
+    from pipeline.compose import prepare_shapes
+
+    horse = DATA / "mpeg7" / "horse-1.png"
+    with tempfile.TemporaryDirectory() as tmp:
+        turned = Path(tmp) / "horse-1-turned.png"
+        with Image.open(horse) as im:
+            im.convert("L").rotate(90, expand=True).save(turned)
+        rows = []
+        for pair in ((horse, turned), (horse, DATA / "mpeg7" / "horse-2.png")):
+            per_match = []
+            for match in pipeline.MATCHES:
+                shapes, _ = prepare_shapes(pair, points=1536, match=match)
+                per_match.append(pipeline.morph(shapes[0].points, shapes[1].points, np.linspace(0, 1, k)))
+            canvas = _canvas(per_match, height)
+            rows += [[rasterize(f, canvas, outline=True, thickness=1.5) for f in frames] for frames in per_match]
+    write_png(OUT / "matching.png", _colour_rows(rows, [[WHITE] * k] * len(rows)))
+    return "matching.png"
+
+
 def sweep_table():
     images = sorted((DATA / "maps").glob("*.png")) + sorted((DATA / "mpeg7").glob("*.png"))
     for old in ("results.csv", "summary.json"):  # a fresh sweep, not a resumed one
@@ -107,6 +132,7 @@ def main():
     OUT.mkdir(exist_ok=True)
     print("wrote", figure4())
     print("wrote", figure5())
+    print("wrote", figure_matching())
     for pair, name in (((DATA / "maps" / "france.png", DATA / "maps" / "germany.png"), "figure6_9_france_germany.png"),
                        ((DATA / "mpeg7" / "horse-1.png", DATA / "mpeg7" / "horse-2.png"), "figure6_9_methods.png")):
         name, counts = figure6_9(pair, name)

@@ -76,6 +76,24 @@ DATA_PAIRS = [mpeg7_pair(c) for c in MPEG7_CLASSES] + [
 ]
 
 
+@lru_cache(maxsize=None)
+def archive_contour(stem, n=768):
+    """Contour of one of the 1400 original MPEG-7 GIFs in data/mpeg7/full.tar.gz (held-out shapes:
+    members 4 and up are not among data/'s PNGs), resampled to n points (a read-only array)."""
+    import io
+    import tarfile
+
+    import imageio.v3 as iio
+
+    from pipeline.io import mask_from_pixels
+
+    with tarfile.open(DATA / "mpeg7" / "full.tar.gz") as tar:
+        data = tar.extractfile(f"MPEG7_CE-Shape-1/{stem}.gif").read()
+    p = resample(largest_contour(mask_from_pixels(iio.imread(io.BytesIO(data), index=0))), n)
+    p.setflags(write=False)
+    return p
+
+
 # ---- hypothesis strategies ----------------------------------------------------------------------
 @st.composite
 def polygons(draw, *, coarse=3, max_level=6, min_level=1):

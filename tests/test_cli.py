@@ -1,3 +1,4 @@
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -10,6 +11,7 @@ from shapes import DATA
 from pipeline.cli import main
 
 BAT, BIRD = str(DATA / "mpeg7" / "bat-1.png"), str(DATA / "mpeg7" / "bird-1.png")
+CAMEL = str(DATA / "mpeg7" / "camel-1.png")
 
 
 def test_no_arguments_morphs_the_default_pair(tmp_path, monkeypatch, capsys):
@@ -112,3 +114,33 @@ def test_a_bug_keeps_its_traceback(monkeypatch):
     monkeypatch.setattr(pipeline.compose, "morph_images", broken)
     with pytest.raises(RuntimeError, match="a bug"):
         main(["morph", BAT, BIRD])
+
+
+@pytest.mark.parametrize("match", ["shift", "elastic"])
+@pytest.mark.parametrize("angle", [30, 90, 180])
+def test_an_image_and_its_turned_copy_turn_rigidly(tmp_path, match, angle):
+    from pipeline import procrustes_distance
+
+    turned = tmp_path / "turned.png"
+    with Image.open(CAMEL) as im:
+        im.convert("L").rotate(angle, expand=True).save(turned)
+    curves = tmp_path / "c.npz"
+    argv = [CAMEL, str(turned), "-o", str(tmp_path / "m.gif"), "--match", match, "--curves", str(curves),
+            "--frames", "12", "--size", "64x64", "-q"]
+    assert main(["morph", *argv]) == 0
+    with np.load(curves) as z:
+        worst = procrustes_distance(z["points"], z["source"]).max()
+        assert json.loads(str(z["options"]))["match"] == match
+    assert worst < 0.03  # raster noise of the turned image only
+    if angle == 90:  # from the vertices of minimal x, the same pair squeezes through a blob
+        assert main(["morph", *argv[:4], "--curves", str(curves), "--frames", "12", "--size", "64x64", "-q"]) == 0
+        with np.load(curves) as z:
+            assert procrustes_distance(z["points"], z["source"]).max() > 0.2
+
+
+def test_anchors_with_a_match_is_one_clear_error(tmp_path, capsys):
+    out = tmp_path / "m.gif"
+    code = main(["morph", BAT, BIRD, "-o", str(out), "--match", "shift", "--anchors", "1,1 2,2 3,3", "--anchors", "1,1 2,2 3,3"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "anchors and match 'shift' both fix the correspondence" in err
+    assert not out.exists()

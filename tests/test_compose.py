@@ -129,3 +129,17 @@ def test_parse_anchors():
     assert parse_anchors("1,2 3,4 5,6").shape == (3, 2)
     with pytest.raises(InputError, match="x,y"):
         parse_anchors("1;2 3")
+
+
+def test_each_key_of_a_sequence_is_matched_to_the_one_before(tmp_path):
+    from pipeline import procrustes_distance
+
+    keys = [tmp_path / f"k{a}.png" for a in (0, 120, 240)]
+    with Image.open(DATA / "mpeg7" / "horse-1.png") as im:
+        for path, angle in zip(keys, (0, 120, 240)):
+            im.convert("L").rotate(angle, expand=True).save(path)
+    curves = tmp_path / "c.npz"
+    morph_images(keys, tmp_path / "m.gif", match="shift", frames=6, points=768, size="64x64", curves=curves)
+    with np.load(curves) as z:
+        assert z["points"].shape == (13, 768, 2)
+        assert procrustes_distance(z["points"], z["source"]).max() < 0.03  # turns all the way, never squeezes

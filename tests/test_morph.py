@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from shapes import DATA_PAIRS, data_contour, polygons, spiral, star
+from shapes import DATA_PAIRS, archive_contour, data_contour, polygons, spiral, star
 
 from pipeline import METHODS, InputError, MRMorph, extent, morph, morph_sequence, signed_area
 from pipeline.metrics import report
@@ -231,30 +231,13 @@ def test_bad_inputs_are_clear_errors():
         morph_sequence([star(48)], 10)
 
 
-def _from_archive(stem, n=768):
-    """A contour from one of the 1400 original MPEG-7 GIFs in data/mpeg7/full.tar.gz."""
-    import io
-    import tarfile
-
-    import imageio.v3 as iio
-
-    from pipeline.contour import largest_contour
-    from pipeline.io import mask_from_pixels
-    from pipeline.resample import resample
-    from shapes import DATA
-
-    with tarfile.open(DATA / "mpeg7" / "full.tar.gz") as tar:
-        data = tar.extractfile(f"MPEG7_CE-Shape-1/{stem}.gif").read()
-    return resample(largest_contour(mask_from_pixels(iio.imread(io.BytesIO(data), index=0))), n)
-
-
 @pytest.mark.parametrize("pair", [("device9-9", "sea_snake-17"), ("sea_snake-17", "device9-4")])
 def test_spirals_without_a_common_positive_coarse_triangle_still_morph(pair):
     """No shift makes (s, s + 256, s + 512) counterclockwise in both shapes: a finer level moves
     rigidly, or as a last resort the coarse triangle moves linearly; never an error, never a reflection."""
     from pipeline.arap import _quality
 
-    src, tgt = (_from_archive(p) for p in pair)
+    src, tgt = (archive_contour(p) for p in pair)
     idx = (np.arange(256)[:, None] + 256 * np.arange(3)) % 768
     tri = np.array([[0, 1, 2]])
     assert not np.any((_quality(src[idx], tri) > 1e-3) & (_quality(tgt[idx], tri) > 1e-3))

@@ -129,3 +129,14 @@ def test_a_killed_worker_loses_no_written_row(tmp_path, monkeypatch):
     monkeypatch.setattr(sw, "run_pair", real)
     again = sweep(IMAGES, out, methods=["linear"], workers=2, **FAST)
     assert again["skipped"] == len(kept) and len(_rows(out / "results.csv")) == 3
+
+
+def test_matchings_are_rows_of_their_own(tmp_path):
+    out = tmp_path / "res"
+    sweep(IMAGES[:2], out, methods=["mr"], workers=1, **FAST)
+    sweep(IMAGES[:2], out, methods=["mr"], workers=1, match="elastic", **FAST)
+    rows = _rows(out / "results.csv")
+    assert [r["match"] for r in rows] == ["minx", "elastic"] and all(r["status"] == "ok" for r in rows)
+    assert float(rows[0]["travel"]) != float(rows[1]["travel"])
+    with pytest.raises(InputError, match="not a valid match"):
+        sweep(IMAGES[:2], out, methods=["mr"], workers=1, match="best", **FAST)
