@@ -1,12 +1,14 @@
 """The ``mrmorph`` command.
 
-Bad input (a missing or unreadable file, an impossible option) is reported as one line on
-stderr, naming the file and the problem, with exit status 2 and no output file; an existing
-output survives. Anything else is a bug and keeps its traceback.
+Bad input (a missing or unreadable file, an impossible option, a full disk) is reported as one
+line on stderr, naming the file and the problem, with exit status 2 and no output file; an
+existing output survives. Warnings are printed only when the run succeeds, so a refusal is one
+line. SIGINT and SIGTERM stop a run cleanly (no temporary file left, exit 130 or 143). Anything
+else is a bug and keeps its traceback.
 """
 
 import argparse
-import logging
+import signal
 import sys
 import warnings
 
@@ -47,11 +49,26 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _levels(text):
-    try:
-        return [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a list of levels such as 13,10,8") from None
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that every output in progress is cleaned up."""
+
+
+def _parsed(parse):
+    """An argparse type from one of the package's parsers (their InputError becomes argparse's one line)."""
+
+    def convert(text):
+        try:
+            return parse(text)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    convert.__name__ = parse.__name__
+    return convert
+
+
+def _one_line(text):
+    """A message on one line, whatever a library put in it."""
+    return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
 def _command(sub, name, *, help, description, epilog=None):
@@ -62,7 +79,10 @@ def _command(sub, name, *, help, description, epilog=None):
 
 def build_parser():
     from .correspond import MATCHES
+    from .io import MAX_PIXELS
     from .morph import METHODS
+    from .options import parse_anchors, parse_levels
+    from .render import parse_color, parse_size
 
     top = _Parser(
         prog="mrmorph",
@@ -86,17 +106,20 @@ def build_parser():
     m.add_argument("-o", "--output", default="morph.gif", help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
     g = m.add_argument_group("contours")
     g.add_argument("--points", type=int, help="points per contour, rounded up to D * 2**n (default: the smallest not below the outline's length)")
-    g.add_argument("--coarse", type=int, default=3, help="coarse vertices D (default: 3; with --anchors, their number)")
-    g.add_argument("--anchors", action="append", metavar='"x,y x,y x,y"',
+    g.add_argument("--coarse", type=int, help="coarse vertices D (default: 3; with --anchors, their number)")
+    g.add_argument("--anchors", action="append", metavar='"x,y x,y x,y"', type=_parsed(parse_anchors),
                    help="3 to 8 corresponding points on the outline, in pixels, clockwise on the screen; give it once per image")
     g.add_argument("--smooth", type=float, default=0.0, metavar="SIGMA", help="blur the mask by SIGMA pixels first")
     g.add_argument("--foreground", choices=("auto", "white", "black"), default="auto",
                    help="which side is the shape (default: the one not dominating the image border)")
     g.add_argument("--match", choices=MATCHES, default="minx", help=MATCH_HELP)
+    g.add_argument("--max-pixels", type=int, metavar="N",
+                   help=f"refuse images of more than N pixels (default: {MAX_PIXELS}, about 10 s and 1 GB of work)")
     g = m.add_argument_group("morph")
     g.add_argument("--method", choices=METHODS, default="mr", help="mr (default) or a baseline of the paper's comparisons")
     g.add_argument("--level", type=int, help="render at this level of detail (default: the finest)")
-    g.add_argument("--levels", type=_levels, metavar="L1,L2,...", help="render these levels side by side (the paper's Figure 5)")
+    g.add_argument("--levels", type=_parsed(parse_levels), metavar="L1,L2,...",
+                   help="render these levels side by side (the paper's Figure 5); not with --level")
     g = m.add_argument_group("timing")
     g.add_argument("--frames", type=int, default=60, help="frames per transition (default: 60)")
     g.add_argument("--fps", type=float, default=30.0, help="frames per second (default: 30)")
@@ -105,14 +128,17 @@ def build_parser():
     g.add_argument("--ease", choices=("linear", "smooth"), default="linear", help="time easing within a transition")
     g = m.add_argument_group("picture")
     g.add_argument("--outline", action="store_true", help="draw outlines instead of filled shapes")
-    g.add_argument("--thickness", type=int, default=2, help="outline width in pixels (default: 2)")
-    g.add_argument("--color", default="white", help="shape colour: a name, #rrggbb or r,g,b (default: white)")
-    g.add_argument("--background", default="black", help="background colour (default: black)")
-    g.add_argument("--size", metavar="WxH", help="scale the picture to fit WxH (default: the inputs' size)")
+    g.add_argument("--thickness", type=float, default=2.0, help="outline width in pixels (default: 2)")
+    g.add_argument("--color", default=(255, 255, 255), type=_parsed(parse_color),
+                   help="shape colour: a name, #rrggbb or r,g,b (default: white)")
+    g.add_argument("--background", default=(0, 0, 0), type=_parsed(parse_color), help="background colour (default: black)")
+    g.add_argument("--size", metavar="WxH", type=_parsed(parse_size),
+                   help=f"the picture's size (default: the inputs' size, at most {2048} on a side; "
+                   "the view zooms out only where a frame would leave it)")
     g = m.add_argument_group("other outputs")
     g.add_argument("--curves", metavar="FILE.npz", help="also write the curves: t, points (T, M, 2), source, target, options")
     g.add_argument("--sheet", metavar="FILE.png", help="also write a contact sheet of evenly spaced frames")
-    g.add_argument("--sheet-frames", type=int, default=6, metavar="K", help="frames on the contact sheet (default: 6)")
+    g.add_argument("--sheet-frames", type=int, metavar="K", help="frames on the contact sheet (default: 6; needs --sheet)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
 
     s = _command(
@@ -128,7 +154,9 @@ def build_parser():
     )
     s.add_argument("images", nargs="*", metavar="IMAGES", help="image files, folders or glob patterns")
     s.add_argument("-o", "--output", required=True, metavar="RESULTS_DIR", help="folder for results.csv, summary.json, sheets/")
-    s.add_argument("--pairs", default="consecutive", help="all, consecutive (default), random:K[:SEED], or a CSV file of source,target")
+    s.add_argument("--pairs", default="consecutive",
+                   help="all, consecutive (default), random:K[:SEED] (K distinct pairs), or a CSV file of source,target")
+    s.add_argument("--ordered", action="store_true", help="a,b and b,a are two pairs (for all and random:K)")
     s.add_argument("--methods", default=",".join(METHODS), help=f"comma-separated (default: {','.join(METHODS)})")
     s.add_argument("--points", type=int, default=768, help="points per contour, rounded up to D * 2**n (default: 768)")
     s.add_argument("--frames", type=int, default=101, help="frames per morph (default: 101)")
@@ -144,12 +172,15 @@ def build_parser():
         "compare",
         help="compare two renders frame by frame (IoU of the foreground)",
         description="Compare A and B: two images, two GIF or MP4 files, or two folders of PNG frames. Prints, per "
-        "frame, the IoU of the foreground masks and the largest pixel difference; exits 1 when a frame is below "
-        "the tolerance (or the frame counts differ), 0 otherwise, 2 on bad input.",
+        "frame, the IoU of the foreground masks and the largest pixel difference; exits 1 when a frame's IoU is below "
+        "--tolerance or its largest difference above --pixel-tolerance (or the frame counts differ), 0 otherwise, "
+        "2 on bad input.",
     )
     c.add_argument("a", metavar="A")
     c.add_argument("b", metavar="B")
     c.add_argument("--tolerance", type=float, default=0.99, metavar="IOU", help="smallest acceptable IoU (default: 0.99)")
+    c.add_argument("--pixel-tolerance", type=int, default=16, metavar="LEVELS",
+                   help="largest acceptable difference of a pixel value, 0 to 255 (default: 16)")
     c.add_argument("--diff", metavar="OUT.png", help="write the worst frame's difference: A only red, B only blue, both white")
     c.add_argument("-q", "--quiet", action="store_true", help="only the verdict line")
 
@@ -164,20 +195,22 @@ def build_parser():
     r.add_argument("--reference", required=True, metavar="DIR", help="folder of reference frames, one subfolder per case")
     r.add_argument("--update", action="store_true", help="(re)write the reference frames")
     r.add_argument("--tolerance", type=float, default=0.99, metavar="IOU", help="smallest acceptable IoU (default: 0.99)")
+    r.add_argument("--pixel-tolerance", type=int, default=16, metavar="LEVELS",
+                   help="largest acceptable difference of a pixel value, 0 to 255 (default: 16)")
     r.add_argument("-q", "--quiet", action="store_true", help="only the verdict lines")
     return top
 
 
 def _run_morph(args):
-    from .compose import DEFAULT_PAIR, morph_images, parse_anchors
+    from .compose import DEFAULT_PAIR, morph_images
 
     images = args.images or list(DEFAULT_PAIR)
     if len(images) == 1:
         raise InputError(f"{images[0]}: a morph needs a second image")
-    anchors = None if args.anchors is None else [parse_anchors(a) for a in args.anchors]
     summary = morph_images(
-        images, args.output, method=args.method, points=args.points, coarse=args.coarse, anchors=anchors,
-        smooth=args.smooth, foreground=args.foreground, match=args.match, frames=args.frames, fps=args.fps, hold=args.hold,
+        images, args.output, method=args.method, points=args.points, coarse=args.coarse, anchors=args.anchors,
+        smooth=args.smooth, foreground=args.foreground, match=args.match, max_pixels=args.max_pixels,
+        frames=args.frames, fps=args.fps, hold=args.hold,
         pingpong=args.pingpong, ease=args.ease, level=args.level, levels=args.levels, outline=args.outline,
         thickness=args.thickness, color=args.color, background=args.background, size=args.size,
         curves=args.curves, sheet=args.sheet, sheet_frames=args.sheet_frames,
@@ -200,7 +233,7 @@ def _run_sweep(args):
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     result = sweep(
-        args.images, args.output, pairs=args.pairs, methods=methods, points=args.points, frames=args.frames,
+        args.images, args.output, pairs=args.pairs, ordered=args.ordered, methods=methods, points=args.points, frames=args.frames,
         coarse=args.coarse, match=args.match, workers=args.workers, scheduler=args.scheduler, sheets=args.sheets,
         progress=not args.quiet and sys.stderr.isatty(),
     )
@@ -214,7 +247,7 @@ def _run_sweep(args):
 def _run_compare(args):
     from .regress import compare, format_comparison
 
-    result = compare(args.a, args.b, tolerance=args.tolerance, diff=args.diff)
+    result = compare(args.a, args.b, tolerance=args.tolerance, pixel_tolerance=args.pixel_tolerance, diff=args.diff)
     print(format_comparison(result, quiet=args.quiet))
     return 0 if result["passed"] else 1
 
@@ -222,11 +255,16 @@ def _run_compare(args):
 def _run_regress(args):
     from .regress import regress
 
-    results = regress(args.cases, args.reference, update=args.update, tolerance=args.tolerance)
+    results = regress(args.cases, args.reference, update=args.update, tolerance=args.tolerance,
+                      pixel_tolerance=args.pixel_tolerance)
     for r in results:
         if not args.quiet or not r["passed"]:
             print(r["line"])
     return 0 if all(r["passed"] for r in results) else 1
+
+
+def _terminate(signum, frame):
+    raise Terminated()
 
 
 def main(argv=None):
@@ -235,24 +273,35 @@ def main(argv=None):
     if not argv or (argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version")):
         argv.insert(0, "morph")
     args = build_parser().parse_args(argv)
-    logging.basicConfig(format="mrmorph: note: %(message)s", level=logging.WARNING)
-
-    def show_warning(message, category, filename, lineno, file=None, line=None):
-        print(f"mrmorph: warning: {message}", file=sys.stderr)
-
-    warnings.showwarning = show_warning
     run = {"morph": _run_morph, "sweep": _run_sweep, "compare": _run_compare, "regress": _run_regress}[args.command]
+    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
-        return run(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = run(args)
+        if not getattr(args, "quiet", False):
+            for w in caught:
+                print(f"mrmorph: warning: {_one_line(w.message)}", file=sys.stderr)
+        return code
     except InputError as exc:
-        print(f"mrmorph: error: {exc}", file=sys.stderr)
+        print(f"mrmorph: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        what = "terminated" if isinstance(exc, Terminated) else "interrupted"
         if args.command == "sweep":
-            print("mrmorph: interrupted; the rows written so far are kept: run the same command to resume", file=sys.stderr)
+            print(f"mrmorph: {what}; the rows written so far are kept: run the same command to resume", file=sys.stderr)
         else:
-            print("mrmorph: interrupted; no output was written", file=sys.stderr)
-        return 130
+            print(f"mrmorph: {what}; no output was written", file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main_thread():
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":

@@ -3,43 +3,59 @@
     read mask -> largest contour -> counterclockwise -> start vertex -> resample
               -> correspond -> morph -> render -> write
 
-:func:`load_contour` runs the first five stages for one image; :func:`morph_images` runs them
-all (``correspond`` matches each image's contour to the one before it). Contours are ``points : ndarray of shape (N, 2), float64`` in the pixel coordinates of
-their image (x right, y down), closed, last vertex not repeated, counterclockwise in those
-coordinates (clockwise on the screen).
+:func:`load_contour` runs the first five stages for one image. :func:`morph_images` runs them
+all, as five steps that each do one thing:
+
+1. :meth:`~pipeline.options.MorphOptions.check`: every option checked once, outputs included;
+2. :func:`prepare_shapes`: read, trace, resample and match each image's contour to the one before;
+3. :func:`plan_morph`: the morph of every transition, the timeline and the levels to draw;
+4. :class:`FrameStore`: every frame computed once, kept on disk (memory stays flat in the number of
+   frames) with the bounds of them all, from which :func:`choose_canvas` frames the picture;
+5. the sinks: the video, the contact sheet and the curves, written inside one
+   :class:`~pipeline.atomic.Transaction`, so that they appear together or not at all.
+
+Contours are ``points : ndarray of shape (N, 2), float64`` in the pixel coordinates of their
+image (x right, y down), closed, last vertex not repeated, counterclockwise in those coordinates
+(clockwise on the screen).
 """
 
 import logging
 import queue
+import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
-from .contour import contour_length, largest_contour, snap_anchors
-from .correspond import check_match, correspond
+from .atomic import Transaction
+from .contour import contour_length, snap_anchors, trace
+from .correspond import correspond
 from .errors import InputError
-from .io import open_writer, output_kind, palette, read_mask, write_curves, write_png
-from .morph import MRMorph, check_method, morph
-from .render import Canvas, contact_sheet, fit_canvas, panels, parse_color, parse_size, rasterize
+from .io import MAX_PIXELS, frame_writer, palette, read_mask, stage_video, write_png_to
+from .morph import MRMorph, morph
+from .options import MorphOptions, timeline
+from .render import Canvas, contact_sheet, panels, rasterize
 from .resample import resample
 
-__all__ = ["load_contour", "morph_images", "timeline", "choose_points", "DEFAULT_PAIR", "MAX_POINTS"]
+__all__ = ["load_contour", "morph_images", "prepare_shapes", "choose_points", "choose_canvas", "DEFAULT_PAIR",
+           "MAX_POINTS", "MAX_SIDE"]
 
 log = logging.getLogger("pipeline")
 
-DATA = Path(__file__).resolve().parent.parent / "data"
-#: The pair morphed when no image is given: the paper's Figure 5.
-DEFAULT_PAIR = (DATA / "maps" / "france.png", DATA / "maps" / "germany.png")
+DATA = Path(__file__).resolve().parent / "data"
+#: The pair morphed when no image is given (the paper's Figure 5), shipped with the package.
+DEFAULT_PAIR = (DATA / "france.png", DATA / "germany.png")
 #: The default number of points is capped at the largest ``D * 2**n`` not above this.
 DEFAULT_POINTS_CAP = 2**15
 #: No contour is resampled to more points than this.
 MAX_POINTS = 2**20
 #: Frames computed together by the core; rendering and writing go one frame at a time.
 CHUNK = 32
+#: Without ``size``, a picture larger than this on a side is scaled down to fit (and says so).
+MAX_SIDE = 2048
 
 
 def choose_points(length, coarse, points=None):
@@ -114,83 +130,52 @@ class Shape:
     path: Path
     image_shape: tuple
     contour: np.ndarray  # dense, from marching squares, starting at minimal x
-    points: np.ndarray = None  # resampled
+    points: np.ndarray = None  # resampled (and matched to the shape before)
     anchors: np.ndarray = None  # vertex indices of the anchors in ``contour``
 
 
-def _read_shape(path, *, smooth, foreground, coarse, watch):
+def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, notes):
     path = Path(path)
     with watch("read"):
-        mask = read_mask(path, foreground=foreground)
+        mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
     if not mask.any():
         raise InputError(f"{path}: the image has no foreground pixels")
     with watch("contour"):
-        contour = largest_contour(mask, smooth=smooth)
-    if len(contour) < max(coarse, 8):
+        outline = trace(mask, smooth=smooth)
+    if len(outline.points) < max(coarse, 8):
         raise InputError(
-            f"{path}: the foreground is too small: its outline has {len(contour)} points, at least {max(coarse, 8)} needed"
+            f"{path}: the foreground is too small: its outline has {len(outline.points)} points, at least {max(coarse, 8)} needed"
         )
-    return Shape(path, mask.shape, contour)
+    ignored = outline.ignored(path)
+    if ignored:
+        notes.append(ignored)
+    return Shape(path, mask.shape, outline.points)
 
 
-def _check_anchors(anchors, count):
-    if anchors is None:
-        return None
-    if len(anchors) != count:
-        raise InputError(f"--anchors was given {len(anchors)} times for {count} images: give it once per image")
-    parsed = [np.asarray(a, dtype=np.float64).reshape(-1, 2) for a in anchors]
-    sizes = {len(a) for a in parsed}
-    if len(sizes) > 1:
-        raise InputError(f"every image needs the same number of anchors, got {sorted(len(a) for a in parsed)}")
-    k = sizes.pop()
-    if not 3 <= k <= 8:
-        raise InputError(f"anchors must be 3 to 8 points per image, got {k}")
-    return parsed
-
-
-def parse_anchors(text):
-    """``"x,y x,y x,y"`` as an array of shape (K, 2).
-
-    Examples
-    --------
-    >>> parse_anchors("10,20 30.5,40 50,60").tolist()
-    [[10.0, 20.0], [30.5, 40.0], [50.0, 60.0]]
-    """
-    try:
-        return np.array([[float(v) for v in pair.split(",")] for pair in str(text).split()], dtype=np.float64).reshape(-1, 2)
-    except ValueError:
-        raise InputError(f"{text!r} are not anchors: write them as \"x,y x,y x,y\" in pixels") from None
-
-
-def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, foreground="auto", match="minx",
-                   watch=None):
+def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0, foreground="auto", match="minx",
+                   max_pixels=MAX_PIXELS, watch=None):
     """Read every image, resample every contour to the same N and match each to the one before it.
 
-    The first six stages. ``match`` is the matching of :func:`pipeline.correspond`; with
-    ``anchors`` the anchors fix the correspondence themselves, so only ``'minx'`` (the default,
-    which anchors replace) goes with them.
+    The first six stages. ``coarse`` is 3 by default, or the number of anchors (one set per
+    image). ``match`` is the matching of :func:`pipeline.correspond`; with ``anchors`` the anchors
+    fix the correspondence themselves, so only ``'minx'`` (the default, which anchors replace)
+    goes with them.
 
     Returns
     -------
     shapes : list of Shape
     notes : list of str
+        What the user should know: rounded points, ignored holes and components.
     """
-    paths = [Path(p) for p in paths]
-    anchors = _check_anchors(anchors, len(paths))
-    check_match(match)
-    if anchors is not None and match != "minx":
-        raise InputError(f"anchors and match {match!r} both fix the correspondence: give one or the other")
-    if anchors is not None:
-        coarse = len(anchors[0])
-    if not isinstance(coarse, (int, np.integer)) or isinstance(coarse, bool) or coarse < 3:
-        raise InputError(f"coarse must be a whole number of at least 3, got {coarse!r}")
-    if not (isinstance(smooth, (int, float)) and 0 <= smooth <= 50):
-        raise InputError(f"smooth must be a number of pixels from 0 to 50, got {smooth!r}")
+    options = MorphOptions.check(paths, least=1, points=points, coarse=coarse, anchors=anchors, smooth=smooth,
+                                 foreground=foreground, match=match, max_pixels=max_pixels)
+    coarse, anchors = options.coarse, options.anchors
     watch = watch or Stopwatch()
-    shapes = [_read_shape(p, smooth=smooth, foreground=foreground, coarse=coarse, watch=watch) for p in paths]
-    length = max(contour_length(s.contour) for s in shapes)
-    n, note = choose_points(length, coarse, points)
-    notes = [note] if note else []
+    notes = []
+    shapes = [_read_shape(p, smooth=options.smooth, foreground=foreground, coarse=coarse, max_pixels=options.max_pixels,
+                          watch=watch, notes=notes) for p in paths]
+    n, note = choose_points(max(contour_length(s.contour) for s in shapes), coarse, points)
+    notes[:0] = [note] if note else []
     for i, s in enumerate(shapes):
         if anchors is not None:
             with watch("resample"):
@@ -207,7 +192,7 @@ def prepare_shapes(paths, *, points=None, coarse=3, anchors=None, smooth=0.0, fo
     return shapes, notes
 
 
-def load_contour(path, *, points=None, coarse=3, anchors=None, smooth=0.0, foreground="auto"):
+def load_contour(path, *, points=None, coarse=3, smooth=0.0, foreground="auto", anchors=None, max_pixels=MAX_PIXELS):
     """Read a binary image and return the contour the morph works on.
 
     Read the mask, take the outer boundary of its largest component (marching squares, so
@@ -222,12 +207,14 @@ def load_contour(path, *, points=None, coarse=3, anchors=None, smooth=0.0, foreg
         outline's length in pixels (at most 2**15).
     coarse : int, keyword-only
         Coarse vertices D (ignored with anchors: D is their number).
-    anchors : array_like of shape (K, 2), optional, keyword-only
-        3 to 8 points on the outline, in contour order; they become the coarse vertices, the first
-        is vertex 0, and every arc between two of them gets the same number of points.
     smooth : float, keyword-only
         Gaussian blur of the mask (pixels) before taking the contour.
     foreground : {'auto', 'white', 'black'}, keyword-only
+    anchors : array_like of shape (K, 2), optional, keyword-only
+        3 to 8 points on the outline, in contour order; they become the coarse vertices, the first
+        is vertex 0, and every arc between two of them gets the same number of points.
+    max_pixels : int, keyword-only
+        The largest image accepted.
 
     Returns
     -------
@@ -240,84 +227,153 @@ def load_contour(path, *, points=None, coarse=3, anchors=None, smooth=0.0, foreg
     >>> p.shape, bool(signed_area(p) > 0)
     ((768, 2), True)
     """
-    shapes, notes = prepare_shapes(
-        [path], points=points, coarse=coarse,
-        anchors=None if anchors is None else [anchors], smooth=smooth, foreground=foreground,
-    )
+    shapes, notes = prepare_shapes([path], points=points, coarse=None if anchors is not None else coarse,
+                                   anchors=None if anchors is None else [anchors], smooth=smooth, foreground=foreground,
+                                   max_pixels=max_pixels)
     for n in notes:
         log.info(n)
     return shapes[0].points
 
 
-def _ease(t, ease):
-    if ease == "linear":
-        return t
-    if ease == "smooth":
-        return t * t * (3 - 2 * t)
-    raise InputError(f"{ease!r} is not a valid ease, must be one of 'linear', 'smooth'")
-
-
-def timeline(keys, frames, *, hold=0, pingpong=False, ease="linear"):
-    """Which transition and which time each output frame shows.
-
-    Parameters
-    ----------
-    keys : int
-        Number of key shapes (2 or more).
-    frames : int
-        Frames per transition, the first key included, the next excluded.
-    hold : int, keyword-only
-        Extra copies of every key frame.
-    pingpong : bool, keyword-only
-        Go back to the first shape after the last (without repeating the ends).
-    ease : {'linear', 'smooth'}, keyword-only
-        ``'smooth'``: ``3t**2 - 2t**3`` within each transition.
-
-    Returns
-    -------
-    transition : ndarray of shape (F,), int
-    t : ndarray of shape (F,), float64
-
-    Examples
-    --------
-    >>> seg, t = timeline(2, 4, hold=1)
-    >>> seg.tolist(), t.tolist()
-    ([0, 0, 0, 0, 0, 0, 0], [0.0, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0])
-    """
-    for name, value, low in (("frames", frames, 1), ("hold", hold, 0)):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
-            raise InputError(f"{name} must be a whole number of at least {low}, got {value!r}")
-    if frames > 100_000 or hold > 100_000:
-        raise InputError("frames and hold must be at most 100000")
-    seg, ts = [], []
-    for i in range(keys - 1):
-        local = _ease(np.arange(frames) / frames, ease)
-        seg += [i] * (hold + frames)
-        ts += [0.0] * hold + local.tolist()
-    seg += [keys - 2] * (1 + hold)
-    ts += [1.0] * (1 + hold)
-    seg, ts = np.array(seg), np.array(ts)
-    if pingpong and len(seg) > 2:
-        seg = np.concatenate([seg, seg[-2:0:-1]])
-        ts = np.concatenate([ts, ts[-2:0:-1]])
-    return seg, ts
+# ---- 3. the plan ---------------------------------------------------------------------------------
 
 
 @dataclass
-class _Plan:
-    """What to render: the morphs of every transition and how to draw them."""
+class Plan:
+    """What to compute and draw: one morph per transition, the frames' times, the levels."""
 
     shapes: list
-    method: str
-    coarse: int
-    levels: list
-    morphers: list = field(default_factory=list)
+    options: MorphOptions
+    transition: np.ndarray  # (F,) which transition each output frame shows
+    t: np.ndarray  # (F,) at which time
+    levels: list  # levels to draw side by side
+    morphers: list  # MRMorph per transition (method "mr"), else empty
 
-    def frames(self, transition, t, level):
-        src, tgt = self.shapes[transition].points, self.shapes[transition + 1].points
-        if self.method == "mr":
+    @property
+    def top(self):
+        """The finest level the contours have."""
+        return (len(self.shapes[0].points) // self.options.coarse).bit_length() - 1
+
+    @property
+    def closed(self):
+        """Whether the frames are closed polygons ('intrinsic' gives open chains)."""
+        return self.options.method != "intrinsic"
+
+    def frames(self, transition, t):
+        """Frames of one transition at times ``t``, at the finest level drawn: (len(t), M, 2)."""
+        level = max(self.levels)
+        if self.morphers:
             return self.morphers[transition].frames(t, level=level)
-        return morph(src, tgt, t, method=self.method, level=level, coarse=self.coarse)
+        a, b = self.shapes[transition].points, self.shapes[transition + 1].points
+        return morph(a, b, t, method=self.options.method, level=level, coarse=self.options.coarse)
+
+    def level_views(self, frames):
+        """The frames at every drawn level: every level is the finest drawn one subsampled from vertex 0."""
+        top = max(self.levels)
+        return [frames[:, :: 2 ** (top - lv)] for lv in self.levels]
+
+    def chunks(self):
+        """Runs of at most CHUNK consecutive output frames of one transition: (start, stop, transition)."""
+        seg, start = self.transition, 0
+        while start < len(seg):
+            stop = start + 1
+            while stop < len(seg) and stop - start < CHUNK and seg[stop] == seg[start]:
+                stop += 1
+            yield start, stop, int(seg[start])
+            start = stop
+
+
+def plan_morph(shapes, options, watch, notes):
+    """The :class:`Plan` of a run: levels checked against N, timeline, one morph per transition."""
+    n_points = len(shapes[0].points)
+    top = (n_points // options.coarse).bit_length() - 1
+    levels = list(options.levels) if options.levels is not None else [top if options.level is None else options.level]
+    for lv in levels:
+        if lv > top:
+            raise InputError(f"level {lv} is out of range: {n_points} points give levels 0 to {top}")
+    seg, ts = timeline(len(shapes), options.frames, hold=options.hold, pingpong=options.pingpong, ease=options.ease)
+    morphers = []
+    if options.method == "mr":
+        with watch("morph"):
+            morphers = [MRMorph(a.points, b.points, coarse=options.coarse) for a, b in zip(shapes[:-1], shapes[1:])]
+        for i, m in enumerate(morphers):
+            if m.shift:
+                notes.append(f"transition {i + 1}: coarse vertices shifted by {m.shift} (see pipeline.MRMorph)")
+    return Plan(shapes, options, seg, ts, levels, morphers)
+
+
+# ---- 4. frames, computed once, and the canvas -----------------------------------------------------
+
+
+class FrameStore:
+    """Every frame of a plan computed once, chunk by chunk, and kept in an unnamed temporary file.
+
+    Memory holds one chunk at a time whatever the number of frames; :attr:`lower` and :attr:`upper`
+    bound every vertex of every frame, so the canvas can be chosen before anything is drawn.
+    """
+
+    def __init__(self, plan, watch):
+        self.plan = plan
+        self._file = tempfile.TemporaryFile()  # noqa: SIM115 - closed in close(); gone even after a crash
+        self._chunks = []
+        self.lower, self.upper = np.full(2, np.inf), np.full(2, -np.inf)
+        for start, stop, i in plan.chunks():
+            with watch("morph"):
+                f = np.ascontiguousarray(plan.frames(i, plan.t[start:stop]), dtype=np.float64)
+            self.lower = np.minimum(self.lower, f.min(axis=(0, 1)))
+            self.upper = np.maximum(self.upper, f.max(axis=(0, 1)))
+            self._chunks.append((start, stop, self._file.tell(), f.shape))
+            self._file.write(memoryview(f).cast("B"))
+
+    def __iter__(self):
+        """(start, frames (c, M, 2)) for every chunk, in order."""
+        for start, stop, offset, shape in self._chunks:
+            self._file.seek(offset)
+            yield start, np.frombuffer(self._file.read(8 * int(np.prod(shape))), dtype=np.float64).reshape(shape)
+
+    def close(self):
+        self._file.close()
+
+
+def choose_canvas(image_shapes, lower, upper, *, size=None, max_side=MAX_SIDE):
+    """The picture: its size from the inputs only, its view zoomed out only where a frame would leave it.
+
+    The size is that of the inputs (the largest width and height when they differ), or ``size``;
+    without ``size`` a side beyond ``max_side`` pixels is scaled down to fit. The view is the
+    inputs' own pixels; when the frames' bounds ``lower``-``upper`` leave the inputs' frame, the
+    view covers both, with a margin, so that no frame is ever clipped. The same inputs thus give
+    the same picture size whatever the method or the number of frames.
+
+    Returns
+    -------
+    canvas : Canvas
+    note : str or None
+        Says so when the view was zoomed out or the picture scaled down.
+
+    Examples
+    --------
+    >>> choose_canvas([(100, 200)], np.array([10.0, 5.0]), np.array([150.0, 90.0]))
+    (Canvas(width=200, height=100, scale=1.0, origin=(0.0, 0.0)), None)
+    """
+    h = max(s[0] for s in image_shapes)
+    w = max(s[1] for s in image_shapes)
+    lo, hi = np.array([-0.5, -0.5]), np.array([w - 0.5, h - 0.5])
+    notes = []
+    if np.any(lower < lo) or np.any(upper > hi):
+        span = np.maximum(upper, hi) - np.minimum(lower, lo)
+        pad = 0.02 * span.max() + 1.0
+        lo, hi = np.minimum(lower, lo) - pad, np.maximum(upper, hi) + pad
+        notes.append("some frames leave the images' frame: the view is zoomed out to show them whole")
+    if size is None and max(w, h) > max_side:
+        k = max_side / max(w, h)
+        notes.append(f"the {w}x{h} picture is scaled down to fit {max_side} pixels (choose another with --size)")
+        w, h = max(8, round(w * k)), max(8, round(h * k))
+    if size is not None:
+        w, h = size
+    return Canvas.fitting(lo, hi, w, h), ("; ".join(notes) or None)
+
+
+# ---- 5. drawing and the sinks ---------------------------------------------------------------------
 
 
 class _Failure:
@@ -369,58 +425,70 @@ def _ahead(items, depth=4):
         worker.join()
 
 
-def _chunks(seg, ts):
-    """Runs of at most CHUNK consecutive frames of one transition: (start, stop, transition)."""
-    start = 0
-    while start < len(seg):
-        stop = start + 1
-        while stop < len(seg) and stop - start < CHUNK and seg[stop] == seg[start]:
-            stop += 1
-        yield start, stop, int(seg[start])
-        start = stop
+class SheetSink:
+    """The contact sheet: ``count`` evenly spaced frames, one row per level, at most 240 pixels high."""
+
+    def __init__(self, staged, canvas, count, total, colours):
+        self.staged, self.colours = staged, colours
+        self.canvas = canvas.resized((max(8, int(canvas.width * min(1.0, 240 / canvas.height))), min(240, canvas.height)))
+        self.picks = set(np.linspace(0, total - 1, min(count, total)).round().astype(int).tolist())
+        self.cells = {}
+
+    def add(self, index, per_level, style):
+        if index in self.picks:
+            self.cells[index] = [rasterize(f, self.canvas, **style) for f in per_level]
+
+    def write(self):
+        rows = [[self.cells[k][r] for k in sorted(self.cells)] for r in range(len(next(iter(self.cells.values()))))]
+        write_png_to(self.staged, self.colours[contact_sheet(rows)])
 
 
-def _check_output(out, inputs, extra):
-    out = Path(out)
-    for p in [out] + [Path(e) for e in extra if e is not None]:
-        for src in inputs:
-            if p.resolve() == Path(src).resolve():
-                raise InputError(f"{p}: the output would overwrite an input image")
-    output_kind(out)  # refuses an unknown ending
-    for p in [out] + [Path(e) for e in extra if e is not None]:
-        if not p.parent.is_dir():
-            raise InputError(f"{p}: the output folder {p.parent} does not exist")
-    return out
+def write_curves_streamed(staged, store, plan, record):
+    """The ``--curves`` file, written array by array from the frame store (memory stays flat).
+
+    Arrays: ``t`` and ``transition`` (T,), ``keys`` (K, N, 2), ``source`` and ``target`` (N, 2),
+    ``levels`` (L,), ``points`` (T, M, 2) at the first drawn level and ``points_level_L`` for
+    every drawn level L, and ``options`` (JSON, every option of the run).
+    """
+    import json
+
+    keys = np.stack([s.points for s in plan.shapes])
+    small = {"t": plan.t, "transition": plan.transition, "keys": keys, "source": keys[0], "target": keys[-1],
+             "levels": np.array(plan.levels), "options": np.array(json.dumps(record, sort_keys=True))}
+    names = [("points", 0)] + [(f"points_level_{lv}", k) for k, lv in enumerate(plan.levels)]
+    try:
+        with zipfile.ZipFile(staged.path, "w", compression=zipfile.ZIP_DEFLATED, allowZip64=True) as zf:
+            for name, value in small.items():
+                with zf.open(f"{name}.npy", "w") as fp:
+                    np.lib.format.write_array(fp, np.asarray(value))
+            for name, k in names:
+                first = next(iter(store))[1]
+                view = plan.level_views(first)[k]
+                shape = (len(plan.t),) + view.shape[1:]
+                with zf.open(f"{name}.npy", "w", force_zip64=True) as fp:
+                    np.lib.format.write_array_header_2_0(fp, {"descr": "<f8", "fortran_order": False, "shape": shape})
+                    for _, frames in store:
+                        fp.write(np.ascontiguousarray(plan.level_views(frames)[k]).tobytes())
+    except OSError as exc:
+        from .atomic import describe
+
+        raise InputError(f"{staged.target}: cannot write it ({describe(exc)})") from None
 
 
-def morph_images(
-    paths,
-    out,
-    *,
-    method="mr",
-    points=None,
-    coarse=3,
-    anchors=None,
-    smooth=0.0,
-    foreground="auto",
-    match="minx",
-    frames=60,
-    fps=30,
-    hold=0,
-    pingpong=False,
-    ease="linear",
-    level=None,
-    levels=None,
-    outline=False,
-    thickness=2,
-    color="white",
-    background="black",
-    size=None,
-    curves=None,
-    sheet=None,
-    sheet_frames=6,
-    progress=False,
-):
+def _draw(store, plan, canvas, style, sheet, watch):
+    """Every output frame as one coverage image (its levels side by side); fills the sheet on the way."""
+    for start, frames in store:
+        views = plan.level_views(frames)
+        for k in range(len(frames)):
+            with watch("render"):
+                per_level = [v[k] for v in views]
+                image = panels([rasterize(f, canvas, **style) for f in per_level])
+                if sheet is not None:
+                    sheet.add(start + k, per_level, style)
+            yield image
+
+
+def morph_images(paths, out, **options):
     """Morph two or more binary images and write the result: the whole pipeline.
 
     Parameters
@@ -430,15 +498,17 @@ def morph_images(
     out : str or Path
         ``.gif``, ``.mp4``, or a folder for PNG frames.
     method : str, keyword-only
-        One of :data:`pipeline.METHODS`.
-    points, coarse, anchors, smooth, foreground
-        As for :func:`load_contour`; ``anchors`` is one array per image.
+        One of :data:`pipeline.METHODS` (default ``'mr'``).
+    points, coarse, smooth, foreground, max_pixels
+        As for :func:`load_contour` (``coarse`` defaults to 3, or the number of anchors).
+    anchors : sequence of array_like (K, 2) or str, keyword-only
+        One set per image; they fix the correspondence (not with ``match``).
     match : {'minx', 'shift', 'elastic'}, keyword-only
         How each image's contour is matched to the one before it (:func:`pipeline.correspond`):
         from the vertices of minimal x (the default), by the best cyclic shift under a
-        similarity, or elastically. Not with ``anchors``, which fix the correspondence themselves.
+        similarity, or elastically.
     frames : int, keyword-only
-        Frames per transition.
+        Frames per transition (default 60).
     fps : float, keyword-only
     hold : int, keyword-only
         Extra frames on every key shape.
@@ -446,21 +516,21 @@ def morph_images(
         There and back.
     ease : {'linear', 'smooth'}, keyword-only
     level : int, optional, keyword-only
-        Render the morph at this level of detail (finest when None).
+        Draw the morph at this level of detail (finest when None).
     levels : sequence of int, optional, keyword-only
-        Render these levels side by side (the paper's Figure 5); overrides ``level``.
+        Draw these levels side by side (the paper's Figure 5); not with ``level``.
     outline : bool, keyword-only
-        Draw outlines ``thickness`` pixels wide instead of filled shapes.
+        Draw outlines ``thickness`` pixels wide instead of filled shapes (open chains stay open).
     color, background : str or tuple, keyword-only
-        Colours (names, ``#rrggbb`` or ``r,g,b``).
+        Colours (names, ``#rrggbb``, ``r,g,b`` or a tuple).
     size : str or tuple, optional, keyword-only
-        ``'WxH'``: scale the picture to fit. By default the inputs' size when they agree,
-        otherwise the union of all frames' bounding boxes with a margin.
+        ``'WxH'``: the picture's size. By default the inputs' size (the largest width and height
+        when they differ), at most :data:`MAX_SIDE` on a side; the view zooms out only when a
+        frame would leave the inputs' frame, so no frame is clipped.
     curves : str or Path, optional, keyword-only
-        Also write the curves to this ``.npz``: ``t``, ``points`` (T, M, 2) at the first rendered
-        level, ``source``, ``target``, ``options`` (JSON). They are kept in memory until then.
+        Also write the curves to this ``.npz`` (see :func:`write_curves_streamed`).
     sheet : str or Path, optional, keyword-only
-        Also write a contact sheet of ``sheet_frames`` evenly spaced frames (one row per level).
+        Also write a contact sheet of ``sheet_frames`` (default 6) evenly spaced frames, one row per level.
     progress : bool, keyword-only
         Show a progress bar on stderr.
 
@@ -471,102 +541,53 @@ def morph_images(
         ``method``, ``levels``, ``notes``, for ``mr`` the coarse-vertex ``shifts``, and ``seconds``
         spent per stage (read, contour, resample, correspond, morph, render, encode).
     """
-    check_method(method)
     paths = [Path(p) for p in paths]
-    if len(paths) < 2:
-        raise InputError(f"a morph needs at least 2 images, got {len(paths)}")
-    out = _check_output(out, paths, [curves, sheet])
-    if curves is not None and Path(curves).suffix.lower() != ".npz":
-        raise InputError(f"{curves}: the curves file must end in .npz")
-    if sheet is not None and Path(sheet).suffix.lower() != ".png":
-        raise InputError(f"{sheet}: the contact sheet must end in .png")
-    fg, bg = parse_color(color), parse_color(background)
-    seg, ts = timeline(len(paths), frames, hold=hold, pingpong=pingpong, ease=ease)
-    if not (isinstance(sheet_frames, (int, np.integer)) and 1 <= sheet_frames <= 64):
-        raise InputError(f"sheet frames must be 1 to 64, got {sheet_frames!r}")
-    fixed = parse_size(size) if isinstance(size, str) else size
-
+    o = MorphOptions.check(paths, out, **options)
     watch = Stopwatch()
-    shapes, notes = prepare_shapes(
-        paths, points=points, coarse=coarse, anchors=anchors, smooth=smooth, foreground=foreground, match=match,
-        watch=watch,
-    )
-    if shapes[0].anchors is not None:  # the anchors are the coarse vertices
-        coarse = len(shapes[0].anchors)
-    n_points = len(shapes[0].points)
-    top = (n_points // coarse).bit_length() - 1
-    wanted = [level] if levels is None else list(levels)
-    wanted = [top if lv is None else lv for lv in wanted]
-    for lv in wanted:
-        if not isinstance(lv, (int, np.integer)) or not 0 <= lv <= top:
-            raise InputError(f"level {lv!r} is out of range: {n_points} points give levels 0 to {top}")
-
-    plan = _Plan(shapes, method, coarse, wanted)
-    if method == "mr":
-        with watch("morph"):
-            plan.morphers = [MRMorph(a.points, b.points, coarse=coarse) for a, b in zip(shapes[:-1], shapes[1:])]
-        for i, m in enumerate(plan.morphers):
-            if m.shift:
-                notes.append(f"transition {i + 1}: coarse vertices shifted by {m.shift} (see pipeline.MRMorph)")
-
-    with watch("morph"):
-        canvas = _canvas(plan, seg, ts, fixed)
-    if fixed is not None:
-        canvas = canvas.resized(fixed)
-    style = {"outline": outline, "thickness": thickness}
-    keep = [] if curves is not None else None
-    picks = set(np.linspace(0, len(ts) - 1, min(sheet_frames, len(ts))).round().astype(int).tolist()) if sheet else set()
-    sheet_cells = {}
-    sheet_canvas = canvas.resized((max(8, int(canvas.width * min(1.0, 240 / canvas.height))), min(240, canvas.height)))
-
-    def rendered():
-        for start, stop, i in _chunks(seg, ts):
-            with watch("morph"):
-                per_level = [plan.frames(i, ts[start:stop], lv) for lv in wanted]
-            if keep is not None:
-                keep.append(per_level[0])
-            for k in range(stop - start):
-                with watch("render"):
-                    image = panels([rasterize(f[k], canvas, **style) for f in per_level])
-                    if start + k in picks:
-                        sheet_cells[start + k] = [rasterize(f[k], sheet_canvas, **style) for f in per_level]
-                yield image
-
-    bar = tqdm(total=len(ts), desc="rendering", unit="frame", disable=not progress, leave=False)
-    with open_writer(out, fps=fps, foreground=fg, background=bg) as writer:
-        for image in _ahead(rendered()):  # rendering runs beside encoding, a few frames ahead
-            with watch("encode"):
-                writer.append(image)
-            bar.update(1)
-        closing = time.perf_counter()  # the writer's close (flushing the encoder) counts as encoding
-    watch.add("encode", time.perf_counter() - closing)
-    bar.close()
-    if curves is not None:
-        options = {
-            "method": method, "points": n_points, "coarse": coarse, "level": wanted[0], "frames": frames, "fps": fps,
-            "hold": hold, "pingpong": pingpong, "ease": ease, "smooth": smooth, "foreground": foreground, "match": match,
-            "inputs": [str(p) for p in paths],
-        }
-        write_curves(curves, t=ts, points=np.concatenate(keep), source=shapes[0].points, target=shapes[-1].points, options=options)
-    if sheet is not None:
-        rows = [[sheet_cells[k][r] for k in sorted(sheet_cells)] for r in range(len(wanted))]
-        write_png(sheet, palette(fg, bg)[contact_sheet(rows)])
+    shapes, notes = prepare_shapes(paths, points=o.points, coarse=o.coarse, anchors=o.anchors, smooth=o.smooth,
+                                   foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
+    plan = plan_morph(shapes, o, watch, notes)
+    store = FrameStore(plan, watch)
+    try:
+        canvas, note = choose_canvas([s.image_shape for s in shapes], store.lower, store.upper, size=o.size)
+        if note:
+            notes.append(note)
+        _write_outputs(Path(out), store, plan, canvas, watch)
+    finally:
+        store.close()
     return {
-        "output": str(out), "frames": len(ts), "size": (canvas.width * len(wanted), canvas.height),
-        "points": n_points, "method": method, "levels": wanted, "notes": notes,
+        "output": str(out), "frames": len(plan.t), "size": (canvas.width * len(plan.levels), canvas.height),
+        "points": len(shapes[0].points), "method": o.method, "levels": plan.levels, "notes": notes,
         "shifts": [m.shift for m in plan.morphers], "seconds": watch.seconds,
     }
 
 
-def _canvas(plan, seg, ts, fixed):
-    """The inputs' size when they all agree; else the union of every frame's bounding box."""
-    shapes = {s.image_shape for s in plan.shapes}
-    if len(shapes) == 1:
-        h, w = shapes.pop()
-        return Canvas(w, h)
-    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
-    for start, stop, i in _chunks(seg, ts):
-        f = plan.frames(i, ts[start:stop], None)
-        lo, hi = np.minimum(lo, f.min(axis=(0, 1))), np.maximum(hi, f.max(axis=(0, 1)))
-    return fit_canvas(lo, hi)
+def _write_outputs(out, store, plan, canvas, watch):
+    """The video, sheet and curves of a run, committed together when all are written."""
+    from tqdm import tqdm
 
+    o = plan.options
+    colours = palette(o.color, o.background)
+    style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
+    with Transaction() as outputs:
+        kind, video = stage_video(outputs, out)
+        sheet = None if o.sheet is None else SheetSink(outputs.stage(o.sheet), canvas, o.sheet_frames, len(plan.t), colours)
+        curves = None if o.curves is None else outputs.stage(o.curves)
+        writer = frame_writer(kind, video, colours, fps=o.fps)
+        bar = tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False)
+        try:
+            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch)):
+                with watch("encode"):
+                    writer.append(image)
+                bar.update(1)
+            with watch("encode"):  # the writer's close (flushing the encoder) counts as encoding
+                writer.close()
+        except BaseException:
+            writer.abort()
+            raise
+        finally:
+            bar.close()
+        if sheet is not None:
+            sheet.write()
+        if curves is not None:
+            write_curves_streamed(curves, store, plan, o.as_record([s.path for s in plan.shapes], len(plan.shapes[0].points)))

@@ -7,16 +7,18 @@ coordinates. Because y points down, such a contour runs *clockwise on the screen
 one place where scikit-image's (row, col) arrays are converted to (x, y).
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .errors import InputError
 from .geometry import extent, orient_ccw, signed_area
 
-__all__ = ["largest_component", "largest_contour", "start_at_min_x", "contour_length", "snap_anchors"]
+__all__ = ["largest_component", "largest_contour", "trace", "Outline", "start_at_min_x", "contour_length", "snap_anchors"]
 
 
 def largest_component(mask):
-    """The largest 8-connected foreground component of a mask, holes filled.
+    """The largest 8-connected foreground component of a mask (holes not filled).
 
     Parameters
     ----------
@@ -26,16 +28,37 @@ def largest_component(mask):
     -------
     component : ndarray of shape (H, W), bool
     """
+    return _component(mask)[0]
+
+
+def _component(mask):
+    """The largest 8-connected component and how many other components the mask has."""
     import cv2
 
     mask = np.asarray(mask, dtype=bool)
     if mask.ndim != 2:
         raise InputError(f"mask must be 2-D, got shape {mask.shape}")
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
     if count < 2:
         raise InputError("the mask has no foreground pixels")
     biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    return labels == biggest
+    return labels == biggest, count - 2
+
+
+def _fill_holes(component):
+    """The component with its holes filled, and the number of holes (background not reachable from outside).
+
+    The component is 8-connected, so the background around it is 4-connected: a hole is a
+    4-connected region of background that the outside does not reach.
+    """
+    import cv2
+
+    field = np.pad(component, 1).astype(np.uint8)
+    outside = field.copy()
+    cv2.floodFill(outside, None, (0, 0), 2, flags=4)
+    holes = outside == 0
+    count = cv2.connectedComponents(holes.view(np.uint8), connectivity=4)[0] - 1 if holes.any() else 0
+    return (outside != 2)[1:-1, 1:-1], count
 
 
 def start_at_min_x(points):
@@ -63,8 +86,10 @@ def start_at_min_x(points):
 def largest_contour(mask, *, smooth=0.0):
     """Outer boundary of the largest component, sub-pixel, counterclockwise, starting at minimal x.
 
-    Marching squares (scikit-image ``find_contours`` at level 0.5) on the largest component,
-    padded so that shapes touching the image border still give a closed contour.
+    Marching squares (scikit-image ``find_contours`` at level 0.5, 8-connected like the
+    component) on the largest component with its holes filled, padded so that shapes touching
+    the image border still give a closed contour. Holes and other components are ignored
+    (:func:`trace` says how many).
 
     Parameters
     ----------
@@ -84,25 +109,55 @@ def largest_contour(mask, *, smooth=0.0):
     >>> p[0].tolist(), len(p)
     ([0.5, 2.0], 12)
     """
+    return trace(mask, smooth=smooth).points
+
+
+@dataclass(frozen=True)
+class Outline:
+    """What :func:`trace` found: the contour and what it leaves out."""
+
+    points: np.ndarray  #: (N, 2) float64, as :func:`largest_contour` returns it
+    other_components: int  #: foreground components other than the largest
+    holes: int  #: holes in the largest component
+
+    def ignored(self, name):
+        """A one-line note naming what was left out, or None."""
+        parts = []
+        if self.other_components:
+            parts.append(f"{self.other_components} other component{'s' * (self.other_components > 1)}")
+        if self.holes:
+            parts.append(f"{self.holes} hole{'s' * (self.holes > 1)}")
+        if not parts:
+            return None
+        return f"{name}: {' and '.join(parts)} ignored: the morph follows the outer boundary of the largest shape"
+
+
+def trace(mask, *, smooth=0.0):
+    """The contour of :func:`largest_contour`, with the number of other components and holes it ignores.
+
+    Returns
+    -------
+    Outline
+    """
     from skimage import measure
     from skimage.filters import gaussian
 
-    comp = largest_component(mask)
+    comp, others = _component(mask)
     rows, cols = np.flatnonzero(comp.any(axis=1)), np.flatnonzero(comp.any(axis=0))
     r0, c0 = rows[0], cols[0]  # work on the component's bounding box only
-    comp = comp[r0 : rows[-1] + 1, c0 : cols[-1] + 1]
+    comp, holes = _fill_holes(comp[r0 : rows[-1] + 1, c0 : cols[-1] + 1])
     pad = 2 + int(np.ceil(3 * smooth))
     field = np.pad(comp.astype(np.float64), pad)
     if smooth > 0:
         field = gaussian(field, sigma=smooth, preserve_range=True)
-    contours = measure.find_contours(field, 0.5)
+    contours = measure.find_contours(field, 0.5, fully_connected="high")
     if not contours:
         raise InputError("the mask gives no contour")
-    # the outer boundary encloses the largest area; holes give smaller ones
+    # the outer boundary encloses the largest area (a blur may leave other, smaller ones)
     areas = [abs(signed_area(c)) for c in contours]  # (row, col) only flips the sign
     rc = contours[int(np.argmax(areas))][:-1]  # closed: the first point is repeated at the end
     xy = np.stack([rc[:, 1] - pad + c0, rc[:, 0] - pad + r0], axis=-1)
-    return start_at_min_x(orient_ccw(xy))
+    return Outline(start_at_min_x(orient_ccw(xy)), others, holes)
 
 
 def contour_length(points):

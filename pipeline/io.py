@@ -1,14 +1,16 @@
 """Reading binary images and writing GIF, MP4, PNG frames, PNG images and NPZ curves.
 
-Reading: PNG, GIF (first frame), JPEG, TIFF and BMP, 8 or 16 bit, gray, RGB or RGBA, through
-imageio. The mask is the alpha channel when the image has a non-trivial one; otherwise the gray
-values are thresholded: an image with exactly two values is split between them, any other by
-Otsu's threshold, with a :class:`NotBinaryWarning`. The foreground is the side that does not
-dominate the image border, unless ``foreground="white"`` or ``"black"`` says otherwise.
+Reading: PNG, GIF (first frame), JPEG, TIFF and BMP, 8 or 16 bit or float, gray, RGB or RGBA,
+through imageio; only regular files, of at most :data:`MAX_PIXELS` pixels (read from the header
+before decoding; ``max_pixels`` raises it) and 8 bytes per allowed pixel. The mask is the alpha
+channel when the image has a non-trivial one; otherwise an image of exactly two colours is split
+between them, any other by Otsu's threshold on its luminance, with a :class:`NotBinaryWarning`.
+The foreground is the side that does not dominate the image border, unless
+``foreground="white"`` or ``"black"`` says otherwise.
 
 Writing: every writer takes one frame at a time, so memory does not grow with the number of
-frames, and writes to a temporary file beside its target, renamed over it only when the
-writer is closed without error; a failed run leaves an existing output as it was. Frames are
+frames, and writes to a temporary path that :mod:`pipeline.atomic` renames over its target only
+when everything is written and synced; a failed run leaves an existing output as it was. Frames are
 *coverage* images (uint8, 0 = background, 255 = foreground, anti-aliased values between) that
 the writer colours with a palette from background to foreground colour (GIF keeps them as
 palette indices, so the colours are exact).
@@ -18,15 +20,15 @@ package imports without them.
 """
 
 import json
-import os
 import re
-import shutil
+import stat
 import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import Transaction, describe
 from .errors import InputError
 
 __all__ = [
@@ -36,9 +38,12 @@ __all__ = [
     "read_frames",
     "palette",
     "open_writer",
+    "frame_writer",
+    "stage_video",
     "write_png",
     "write_curves",
     "VIDEO_SUFFIXES",
+    "MAX_PIXELS",
 ]
 
 #: Output kinds by file-name ending; any other path names a folder of PNG frames.
@@ -50,47 +55,126 @@ class NotBinaryWarning(UserWarning):
     """The image had more than two gray values and was thresholded (Otsu)."""
 
 
-def _read_pixels(path):
+#: The largest image read by default (pixels): a 40-megapixel image goes through the whole
+#: pipeline in about 10 s and under 1 GB here. ``max_pixels`` (``--max-pixels``) raises it.
+MAX_PIXELS = 40_000_000
+#: Bytes per allowed pixel that a file may have (a 16-bit RGBA TIFF without compression needs 8).
+BYTES_PER_PIXEL = 8
+
+
+def _read_pixels(path, *, max_pixels=MAX_PIXELS):
+    """The decoded pixels of an image file, refusing what is not a regular file or is too large."""
     import imageio.v3 as iio
 
     path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if path.is_dir():
+    try:
+        info = path.stat()  # follows links: a link loop is an OSError here
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot open it ({describe(exc)})") from None
+    if stat.S_ISDIR(info.st_mode):
         raise InputError(f"{path}: is a folder, not an image")
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{path}: is not a regular file (a pipe, device or socket); give an image file")
+    if info.st_size > BYTES_PER_PIXEL * max_pixels:
+        raise InputError(
+            f"{path}: the file has {info.st_size} bytes, more than an image of at most {max_pixels} pixels "
+            "needs; raise the limit with --max-pixels (max_pixels=)"
+        )
     try:
         data = path.read_bytes()  # imageio, given a path, leaves files open when no plugin can read it
-        img = iio.imread(data, index=0)
-    except Exception as exc:  # imageio raises many types for unreadable files
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(f"{path}: cannot read it as an image ({reason})") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it ({describe(exc)})") from None
+    try:
+        shape = iio.improps(data, index=0).shape
+    except Exception as exc:  # noqa: BLE001 - imageio raises many types for unreadable files
+        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
+    pixels = int(np.prod(shape[:2])) if len(shape) >= 2 else 0
+    if pixels > max_pixels:
+        raise InputError(
+            f"{path}: the image is {shape[1]}x{shape[0]} = {pixels} pixels, more than the {max_pixels} allowed; "
+            "raise the limit with --max-pixels (max_pixels=) or give a smaller image"
+        )
+    try:
+        img = _decode(data, pixels)
+    except MemoryError:
+        raise InputError(f"{path}: not enough memory to decode a {shape[1]}x{shape[0]} image") from None
+    except Exception as exc:  # noqa: BLE001 - as above
+        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
     img = np.asarray(img)
     if img.ndim == 3 and img.shape[-1] not in (1, 2, 3, 4):
         raise InputError(f"{path}: unsupported image layout {img.shape}")
     if img.ndim not in (2, 3) or min(img.shape[:2]) < 2:
         raise InputError(f"{path}: unsupported image shape {img.shape}")
+    if img.dtype.kind not in "biuf":
+        raise InputError(f"{path}: unsupported pixel type {img.dtype}")
+    if img.dtype.kind == "f" and not np.all(np.isfinite(img)):
+        raise InputError(f"{path}: the image holds NaN or infinite values; a silhouette needs finite pixel values")
     return img
 
 
-def _gray_and_alpha(img):
-    """Split an image (H, W) or (H, W, C) into gray values (float) and an alpha channel (or None)."""
-    alpha = None
-    if img.ndim == 3:
-        channels = img.shape[-1]
-        if channels in (2, 4):
-            alpha = img[..., -1]
-            img = img[..., :-1]
-        img = img.mean(axis=-1) if img.shape[-1] == 3 else img[..., 0]
-    return img.astype(np.float64), alpha
+def _decode(data, pixels):
+    """imageio's first frame, with Pillow's own bomb guard raised to what we already allowed."""
+    import imageio.v3 as iio
+    from PIL import Image
+
+    guard = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = max(guard or 0, pixels + 1)
+    try:
+        return iio.imread(data, index=0)
+    finally:
+        Image.MAX_IMAGE_PIXELS = guard
 
 
-def _otsu(values):
-    from skimage.filters import threshold_otsu
+def _first_line(exc):
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
 
-    return float(threshold_otsu(values))
+
+def _colours_and_alpha(img):
+    """Split an image (H, W) or (H, W, C) into its colour channels (H, W, c) and alpha (H, W) or None."""
+    if img.ndim == 2:
+        return img[..., None], None
+    channels = img.shape[-1]
+    if channels in (2, 4):
+        return img[..., :-1], img[..., -1]
+    return img, None
 
 
-def read_mask(path, *, foreground="auto"):
+def _two_values(keys):
+    """The two values of an array that has exactly two, else None (one pass, no sort)."""
+    flat = keys.reshape(-1)
+    first = flat[0]
+    other = flat != first
+    at = int(np.argmax(other))
+    if not other[at]:
+        return None
+    second = flat[at]
+    if np.all(other <= (flat == second)):  # every value that is not the first is the second
+        return first, second
+    return None
+
+
+def _luminance(colour):
+    """Gray values (H, W) of colour channels (H, W, c), float32 (Rec. 601 weights for RGB)."""
+    if colour.shape[-1] == 1:
+        return colour[..., 0].astype(np.float32)
+    w = np.array([0.299, 0.587, 0.114], dtype=np.float32)
+    return colour.astype(np.float32) @ w
+
+
+def _pixel_keys(colour):
+    """One integer per pixel that differs exactly when the colours differ."""
+    if colour.shape[-1] == 1:
+        return colour[..., 0]
+    if colour.dtype.itemsize <= 2 and colour.dtype.kind in "ub":
+        c = colour.astype(np.uint64)
+        return (c[..., 0] << np.uint64(32)) | (c[..., 1] << np.uint64(16)) | c[..., 2]
+    return _luminance(colour)
+
+
+def read_mask(path, *, foreground="auto", max_pixels=MAX_PIXELS):
     """Read an image file as a boolean foreground mask.
 
     Parameters
@@ -100,6 +184,8 @@ def read_mask(path, *, foreground="auto"):
     foreground : {'auto', 'white', 'black'}, keyword-only
         Which side is the shape: ``'auto'`` takes the side that does not dominate the image
         border (silhouettes come both white on black and black on white).
+    max_pixels : int, keyword-only
+        The largest image accepted; the file may have at most ``8 * max_pixels`` bytes.
 
     Returns
     -------
@@ -108,7 +194,7 @@ def read_mask(path, *, foreground="auto"):
     Raises
     ------
     InputError
-        A missing or unreadable file, or an image of one colour.
+        A missing, unreadable, too large or non-regular file, NaN pixels, or an image of one colour.
 
     Warns
     -----
@@ -118,38 +204,62 @@ def read_mask(path, *, foreground="auto"):
     if foreground not in ("auto", "white", "black"):
         raise InputError(f"{foreground!r} is not a valid foreground, must be one of 'auto', 'white', 'black'")
     path = Path(path)
-    return mask_from_pixels(_read_pixels(path), foreground=foreground, name=path)
+    return mask_from_pixels(_read_pixels(path, max_pixels=max_pixels), foreground=foreground, name=path)
 
 
 def mask_from_pixels(img, *, foreground="auto", name="the image", warn=True):
-    """The foreground mask of an image array (H, W) or (H, W, C), as :func:`read_mask` takes it."""
-    gray, alpha = _gray_and_alpha(np.asarray(img))
+    """The foreground mask of an image array (H, W) or (H, W, C), as :func:`read_mask` takes it.
+
+    A non-constant alpha channel decides. Otherwise an image of exactly two colours is split
+    between them (whatever they are: red on blue is two colours even when their mean gray is
+    the same); any other is thresholded by Otsu's method on its luminance, with a warning.
+    """
+    img = np.asarray(img)
+    if img.dtype == bool:
+        img = img.astype(np.uint8)
+    colour, alpha = _colours_and_alpha(img)
     if alpha is not None and alpha.min() != alpha.max():
-        values = alpha.astype(np.float64)
+        values = alpha.astype(np.float32)
         mask = values > _split(values, name, warn)
         if foreground == "black":
             mask = ~mask
         return mask
-    mask = gray > _split(gray, name, warn)
+    keys = _pixel_keys(colour)
+    pair = _two_values(keys)
+    if pair is not None:  # "white" is the brighter of the two colours
+        flat_keys, flat_colour = keys.reshape(-1), colour.reshape(-1, colour.shape[-1])
+        lum = [float(_luminance(flat_colour[np.argmax(flat_keys == v)][None, None])[0, 0]) for v in pair]
+        mask = keys == (pair[1] if lum[1] >= lum[0] else pair[0])
+    else:
+        gray = _luminance(colour)
+        mask = gray > _split(gray, name, warn)
     if foreground == "black" or (foreground == "auto" and _border_share(mask) > 0.5):
         mask = ~mask
     return mask
 
 
 def _split(values, path, warn=True):
-    """The threshold between background and foreground values."""
+    """The threshold between background and foreground values (of a gray or alpha image)."""
     lo, hi = values.min(), values.max()
     if lo == hi:
         raise InputError(f"{path}: the image has one colour only; a silhouette needs a shape and a background")
-    distinct = np.unique(values) if values.size <= 4_000_000 else np.unique(values[::7])
-    if len(distinct) == 2 or not warn:
-        return (lo + hi) / 2 if len(distinct) == 2 else _otsu(values)
-    warnings.warn(
-        f"{path}: the image is not binary ({len(distinct)} values); thresholded by Otsu's method",
-        NotBinaryWarning,
-        stacklevel=4,
-    )
+    pair = _two_values(values)
+    if pair is not None:
+        return (float(lo) + float(hi)) / 2
+    if warn:
+        count = f"{len(np.unique(values))} values" if values.size <= 4_000_000 else "more than two values"
+        warnings.warn(
+            f"{path}: the image is not binary ({count}); thresholded by Otsu's method",
+            NotBinaryWarning,
+            stacklevel=4,
+        )
     return _otsu(values)
+
+
+def _otsu(values):
+    from skimage.filters import threshold_otsu
+
+    return float(threshold_otsu(values))
 
 
 def _border_share(mask):
@@ -175,89 +285,62 @@ def palette(foreground=(255, 255, 255), background=(0, 0, 0)):
     return np.round(bg + (fg - bg) * levels).astype(np.uint8)
 
 
-class _AtomicPath:
-    """A temporary path beside ``target``, renamed over it by :meth:`commit`."""
+class FrameWriter:
+    """Base of the frame writers: coverage frames in, one output file (or folder) written.
 
-    def __init__(self, target, *, folder=False):
-        self.target = Path(target)
-        parent = self.target.parent
-        if not parent.is_dir():
-            raise InputError(f"{self.target}: the folder {parent} does not exist")
-        prefix = f".{self.target.name}.part-"
-        if folder:
-            self.tmp = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
-        else:
-            fd, name = tempfile.mkstemp(prefix=prefix, suffix=self.target.suffix, dir=parent)
-            os.close(fd)
-            self.tmp = Path(name)
-        self.folder = folder
+    A writer writes to ``path`` (the temporary path of a :class:`pipeline.atomic.Staged` output)
+    and never renames anything: committing is the caller's (:func:`open_writer` does it for one
+    output, :func:`pipeline.morph_images` for all outputs of a run together). ``name`` is the
+    target the user asked for, used in error messages. Failures of the file system (a full disk,
+    a broken encoder) are one-line InputErrors.
+    """
 
-    def commit(self):
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(self.tmp, (0o777 if self.folder else 0o666) & ~umask)  # mkstemp made it private
-        if self.folder and self.target.is_dir():
-            old = self.target.with_name(f".{self.target.name}.old-{os.getpid()}")
-            self.target.rename(old)
-            self.tmp.rename(self.target)
-            shutil.rmtree(old)
-        else:
-            os.replace(self.tmp, self.target)
-
-    def discard(self):
-        if self.folder:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-        else:
-            self.tmp.unlink(missing_ok=True)
-
-
-class _Writer:
-    """Base of the frame writers: a context manager that commits on success only."""
-
-    def __init__(self, target, colours, *, folder=False):
-        self._place = _AtomicPath(target, folder=folder)
-        self.path = self._place.tmp
-        self.colours = colours
+    def __init__(self, path, colours, *, name=None):
+        self.path = Path(path)
+        self.name = Path(name) if name is not None else self.path
+        self.colours = np.asarray(colours, dtype=np.uint8)
         self.count = 0
+        self.size = None
 
     def append(self, coverage):
-        """Write one frame: a coverage image (H, W) uint8."""
-        self._append(np.asarray(coverage, dtype=np.uint8))
+        """Write one frame: a coverage image (H, W) uint8, every frame the same size."""
+        coverage = np.asarray(coverage, dtype=np.uint8)
+        if self.size is None:
+            self.size = coverage.shape
+        elif coverage.shape != self.size:
+            raise ValueError(f"frame {self.count} has shape {coverage.shape}, the first had {self.size}")
+        try:
+            self._append(coverage)
+        except OSError as exc:
+            raise InputError(f"{self.name}: cannot write it ({describe(exc)})") from None
         self.count += 1
 
     def close(self):
-        self._finish()
-        self._place.commit()
+        """Finish the file (raises InputError when that fails)."""
+        try:
+            self._finish()
+        except OSError as exc:
+            raise InputError(f"{self.name}: cannot write it ({describe(exc)})") from None
 
     def abort(self):
+        """Stop writing; the output will be discarded."""
         try:
             self._finish()
         except Exception:  # noqa: BLE001 - the output is discarded anyway
             pass
-        self._place.discard()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, kind, exc, tb):
-        if kind is None:
-            self.close()
-        else:
-            self.abort()
-        return False
 
 
-class GifWriter(_Writer):
+class GifWriter(FrameWriter):
     """Animated GIF, written frame by frame with Pillow's GIF encoder; loops forever.
 
     The frame duration is ``1000 / fps`` milliseconds rounded to GIF's 10 ms steps.
     """
 
-    def __init__(self, target, colours, *, fps):
-        super().__init__(target, colours)
-        self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in _finish
-        self._palette = colours.tobytes()
+    def __init__(self, path, colours, *, fps, name=None):
+        super().__init__(path, colours, name=name)
+        self._palette = self.colours.tobytes()
         self.duration = max(10, int(round(100.0 / fps)) * 10)
+        self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in _finish
 
     def _append(self, coverage):
         from PIL import GifImagePlugin, Image
@@ -265,71 +348,112 @@ class GifWriter(_Writer):
         im = Image.frombytes("P", coverage.shape[::-1], np.ascontiguousarray(coverage).tobytes())
         im.putpalette(self._palette)
         if self.count == 0:
-            self.size = coverage.shape
             header, _ = GifImagePlugin.getheader(im, self._palette, {"loop": 0, "duration": self.duration})
             for chunk in header:
                 self._fp.write(chunk)
-        elif coverage.shape != self.size:
-            raise ValueError(f"frame {self.count} has shape {coverage.shape}, the first had {self.size}")
         for chunk in GifImagePlugin.getdata(im, duration=self.duration, disposal=1):
             self._fp.write(chunk)
 
     def _finish(self):
         if not self._fp.closed:
-            self._fp.write(b";")
-            self._fp.close()
+            try:
+                self._fp.write(b";")
+            finally:
+                self._fp.close()
 
 
-class Mp4Writer(_Writer):
-    """H.264 MP4 (yuv420p) through imageio-ffmpeg; odd sizes are padded by one background pixel."""
+#: x264 settings of the MP4 writer: the preset and the constant rate factor (crf 10 is what
+#: imageio-ffmpeg's quality 8 gives).
+MP4_PRESET = "medium"
+MP4_CRF = 10
 
-    def __init__(self, target, colours, *, fps):
-        super().__init__(target, colours)
-        self.fps = fps
-        self._gen = None
+
+class Mp4Writer(FrameWriter):
+    """H.264 MP4 (yuv420p) by the ffmpeg of imageio-ffmpeg, fed raw frames on a pipe.
+
+    Gray colours go to x264 as one gray plane per frame; others are coloured by a lookup table
+    (OpenCV). Odd sizes are padded by one background pixel. ffmpeg's messages are kept in a file
+    and its exit status is checked on close, so a full disk is an error, not a broken video.
+    """
+
+    def __init__(self, path, colours, *, fps, name=None, crf=MP4_CRF, preset=MP4_PRESET):
+        super().__init__(path, colours, name=name)
+        self.fps, self.crf, self.preset = fps, crf, preset
+        self.gray = bool(np.all(self.colours == self.colours[:, :1]))
+        self._proc = None
+        self._log = None
+
+    def _start(self, h, w):
+        import subprocess
+
+        import imageio_ffmpeg
+
+        cmd = [
+            imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-y",
+            "-f", "rawvideo", "-pix_fmt", "gray" if self.gray else "rgb24", "-s", f"{w}x{h}", "-framerate", f"{self.fps}",
+            "-i", "-", "-an", "-c:v", "libx264", "-preset", self.preset, "-crf", str(self.crf), "-pix_fmt", "yuv420p",
+            "-f", "mp4", str(self.path),
+        ]
+        self._log = tempfile.TemporaryFile()  # noqa: SIM115 - closed in _finish
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self._log)
 
     def _append(self, coverage):
-        import imageio_ffmpeg
+        import cv2
 
         h, w = coverage.shape
         ph, pw = h + h % 2, w + w % 2
-        rgb = np.empty((ph, pw, 3), dtype=np.uint8)
-        rgb[:] = self.colours[0]
-        rgb[:h, :w] = self.colours[coverage]
-        if self._gen is None:
-            self.size = (h, w)
-            self._gen = imageio_ffmpeg.write_frames(
-                str(self.path), (pw, ph), fps=self.fps, codec="libx264", pix_fmt_in="rgb24",
-                pix_fmt_out="yuv420p", macro_block_size=1, quality=8, ffmpeg_log_level="error",
-            )
-            self._gen.send(None)
-        elif (h, w) != self.size:
-            raise ValueError(f"frame {self.count} has shape {(h, w)}, the first had {self.size}")
-        self._gen.send(rgb)
+        if (ph, pw) != (h, w):
+            coverage = cv2.copyMakeBorder(coverage, 0, ph - h, 0, pw - w, cv2.BORDER_CONSTANT, value=0)
+        if self._proc is None:
+            self._start(ph, pw)
+        if self.gray:
+            frame = cv2.LUT(coverage, self.colours[:, 0])
+        else:
+            frame = cv2.LUT(cv2.merge([coverage] * 3), self.colours[:, None, :])
+        try:
+            self._proc.stdin.write(memoryview(np.ascontiguousarray(frame)).cast("B"))
+        except BrokenPipeError:
+            self._proc.wait()
+            raise InputError(f"{self.name}: ffmpeg stopped ({self._reason()})") from None
+
+    def _reason(self):
+        self._log.seek(0)
+        lines = [ln.strip() for ln in self._log.read().decode(errors="replace").splitlines() if ln.strip()]
+        return lines[-1] if lines else f"exit status {self._proc.returncode}"
 
     def _finish(self):
-        if self._gen is not None:
-            self._gen.close()
-            self._gen = None
+        if self._proc is None:
+            return
+        proc, self._proc = self._proc, None
+        try:
+            try:
+                proc.stdin.close()
+            except BrokenPipeError:
+                pass
+            proc.wait()
+            if proc.returncode != 0:
+                self._proc = proc
+                reason = self._reason()
+                self._proc = None
+                raise InputError(f"{self.name}: ffmpeg could not write it ({reason})")
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+            self._log.close()
+
+    def abort(self):
+        if self._proc is not None:
+            self._proc.kill()
+        super().abort()
 
 
-class PngFolderWriter(_Writer):
+class PngFolderWriter(FrameWriter):
     """A folder of ``frame_00000.png``, ``frame_00001.png``, ... (RGB).
 
-    An existing folder is replaced on success only if it holds nothing but such frames: a folder
-    with other files in it (the current folder, say) is refused rather than emptied.
+    An existing folder is replaced only if it holds nothing but such frames (see
+    :func:`check_frames_folder`).
     """
-
-    def __init__(self, target, colours):
-        target = Path(target)
-        if target.is_dir():
-            others = [p.name for p in target.iterdir() if not re.fullmatch(r"frame_\d{5}\.png", p.name)]
-            if others:
-                raise InputError(
-                    f"{target}: the folder exists and holds other files ({others[0]}, ...); "
-                    "give a new folder, or one that holds only frame_*.png"
-                )
-        super().__init__(target, colours, folder=True)
 
     def _append(self, coverage):
         import imageio.v3 as iio
@@ -338,6 +462,18 @@ class PngFolderWriter(_Writer):
 
     def _finish(self):
         pass
+
+
+def check_frames_folder(target):
+    """Refuse to replace a folder that holds anything but ``frame_NNNNN.png`` files."""
+    target = Path(target)
+    if target.is_dir():
+        others = [p.name for p in target.iterdir() if not re.fullmatch(r"frame_\d{5}\.png", p.name)]
+        if others:
+            raise InputError(
+                f"{target}: the folder exists and holds other files ({others[0]}, ...); "
+                "give a new folder, or one that holds only frame_*.png"
+            )
 
 
 def output_kind(path):
@@ -352,10 +488,63 @@ def output_kind(path):
     )
 
 
+def check_fps(fps):
+    if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0 < fps <= 240):
+        raise InputError(f"fps must be a number between 0 and 240, got {fps!r}")
+    return float(fps)
+
+
+def stage_video(outputs, path):
+    """Stage ``path`` (a .gif, .mp4 or frames folder) in a :class:`pipeline.atomic.Transaction`: (kind, staged)."""
+    kind = output_kind(path)
+    if kind == "folder":
+        check_frames_folder(path)
+    return kind, outputs.stage(path, folder=kind == "folder")
+
+
+def frame_writer(kind, staged, colours, *, fps, **mp4):
+    """The writer of ``kind`` for a staged output."""
+    if kind == "gif":
+        return GifWriter(staged.path, colours, fps=fps, name=staged.target)
+    if kind == "mp4":
+        return Mp4Writer(staged.path, colours, fps=fps, name=staged.target, **mp4)
+    return PngFolderWriter(staged.path, colours, name=staged.target)
+
+
+class _OneOutput:
+    """:func:`open_writer`'s context: a writer whose output is committed when the block ends without error."""
+
+    def __init__(self, path, colours, fps):
+        self._outputs = Transaction()
+        try:
+            kind, staged = stage_video(self._outputs, path)
+            self.writer = frame_writer(kind, staged, colours, fps=fps)
+        except BaseException:
+            self._outputs.discard()
+            raise
+
+    def __enter__(self):
+        return self.writer
+
+    def __exit__(self, kind, exc, tb):
+        if kind is None:
+            try:
+                self.writer.close()
+            except BaseException:
+                self._outputs.discard()
+                raise
+            self._outputs.__exit__(None, None, None)
+        else:
+            self.writer.abort()
+            self._outputs.discard()
+        return False
+
+
 def open_writer(path, *, fps=30, foreground=(255, 255, 255), background=(0, 0, 0)):
     """A frame writer for ``path`` by its ending: ``.gif``, ``.mp4``, or a folder of PNG frames.
 
-    Use it as a context manager; the output appears only when the block ends without error.
+    Use it as a context manager; the output appears only when the block ends without error,
+    complete and synced to disk (see :mod:`pipeline.atomic`).
 
     Examples
     --------
@@ -366,47 +555,45 @@ def open_writer(path, *, fps=30, foreground=(255, 255, 255), background=(0, 0, 0
     >>> out.exists(), w.count
     (True, 2)
     """
-    if not (isinstance(fps, (int, float)) and 0 < fps <= 240):
-        raise InputError(f"fps must be a number between 0 and 240, got {fps!r}")
-    colours = palette(foreground, background)
-    kind = output_kind(path)
-    if kind == "gif":
-        return GifWriter(path, colours, fps=fps)
-    if kind == "mp4":
-        return Mp4Writer(path, colours, fps=fps)
-    return PngFolderWriter(path, colours)
+    return _OneOutput(path, palette(foreground, background), check_fps(fps))
 
 
 def write_png(path, image):
-    """Write an RGB or gray uint8 image to ``path`` (PNG) atomically."""
+    """Write an RGB or gray uint8 image to ``path`` (PNG), whole or not at all."""
+    with Transaction() as outputs:
+        write_png_to(outputs.stage(path), image)
+
+
+def write_png_to(staged, image):
+    """Write a PNG into a staged output."""
     import imageio.v3 as iio
 
-    place = _AtomicPath(path)
     try:
-        iio.imwrite(place.tmp, np.asarray(image, dtype=np.uint8), extension=".png")
-        place.commit()
-    except BaseException:
-        place.discard()
-        raise
+        iio.imwrite(staged.path, np.asarray(image, dtype=np.uint8), extension=".png")
+    except OSError as exc:
+        raise InputError(f"{staged.target}: cannot write it ({describe(exc)})") from None
 
 
-def write_curves(path, *, t, points, source, target, options):
-    """Write the morph's curves to an ``.npz`` file atomically.
+def write_curves(path, **arrays):
+    """Write the morph's curves to an ``.npz`` file, whole or not at all (see :func:`write_curves_to`)."""
+    with Transaction() as outputs:
+        write_curves_to(outputs.stage(path), **arrays)
 
-    Arrays: ``t`` (T,), ``points`` (T, M, 2), ``source`` and ``target`` (N, 2) in the pixel
-    coordinates of the source image (x right, y down), and ``options``, a JSON string.
+
+def write_curves_to(staged, *, options, **arrays):
+    """Write arrays and ``options`` (as a JSON string) into a staged ``.npz`` output.
+
+    :func:`pipeline.morph_images` writes ``t`` (T,), ``transition`` (T,), ``points`` (T, M, 2) at
+    the first rendered level, ``points_level_L`` for every rendered level L, ``keys`` (K, N, 2)
+    (every key shape), ``source`` and ``target`` (N, 2), all in the pixel coordinates of the
+    images (x right, y down).
     """
-    place = _AtomicPath(path)
     try:
-        with open(place.tmp, "wb") as fp:
-            np.savez_compressed(
-                fp, t=np.asarray(t), points=np.asarray(points), source=np.asarray(source),
-                target=np.asarray(target), options=np.array(json.dumps(options, sort_keys=True)),
-            )
-        place.commit()
-    except BaseException:
-        place.discard()
-        raise
+        with open(staged.path, "wb") as fp:
+            np.savez_compressed(fp, **{k: np.asarray(v) for k, v in arrays.items()},
+                                options=np.array(json.dumps(options, sort_keys=True)))
+    except OSError as exc:
+        raise InputError(f"{staged.target}: cannot write it ({describe(exc)})") from None
 
 
 def read_frames(path):

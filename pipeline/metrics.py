@@ -116,16 +116,19 @@ def frame_figures(frames, *, closed=True):
     return {"self_intersecting": bad, "crossings": count, "closure_gap": gap, "area": signed_area(body), "extent": extent(f)}
 
 
-def report(frames, source, target, *, t=None):
+def report(frames, source, target, *, t=None, closed=True):
     """Quality figures of a morph, each relative to the shapes' size where it is a length.
 
     Parameters
     ----------
     frames : ndarray of shape (T, M, 2), float64
-        The morph; ``M = N`` (closed frames) or ``M = N + 1`` (open chains).
+        The morph, at any level: closed polygons of ``M = N / 2**k`` vertices (every ``2**k``-th
+        vertex of the finest frame), or open chains of ``M = N / 2**k + 1`` points.
     source, target : ndarray of shape (N, 2), float64
     t : ndarray of shape (T,), optional, keyword-only
         The frames' times; evenly spaced from 0 to 1 when None.
+    closed : bool, keyword-only
+        False for the open chains of the ``'intrinsic'`` baseline.
 
     Returns
     -------
@@ -151,12 +154,16 @@ def report(frames, source, target, *, t=None):
     f = np.asarray(frames, dtype=np.float64)
     src = np.asarray(source, dtype=np.float64)
     tgt = np.asarray(target, dtype=np.float64)
-    n = len(src)
-    closed = f.shape[1] == n
+    m = f.shape[1] - (0 if closed else 1)
+    if m < 3 or len(src) % m:
+        raise ValueError(f"frames of {f.shape[1]} points are no level of contours of {len(src)} vertices "
+                         f"({'closed' if closed else 'open'} frames)")
+    step = len(src) // m
+    src, tgt = src[::step], tgt[::step]  # the source and target at the frames' level
     t = np.linspace(0, 1, len(f)) if t is None else np.asarray(t, dtype=np.float64)
     size = float(extent(np.concatenate([src, tgt])))
     per = frame_figures(f, closed=closed)
-    body = f if closed else f[:, :n]
+    body = f if closed else f[:, :m]
     a_s, a_t = signed_area(src), signed_area(tgt)
     area_dev = np.abs(per["area"] - ((1 - t) * a_s + t * a_t)).max() / max(abs(a_s), abs(a_t))
     jump = np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() / size if len(f) > 1 else 0.0

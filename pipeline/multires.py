@@ -342,14 +342,23 @@ class MRCurve:
         """Write the coefficients to a compressed ``.npz`` file, up to ``level`` (finest when None).
 
         Dropping the finest levels is level-of-detail compression: the file then holds
-        ``D * 2**level`` detail triangles and reconstructs that level exactly.
+        ``D * 2**level`` detail triangles and reconstructs that level exactly. The file is
+        written beside its target and renamed over it when complete (:mod:`pipeline.atomic`).
         """
+        from .atomic import Transaction, describe
+
         curve = self.truncate(self._level(level))
         arrays = {"coarse": curve.coarse, "levels": np.array(curve.levels)}
         for j, d in enumerate(curve.details):
             for f in Details._fields:
                 arrays[f"{f}_{j}"] = getattr(d, f)
-        np.savez_compressed(path, **arrays)
+        with Transaction() as outputs:  # whole or not at all: an existing file survives a failure
+            staged = outputs.stage(path)
+            try:
+                with open(staged.path, "wb") as fp:
+                    np.savez_compressed(fp, **arrays)
+            except OSError as exc:
+                raise InputError(f"{path}: cannot write it ({describe(exc)})") from None
 
     @classmethod
     def load(cls, path):

@@ -16,13 +16,6 @@ from .errors import InputError
 
 __all__ = ["Canvas", "fit_canvas", "rasterize", "panels", "contact_sheet", "parse_color", "parse_size"]
 
-#: Fractional bits of the vertex coordinates given to OpenCV (1/16 pixel).
-SHIFT = 4
-#: Anti-aliasing: shapes are filled at this many times the resolution and area-averaged down.
-#: (OpenCV's own LINE_AA fill grows shapes by about half a pixel, which costs 2 to 4% IoU on
-#: thin MPEG-7 shapes; 4x4 supersampling is exact to a quarter pixel and gives 17 grey levels.)
-#: A power of two.
-SUPERSAMPLE = 4
 
 _NAMED = {
     "white": (255, 255, 255), "black": (0, 0, 0), "red": (220, 30, 30), "green": (30, 160, 60),
@@ -32,13 +25,21 @@ _NAMED = {
 
 
 def parse_color(text):
-    """A colour from a name (white, black, red, ...), ``#rrggbb`` or ``r,g,b``.
+    """A colour from a name (white, black, red, ...), ``#rrggbb``, ``r,g,b`` or a tuple of three 0-255 values.
 
     Examples
     --------
-    >>> parse_color("#ff8000"), parse_color("10,20,30"), parse_color("white")
-    ((255, 128, 0), (10, 20, 30), (255, 255, 255))
+    >>> parse_color("#ff8000"), parse_color("10,20,30"), parse_color("white"), parse_color((1, 2, 3))
+    ((255, 128, 0), (10, 20, 30), (255, 255, 255), (1, 2, 3))
     """
+    if isinstance(text, (tuple, list, np.ndarray)):
+        try:
+            values = tuple(int(v) for v in text)
+        except (TypeError, ValueError):
+            values = ()
+        if len(values) == 3 and all(0 <= v <= 255 and v == c for v, c in zip(values, text)):
+            return values
+        raise InputError(f"{text!r} is not a colour: give three values from 0 to 255")
     s = str(text).strip().lower()
     if s in _NAMED:
         return _NAMED[s]
@@ -55,16 +56,19 @@ def parse_color(text):
 
 
 def parse_size(text):
-    """``'WxH'`` as a pair of positive integers (width, height).
+    """``'WxH'`` (or a pair) as a pair of positive integers (width, height).
 
     Examples
     --------
-    >>> parse_size("640x480")
-    (640, 480)
+    >>> parse_size("640x480"), parse_size((32, 24))
+    ((640, 480), (32, 24))
     """
     try:
-        w, h = (int(v) for v in str(text).lower().split("x"))
-    except ValueError:
+        parts = text if isinstance(text, (tuple, list)) else str(text).lower().split("x")
+        w, h = (int(v) for v in parts)
+        if isinstance(text, (tuple, list)) and (w, h) != tuple(text):
+            raise ValueError
+    except (TypeError, ValueError):
         raise InputError(f"{text!r} is not a size, use WIDTHxHEIGHT such as 640x480") from None
     if not (8 <= w <= 16384 and 8 <= h <= 16384):
         raise InputError(f"size {text!r} is out of range: width and height must be 8 to 16384 pixels")
@@ -84,13 +88,25 @@ class Canvas:
         """Points (..., 2) in contour coordinates to output pixel coordinates."""
         return (np.asarray(points, dtype=np.float64) - np.asarray(self.origin)) * self.scale
 
+    @classmethod
+    def fitting(cls, lower, upper, width, height):
+        """A ``width`` x ``height`` canvas showing the box ``lower``-``upper`` whole, centred, at one scale.
+
+        The box spans whole pixels: the pixel (r, c) covers ``c - 0.5 .. c + 0.5`` in x, so the box
+        ``(-0.5, -0.5)``-``(W - 0.5, H - 0.5)`` on a W x H canvas is the identity.
+        """
+        lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+        span = np.maximum(upper - lower, 1e-9)
+        k = float(min(width / span[0], height / span[1]))
+        centre = (lower + upper) / 2
+        origin = centre - (np.array([width, height]) / 2 - 0.5) / k
+        return cls(int(width), int(height), k, (float(origin[0]), float(origin[1])))
+
     def resized(self, size):
-        """The same view scaled to fit ``size`` = (width, height), centred."""
-        w, h = size
-        k = min(w / self.width, h / self.height)
-        ox = self.origin[0] - (w / k - self.width) / 2 / self.scale
-        oy = self.origin[1] - (h / k - self.height) / 2 / self.scale
-        return Canvas(int(w), int(h), self.scale * k, (ox, oy))
+        """The same view fitted into ``size`` = (width, height), centred."""
+        lo = np.asarray(self.origin) - 0.5 / self.scale
+        hi = lo + np.array([self.width, self.height]) / self.scale
+        return Canvas.fitting(lo, hi, *size)
 
 
 def fit_canvas(lower, upper, *, margin=0.05):
@@ -104,16 +120,24 @@ def fit_canvas(lower, upper, *, margin=0.05):
 
 
 def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
-    """Anti-aliased coverage image of a closed polygon.
+    """Anti-aliased coverage image of a polygon: each pixel's grey is the area of it inside the shape.
+
+    Rendered by matplotlib's Agg rasteriser (no figure, no pyplot): exact area coverage at 1/256
+    of a pixel, by the nonzero winding rule (a frame that folds over itself is filled where it
+    overlaps, not left with a hole), clipped to the canvas. Snapping to the pixel grid is off,
+    so a shape is where its coordinates say, to the 1/256 pixel.
 
     Parameters
     ----------
     points : ndarray of shape (N, 2), float64
+        In the canvas's coordinates (see :class:`Canvas`).
     canvas : Canvas
     outline : bool, keyword-only
-        Draw the outline only (``thickness`` pixels wide) instead of filling.
+        Draw the outline only (``thickness`` pixels wide, round joins) instead of filling.
+    thickness : float, keyword-only
     closed : bool, keyword-only
-        With ``outline``: False draws an open chain (the frames of the ``'intrinsic'`` baseline).
+        False: an open chain (the frames of the ``'intrinsic'`` baseline); with ``outline`` it is
+        drawn open, so its closing gap shows.
 
     Returns
     -------
@@ -121,23 +145,58 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
 
     Examples
     --------
-    >>> img = rasterize(np.array([[2., 2.], [7., 2.], [7., 7.], [2., 7.]]), Canvas(10, 10))
-    >>> int(img[4, 4]), int(img[0, 0])
-    (255, 0)
-    """
-    import cv2
+    A square from x = 2 to 7.5 and y = 2 to 7 (pixel edges at half-integers): the pixels it
+    covers whole are 255, the column it covers half is 128.
 
-    k = SUPERSAMPLE
-    big = np.zeros((canvas.height * k, canvas.width * k), dtype=np.uint8)
-    # pixel centres of the fine grid: fine (i + 0.5) / k - 0.5 = coarse i
-    pts = np.round(((canvas.to_pixels(points) + 0.5) * k - 0.5) * (1 << SHIFT)).astype(np.int32)
-    if outline:
-        cv2.polylines(big, [pts], bool(closed), 255, max(1, int(round(thickness * k))), cv2.LINE_8, SHIFT)
+    >>> img = rasterize(np.array([[1.5, 1.5], [7., 1.5], [7., 6.5], [1.5, 6.5]]), Canvas(10, 10))
+    >>> img[4, 1:9].tolist()
+    [0, 255, 255, 255, 255, 255, 128, 0]
+    """
+    from matplotlib.path import Path
+    from matplotlib.transforms import IdentityTransform
+
+    renderer, gc = _agg(canvas.width, canvas.height)
+    xy = canvas.to_pixels(points)
+    # Agg's device space: x right from the left edge, y up from the bottom edge
+    v = np.empty((len(xy) + 1, 2))
+    v[:-1, 0] = xy[:, 0] + 0.5
+    v[:-1, 1] = canvas.height - 0.5 - xy[:, 1]
+    v[-1] = v[0]
+    codes = np.full(len(v), Path.LINETO, dtype=Path.code_type)
+    codes[0] = Path.MOVETO
+    if closed:
+        codes[-1] = Path.CLOSEPOLY
     else:
-        cv2.fillPoly(big, [pts], 255, cv2.LINE_8, SHIFT)
-    for _ in range(k.bit_length() - 1):  # halving twice is 6 times faster than one 4x area resize
-        big = cv2.resize(big, (big.shape[1] // 2, big.shape[0] // 2), interpolation=cv2.INTER_AREA)
-    return big
+        v, codes = v[:-1], codes[:-1]
+    if outline:
+        gc.set_linewidth(float(thickness))  # points at 72 dpi: pixels
+        renderer.draw_path(gc, Path(v, codes), IdentityTransform(), None)
+    else:
+        gc.set_linewidth(0.0)
+        renderer.draw_path(gc, Path(v, codes), IdentityTransform(), (1.0, 1.0, 1.0, 1.0))
+    return np.ascontiguousarray(np.asarray(renderer.buffer_rgba())[..., 3])
+
+
+_AGG = __import__("threading").local()
+
+
+def _agg(width, height):
+    """An Agg renderer of this size for this thread, cleared, and its graphics context."""
+    cached = getattr(_AGG, "renderer", None)
+    if cached is None or cached[0] != (width, height):
+        from matplotlib.backends.backend_agg import RendererAgg
+
+        renderer = RendererAgg(width, height, 72)
+        gc = renderer.new_gc()
+        gc.set_antialiased(True)
+        gc.set_snap(False)
+        gc.set_joinstyle("round")
+        gc.set_capstyle("round")
+        gc.set_foreground((1.0, 1.0, 1.0, 1.0))
+        _AGG.renderer = cached = ((width, height), renderer, gc)
+    renderer = cached[1]
+    renderer.clear()
+    return renderer, cached[2]
 
 
 def panels(images, *, gap=0):

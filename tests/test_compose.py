@@ -6,7 +6,8 @@ from PIL import Image
 from shapes import DATA
 
 from pipeline import InputError, load_contour, morph_images, signed_area
-from pipeline.compose import choose_points, parse_anchors, timeline
+from pipeline.compose import choose_points
+from pipeline.options import parse_anchors, timeline
 
 BAT, BIRD, RAY = (DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1"))
 

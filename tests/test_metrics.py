@@ -46,7 +46,7 @@ def test_report_measures_the_gap_of_open_chains():
     src, tgt = data_contour("mpeg7/bat-1", 192), data_contour("mpeg7/octopus-1", 192)
     t = np.linspace(0, 1, 5)
     chains = morph(src, tgt, t, method="intrinsic")
-    r = report(chains, src, tgt, t=t)
+    r = report(chains, src, tgt, t=t, closed=False)
     size = np.hypot(*(np.concatenate([src, tgt]).max(0) - np.concatenate([src, tgt]).min(0)))
     expected = np.linalg.norm(chains[:, -1] - chains[:, 0], axis=1).max() / size
     assert r["closure_gap"] == pytest.approx(expected) and r["closure_gap"] > 0.01
@@ -68,3 +68,19 @@ def test_an_open_chain_that_closes_is_judged_as_the_polygon_it_is():
     assert crossings(chain, closed=False) == 0
     frames = morph(src, data_contour("mpeg7/bird-2", 192), np.array([0.0, 1.0]), method="intrinsic")
     assert not self_intersecting(frames, closed=False).any()
+
+
+def test_report_takes_frames_at_a_coarse_level():
+    """A frame at level j is the finest frame subsampled: report compares it with the source and
+    target subsampled the same way (it used to guess "open chain" from the vertex count)."""
+    from pipeline import MRMorph
+
+    src, tgt = data_contour("mpeg7/bat-1", 192), data_contour("mpeg7/bird-1", 192)
+    t = np.linspace(0, 1, 9)
+    m = MRMorph(src, tgt)
+    r = report(m.frames(t, level=3), src, tgt, t=t)
+    assert r["end_error"] < 1e-9 and r["closure_gap"] == 0.0 and r["frames"] == 9
+    chains = morph(src, tgt, t, method="intrinsic", level=3)  # 24 + 1 points
+    assert report(chains, src, tgt, t=t, closed=False)["end_error"] < 1e-9
+    with pytest.raises(ValueError, match="no level"):
+        report(m.frames(t)[:, :100], src, tgt)

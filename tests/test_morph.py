@@ -46,7 +46,8 @@ def test_mr_has_the_fewest_self_intersecting_frames_on_the_data():
     for a, b in DATA_PAIRS:
         src, tgt = data_contour(a), data_contour(b)
         for method in METHODS:
-            totals[method] += report(morph(src, tgt, t, method=method), src, tgt, t=t)["self_intersecting_frames"]
+            frames = morph(src, tgt, t, method=method)
+            totals[method] += report(frames, src, tgt, t=t, closed=method != "intrinsic")["self_intersecting_frames"]
     assert all(totals["mr"] < totals[m] for m in METHODS if m != "mr"), totals
 
 

@@ -22,18 +22,32 @@ def test_the_unchanged_code_matches_its_reference_frames():
     assert all(r["passed"] for r in results), [r["line"] for r in results]
 
 
-@pytest.mark.parametrize("change", ['method = "linear"', "points = 192", "coarse = 4"])
+@pytest.mark.parametrize("change", ['method = "linear"', "points = 192", "points = 1536", "coarse = 4", 'color = "gray"'])
 def test_a_changed_option_fails(tmp_path, change):
-    text = CASES.read_text().replace("../data", str(DATA)).replace(
-        'options = { points = 768, frames = 4, size = "128x128" }',
-        'options = { points = 768, frames = 4, size = "128x128", ' + change + " }" if "points" not in change
-        else 'options = { points = 192, frames = 4, size = "128x128" }',
-    )
+    """Each change fails the case it touches: a colour (IoU 1.0, caught by the pixel difference), a
+    finer resolution (IoU 0.997, likewise), a method, fewer points, other coarse vertices."""
+    base = 'options = { points = 768, frames = 4, size = "128x128" }'
+    changed = base.replace("points = 768", change) if change.startswith("points") else base.replace(" }", f", {change} }}")
     cases = tmp_path / "cases.toml"
-    cases.write_text(text)
+    cases.write_text(CASES.read_text().replace("../data", str(DATA)).replace(base, changed))
     results = {r["name"]: r for r in regress(cases, REFERENCE)}
     assert not results["france-germany"]["passed"], results["france-germany"]["line"]
     assert results["bat-bird-levels"]["passed"] and results["sequence-outline"]["passed"]
+
+
+def test_a_failed_update_leaves_no_empty_reference_folder(tmp_path):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(CASES.read_text().replace("../data", str(DATA)).replace("bat-1.png", "missing.png"))
+    with pytest.raises(InputError, match="missing.png: no such file"):
+        regress(cases, tmp_path / "ref", update=True)
+    assert not (tmp_path / "ref").exists()  # not an empty folder that the next run would blame on the user
+    (tmp_path / "kept").mkdir()
+    (tmp_path / "kept" / "france-germany").mkdir()
+    (tmp_path / "kept" / "france-germany" / "frame_00000.png").write_bytes(b"an old reference")
+    with pytest.raises(InputError):
+        regress(cases, tmp_path / "kept", update=True)
+    assert (tmp_path / "kept" / "france-germany" / "frame_00000.png").read_bytes() == b"an old reference"
+    assert sorted(p.name for p in (tmp_path / "kept").iterdir()) == ["france-germany"]  # no temporary folder left
 
 
 def test_update_writes_references_and_the_command_reports(tmp_path, capsys):

@@ -1,6 +1,7 @@
 import imageio.v3 as iio
 import numpy as np
 import pytest
+import shapely
 from shapes import DATA
 
 from pipeline import InputError, load_contour
@@ -21,20 +22,88 @@ def test_rasterising_the_contour_gives_the_mask_back(name):
     assert iou >= 0.98, iou
 
 
-def test_rasterize_is_antialiased_and_subpixel():
-    square = np.array([[2.0, 2.0], [6.5, 2.0], [6.5, 6.0], [2.0, 6.0]])
-    img = rasterize(square, Canvas(10, 10))
-    assert img[4, 4] == 255 and img[0, 0] == 0
-    assert 0 < img[4, 7] < 255 or 0 < img[4, 6] < 255  # the half-pixel edge is grey
-    outline = rasterize(square, Canvas(10, 10), outline=True, thickness=1)
-    assert outline[4, 4] == 0 and outline[2, 4] > 0
+def _exact_coverage(shape, height, width):
+    """Each pixel's area inside a shapely geometry, pixel by pixel (pixel (r, c) spans c +- 0.5, r +- 0.5)."""
+    xs, ys = np.meshgrid(np.arange(width), np.arange(height))
+    boxes = shapely.box(xs.ravel() - 0.5, ys.ravel() - 0.5, xs.ravel() + 0.5, ys.ravel() + 0.5)
+    return shapely.area(shapely.intersection(boxes, shape)).reshape(height, width)
+
+
+def _nonzero_region(points):
+    """The region a closed polygon covers by the nonzero rule, independently of the renderer:
+    GEOS splits the plane into faces, each face's winding number decides."""
+    ring = shapely.LinearRing(points)
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.node(ring))))
+    p = np.asarray(points)
+    q = np.roll(p, -1, axis=0)
+    keep = []
+    for face in faces:
+        x, y = shapely.get_coordinates(shapely.point_on_surface(face))[0]
+        up = (p[:, 1] <= y) & (q[:, 1] > y)
+        down = (p[:, 1] > y) & (q[:, 1] <= y)
+        side = (q[:, 0] - p[:, 0]) * (y - p[:, 1]) - (x - p[:, 0]) * (q[:, 1] - p[:, 1])
+        if (up & (side > 0)).sum() - (down & (side < 0)).sum() != 0:
+            keep.append(face)
+    return shapely.union_all(keep)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fills_are_the_exact_area_coverage_also_off_the_canvas(seed):
+    rng = np.random.default_rng(seed)
+    height, width = 26, 34
+    for _ in range(10):
+        n = int(rng.integers(3, 40))
+        t = np.sort(rng.uniform(0, 2 * np.pi, n))
+        r = rng.uniform(3, 16, n)
+        points = np.c_[17 + r * np.cos(t) + rng.uniform(-14, 14), 13 + r * np.sin(t) + rng.uniform(-14, 14)]
+        if not shapely.Polygon(points).is_valid:
+            continue
+        drawn = rasterize(points, Canvas(width, height)) / 255.0
+        exact = _exact_coverage(shapely.Polygon(points), height, width)
+        edge = (exact > 0) & (exact < 1)
+        assert np.abs(drawn - exact).max() <= 3 / 255
+        assert np.abs(drawn - exact)[edge].mean() < 2 / 255
+
+
+def test_half_pixel_edges_and_centred_edges_are_exact():
+    """A square whose edges lie on pixel edges covers whole pixels only; one whose edges pass
+    through pixel centres covers those pixels by half, its corners by a quarter."""
+    on_edges = rasterize(np.array([[9.5, 9.5], [49.5, 9.5], [49.5, 30.5], [9.5, 30.5]]), Canvas(60, 40))
+    assert on_edges[20, 9] == 0 and on_edges[20, 10] == 255 and on_edges[20, 49] == 255 and on_edges[20, 50] == 0
+    assert on_edges[9, 20] == 0 and on_edges[10, 20] == 255 and on_edges[30, 20] == 255 and on_edges[31, 20] == 0
+    assert on_edges.sum() == 255 * 40 * 21  # the area, no more: 40 x 21 pixels
+    centred = rasterize(np.array([[10.0, 10.0], [30.0, 10.0], [30.0, 20.0], [10.0, 20.0]]), Canvas(40, 30))
+    assert centred[15, 10] == 128 and centred[15, 30] == 128 and centred[10, 15] == 128
+    assert centred[10, 10] == 64 and centred[15, 15] == 255
+
+
+def test_a_frame_that_crosses_itself_is_filled_by_the_nonzero_rule():
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        t = np.linspace(0, 4 * np.pi, 40, endpoint=False)  # a curve that goes round twice: windings 1 and 2
+        r = 6 + 4 * np.sin(3 * t / 2) + rng.uniform(-1, 1, len(t))
+        points = np.c_[16 + r * np.cos(t), 16 + r * np.sin(t)]
+        region = _nonzero_region(points)
+        drawn = rasterize(points, Canvas(32, 32)) / 255.0
+        assert drawn.sum() == pytest.approx(region.area, rel=0.005)  # no holes where it overlaps itself
+        assert np.abs(drawn - _exact_coverage(region, 32, 32)).mean() < 1 / 255
+
+
+def test_outlines_are_drawn_open_or_closed():
+    u = np.array([[5.0, 5.0], [25.0, 5.0], [25.0, 25.0], [5.0, 25.0]])
+    closed = rasterize(u, Canvas(30, 30), outline=True, thickness=1)
+    chain = rasterize(u, Canvas(30, 30), outline=True, thickness=1, closed=False)
+    assert closed[15, 5] > 200 and chain[15, 5] == 0  # the closing segment only when closed
+    assert closed[5, 15] > 200 and chain[5, 15] > 200 and closed[15, 15] == 0
+    # a 1-pixel line covers one pixel's worth of area per pixel of length
+    assert chain[:, 10:20].sum() / 255 == pytest.approx(2 * 10, rel=0.05)
 
 
 def test_canvas_resize_fits_and_centres():
     c = Canvas(200, 100).resized((100, 100))
     assert c.scale == pytest.approx(0.5)
-    corners = c.to_pixels(np.array([[0.0, 0.0], [200.0, 100.0]]))
-    np.testing.assert_allclose(corners, [[0, 25], [100, 75]])
+    corners = c.to_pixels(np.array([[-0.5, -0.5], [199.5, 99.5]]))  # the view's outer pixel edges
+    np.testing.assert_allclose(corners, [[-0.5, 24.5], [99.5, 74.5]])
     f = fit_canvas([10.0, 20.0], [110.0, 70.0])
     assert f.width > 100 and f.height > 50 and f.origin[0] < 10
 

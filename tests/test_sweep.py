@@ -1,12 +1,18 @@
 import csv
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 from shapes import DATA
 
 from pipeline import InputError
 from pipeline.cli import main
-from pipeline.sweep import COLUMNS, find_images, make_pairs, sweep
+from pipeline.sweep import COLUMNS, SECONDS, _Lock, find_images, make_pairs, sweep
 
 IMAGES = [DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1", "tree-1")]
 FAST = {"points": 96, "frames": 9}
@@ -18,23 +24,70 @@ def _rows(path):
 
 
 def _comparable(rows):
-    return sorted(tuple((k, r[k]) for k in COLUMNS if k != "seconds") for r in rows)
+    return sorted(tuple((k, r[k]) for k in COLUMNS if k not in SECONDS) for r in rows)
+
+
+def _sweep_command(images, out, *extra):
+    return [sys.executable, "-m", "pipeline", "sweep", *map(str, images), "-o", str(out), "-q", *extra]
+
+
+def _children(pid):
+    """Process ids whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def _alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _wait_for(predicate, timeout=30.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return False
 
 
 def test_find_images_from_files_folders_and_patterns():
     found = find_images([DATA / "maps", str(DATA / "mpeg7" / "bat-*.png"), IMAGES[0]])
     assert found[:6] == sorted((DATA / "maps").glob("*.png"))
     assert [p.name for p in found[6:]] == ["bat-1.png", "bat-2.png"]  # bat-1 only once
+    assert all(p.is_absolute() for p in found)
     with pytest.raises(InputError, match="no such file, folder or pattern"):
         find_images(["nothing-*.png"])
 
 
-def test_pair_choices(tmp_path):
-    assert len(make_pairs(range(5), "all")) == 10
+def test_random_pairs_never_repeat_and_are_unordered_unless_asked():
+    pairs = make_pairs(range(46), "random:600")
+    assert len(pairs) == 600 and len({frozenset(p) for p in pairs}) == 600  # no repeat, no (b, a) after (a, b)
+    assert all(a != b for a, b in pairs)
+    assert sorted(map(sorted, make_pairs(range(3), "random:3"))) == [[0, 1], [0, 2], [1, 2]]
+    with pytest.raises(InputError, match="3 images give only 3 pairs"):
+        make_pairs(range(3), "random:6")
+    ordered = make_pairs(range(3), "random:6", ordered=True)
+    assert len(set(ordered)) == 6
     assert make_pairs(range(5), "random:3") == make_pairs(range(5), "random:3")  # seeded
     assert make_pairs(range(5), "random:3:1") != make_pairs(range(5), "random:3:2")
+    assert len(make_pairs(range(4), "all")) == 6 and len(make_pairs(range(4), "all", ordered=True)) == 12
+
+
+def test_pair_files_are_read_relative_and_once(tmp_path):
     listed = tmp_path / "pairs.csv"
-    listed.write_text("source,target\na.png,b.png\nc.png,d.png\n")
+    listed.write_text("source,target\na.png,b.png\nc.png,d.png\na.png,b.png\nb.png,a.png\n")
     assert make_pairs([], str(listed)) == [(tmp_path / "a.png", tmp_path / "b.png"), (tmp_path / "c.png", tmp_path / "d.png")]
     with pytest.raises(InputError, match="not a valid pair choice"):
         make_pairs(range(3), "every")
@@ -77,25 +130,94 @@ def test_rerun_skips_done_rows_and_drops_a_cut_line(tmp_path):
     assert len(sweep(IMAGES, out, methods=["linear"], workers=1, points=192, frames=9)["rows"]) == 3
 
 
+def test_a_path_and_its_absolute_path_are_one_image(tmp_path, monkeypatch):
+    monkeypatch.chdir(DATA / "mpeg7")
+    out = tmp_path / "res"
+    sweep(["bat-1.png", "bird-1.png"], out, methods=["linear"], workers=1, **FAST)
+    again = sweep([DATA / "mpeg7" / "bat-1.png", DATA / "mpeg7" / "bird-1.png"], out, methods=["linear"], workers=1, **FAST)
+    assert again["rows"] == [] and again["skipped"] == 1
+    assert _rows(out / "results.csv")[0]["source"] == str(DATA / "mpeg7" / "bat-1.png")  # absolute for every worker
+
+
+def test_the_summary_is_over_this_runs_pairs(tmp_path):
+    out = tmp_path / "res"
+    sweep(IMAGES[:3], out, methods=["linear"], workers=1, **FAST)  # two pairs
+    result = sweep(IMAGES[2:], out, methods=["linear"], workers=1, **FAST)  # one other pair
+    assert result["summary"]["linear"]["pairs"] == 1 and result["pairs"] == 1
+    assert json.loads((out / "summary.json").read_text())["methods"]["linear"]["pairs"] == 1
+
+
+def test_seconds_are_apart_and_the_warm_up_is_not_counted(tmp_path, monkeypatch):
+    import pipeline.sweep as sw
+
+    def slow_warm_up(methods, coarse):
+        time.sleep(0.5)
+        sw._WARM = True
+
+    monkeypatch.setattr(sw, "_WARM", False)
+    monkeypatch.setattr(sw, "_warm_up", slow_warm_up)
+    sweep(IMAGES[:2], tmp_path / "res", methods=["mr", "linear"], workers=1, **FAST)
+    rows = _rows(tmp_path / "res" / "results.csv")
+    for r in rows:
+        assert all(0 <= float(r[k]) < 0.4 for k in SECONDS), r  # the half second of warm-up is in none
+    linear = next(r for r in rows if r["method"] == "linear")
+    assert float(linear["morph_seconds"]) < float(linear["measure_seconds"])  # GEOS is the cost, not the morph
+
+
+def test_a_sheet_that_cannot_be_written_is_a_row_not_the_end(tmp_path):
+    out = tmp_path / "res"
+    (out / "sheets" / "bat-1__bird-1.png").mkdir(parents=True)  # a folder where the sheet goes
+    result = sweep(IMAGES[:3], out, methods=["linear"], workers=1, sheets=True, **FAST)
+    status = {Path(r["source"]).stem: r["status"] for r in result["rows"]}
+    assert status["bird-1"] == "ok"
+    assert status["bat-1"].startswith("the contact sheet failed") and "is a folder" in status["bat-1"]
+
+
 def test_processes_give_the_same_rows_as_one_process(tmp_path):
     sweep(IMAGES, tmp_path / "one", methods=["mr", "intrinsic"], workers=1, **FAST)
     sweep(IMAGES, tmp_path / "two", methods=["mr", "intrinsic"], workers=2, **FAST)
     assert _comparable(_rows(tmp_path / "one" / "results.csv")) == _comparable(_rows(tmp_path / "two" / "results.csv"))
 
 
-def test_dask_cluster_gives_the_same_rows(tmp_path):
+def test_dask_cluster_gives_the_same_rows_and_a_dead_worker_is_a_row(tmp_path):
     distributed = pytest.importorskip("distributed")  # the test extra installs it: this runs in CI
+    import dask
+
     sweep(IMAGES, tmp_path / "local", methods=["mr", "linear"], workers=1, **FAST)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
-                                  processes=True, silence_logs=50) as cluster:
-        sweep(IMAGES, tmp_path / "dask", methods=["mr", "linear"], scheduler=cluster.scheduler_address, **FAST)
+    # a worker that dies on one pair, made so by a preload script in the workers (no hook in the package)
+    preload = tmp_path / "die_on_ray.py"
+    preload.write_text(  # a worker may import it twice: patch once
+        "import os\nimport pipeline.sweep as sw\n"
+        "if not hasattr(sw, '_real_run_pair'):\n"
+        "    sw._real_run_pair = sw.run_pair\n"
+        "    def run_pair(source, target, *args, **kwargs):\n"
+        "        if 'ray-1' in str(source):\n            os._exit(9)\n"
+        "        return sw._real_run_pair(source, target, *args, **kwargs)\n"
+        "    sw.run_pair = run_pair\n"
+    )
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
+                                      processes=True, silence_logs=50) as cluster:
+            sweep(IMAGES, tmp_path / "dask", methods=["mr", "linear"], scheduler=cluster.scheduler_address, **FAST)
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
+                                      processes=True, silence_logs=50, preload=[str(preload)]) as cluster:
+            result = sweep(IMAGES, tmp_path / "dying", methods=["linear"], scheduler=cluster.scheduler_address, **FAST)
     assert _comparable(_rows(tmp_path / "local" / "results.csv")) == _comparable(_rows(tmp_path / "dask" / "results.csv"))
+    status = {Path(r["source"]).stem: r["status"] for r in result["rows"]}
+    assert status["bat-1"] == "ok" and status["bird-1"] == "ok"
+    assert status["ray-1"].startswith("the Dask worker failed on this pair")
 
 
-def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+def test_unreachable_or_nonsense_scheduler_is_a_clear_error(tmp_path, monkeypatch, capsys):
     pytest.importorskip("distributed")
+    import pipeline.sweep as sw
+
+    monkeypatch.setattr(sw, "CONNECT_TIMEOUT", 1)
     with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
         sweep(IMAGES[:2], tmp_path / "r", methods=["linear"], scheduler="tcp://127.0.0.1:9", **FAST)
+    code = main(["sweep", *map(str, IMAGES[:2]), "-o", str(tmp_path / "r2"), "--scheduler", "nonsense://x", "--methods", "linear"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "nonsense://x: cannot reach the Dask scheduler" in err
 
 
 def test_sweep_command_prints_the_table(tmp_path, capsys):
@@ -107,30 +229,6 @@ def test_sweep_command_prints_the_table(tmp_path, capsys):
     assert "'cubic' is not a valid method" in capsys.readouterr().err
 
 
-def test_a_killed_worker_loses_no_written_row(tmp_path, monkeypatch):
-    import os
-
-    import pipeline.sweep as sw
-
-    real = sw.run_pair
-
-    def dies_on_ray(source, target, *args, **kwargs):
-        if "ray" in str(source):
-            os._exit(9)  # the worker process is killed in the middle of its task
-        return real(source, target, *args, **kwargs)
-
-    monkeypatch.setattr(sw, "run_pair", dies_on_ray)  # the forked workers inherit it
-    out = tmp_path / "res"
-    with pytest.raises(InputError, match="worker process died"):
-        sweep(IMAGES, out, methods=["linear"], workers=2, **FAST)
-    kept = _rows(out / "results.csv")
-    assert all(r["status"] == "ok" for r in kept) and not any("ray-1" in r["source"] for r in kept)
-    assert (out / "results.csv").read_text().endswith("\n")
-    monkeypatch.setattr(sw, "run_pair", real)
-    again = sweep(IMAGES, out, methods=["linear"], workers=2, **FAST)
-    assert again["skipped"] == len(kept) and len(_rows(out / "results.csv")) == 3
-
-
 def test_matchings_are_rows_of_their_own(tmp_path):
     out = tmp_path / "res"
     sweep(IMAGES[:2], out, methods=["mr"], workers=1, **FAST)
@@ -140,3 +238,104 @@ def test_matchings_are_rows_of_their_own(tmp_path):
     assert float(rows[0]["travel"]) != float(rows[1]["travel"])
     with pytest.raises(InputError, match="not a valid match"):
         sweep(IMAGES[:2], out, methods=["mr"], workers=1, match="best", **FAST)
+
+
+def test_a_link_loop_in_a_sweep_folder_fails_its_own_rows(tmp_path):
+    folder = tmp_path / "images"
+    folder.mkdir()
+    for p in IMAGES[:2]:
+        (folder / p.name).write_bytes(p.read_bytes())
+    (folder / "loop.png").symlink_to(folder / "loop.png")
+    result = sweep([folder], tmp_path / "res", methods=["linear"], workers=1, **FAST)
+    status = {Path(r["target"]).name: r["status"] for r in result["rows"]}
+    assert status["loop.png"].endswith("cannot open it (too many levels of symbolic links)") and status["bird-1.png"] == "ok"
+
+
+def test_a_second_sweep_on_the_same_folder_is_refused(tmp_path, capsys):
+    out = tmp_path / "res"
+    out.mkdir()
+    lock = _Lock(out)  # a sweep that runs
+    try:
+        code = main(["sweep", *map(str, IMAGES[:2]), "-o", str(out), "--methods", "linear"])
+    finally:
+        lock.release()
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and f"pid {os.getpid()}" in err and "another sweep" in err
+    assert not (out / "results.csv").exists()
+    assert main(["sweep", *map(str, IMAGES[:2]), "-o", str(out), "--methods", "linear", "-q"]) == 0  # free again
+
+
+SLOW = ["--methods", "mr,linear", "--points", "1536", "--frames", "101", "--workers", "2"]
+
+
+def test_a_killed_worker_fails_its_pair_and_nothing_else(tmp_path):
+    out = tmp_path / "res"
+    with subprocess.Popen(_sweep_command(IMAGES, out, *SLOW), stderr=subprocess.PIPE, text=True) as run:
+        assert _wait_for(lambda: len(_children(run.pid)) >= 2 and (out / "results.csv").exists())
+        time.sleep(0.3)
+        victim = _children(run.pid)[0]
+        os.kill(victim, signal.SIGKILL)
+        assert run.wait(timeout=120) == 0, run.stderr.read()
+    rows = _rows(out / "results.csv")
+    assert len(rows) == 3 * 2  # every pair has its rows
+    dead = [r for r in rows if r["status"] != "ok"]
+    assert all("the worker process died on this pair (killed by signal 9" in r["status"] for r in dead)
+    assert len({(r["source"], r["target"]) for r in dead}) <= 1  # only the pair it was running
+    again = subprocess.run(_sweep_command(IMAGES, out, *SLOW), capture_output=True, text=True)
+    assert again.returncode == 0 and len(_rows(out / "results.csv")) == 6  # failures are rows: done, not redone
+
+
+@pytest.mark.parametrize("how, code", [(signal.SIGKILL, -9), (signal.SIGTERM, 143)])
+def test_workers_end_with_the_sweep(tmp_path, how, code):
+    with subprocess.Popen(_sweep_command(IMAGES, tmp_path / "res", *SLOW), stderr=subprocess.PIPE, text=True) as run:
+        assert _wait_for(lambda: len(_children(run.pid)) >= 2)
+        workers = _children(run.pid)
+        time.sleep(0.5)
+        run.send_signal(how)
+        assert run.wait(timeout=30) == code
+        err = run.stderr.read().strip()
+    if how == signal.SIGTERM:
+        assert err == "mrmorph: terminated; the rows written so far are kept: run the same command to resume"
+    assert _wait_for(lambda: not any(_alive(p) for p in workers), timeout=10)
+
+
+def test_two_quick_ctrl_c_stop_the_sweep(tmp_path):
+    with subprocess.Popen(_sweep_command(IMAGES, tmp_path / "res", *SLOW), stderr=subprocess.PIPE, text=True) as run:
+        assert _wait_for(lambda: len(_children(run.pid)) >= 2)
+        workers = _children(run.pid)
+        time.sleep(0.5)
+        run.send_signal(signal.SIGINT)
+        time.sleep(0.05)
+        run.send_signal(signal.SIGINT)
+        assert run.wait(timeout=30) == 130, run.stderr.read()
+    assert _wait_for(lambda: not any(_alive(p) for p in workers), timeout=10)
+
+
+def test_killed_at_random_moments_and_rerun_it_ends_with_the_rows_of_one_run(tmp_path):
+    """The durability check of the issue: 60 MPEG-7 images, SIGKILL at 10 random moments, rerun each time."""
+    import tarfile
+
+    import numpy as np
+
+    folder = tmp_path / "images"
+    with tarfile.open(DATA / "mpeg7" / "full.tar.gz") as tar:
+        members = sorted((m for m in tar.getmembers() if m.name.endswith(".gif")), key=lambda m: m.name)
+        for m in members[::23][:60]:  # 60 images across the classes
+            (folder / Path(m.name).name).parent.mkdir(exist_ok=True)
+            (folder / Path(m.name).name).write_bytes(tar.extractfile(m).read())
+    command = [sys.executable, "-m", "pipeline", "sweep", str(folder), "-q", "--methods", "mr,linear",
+               "--points", "384", "--frames", "21", "--workers", "2", "-o"]  # rows come from 1 s to about 4 s
+    subprocess.run(command + [str(tmp_path / "clean")], check=True)
+    expected = _comparable(_rows(tmp_path / "clean" / "results.csv"))
+    assert len(expected) == 59 * 2
+    out, cut = tmp_path / "killed", 0
+    for moment in np.random.default_rng(5).uniform(1.0, 2.5, size=10):
+        with subprocess.Popen(command + [str(out)]) as run:
+            time.sleep(moment)
+            run.kill()
+        done = len(_rows(out / "results.csv")) if (out / "results.csv").exists() else 0
+        cut += 0 < done < len(expected)  # killed in the middle of writing rows
+    subprocess.run(command + [str(out)], check=True)
+    assert cut >= 3  # the kills did land while rows were being written
+    assert _comparable(_rows(out / "results.csv")) == expected  # no duplicate, no lost row, no cut line
+    assert (out / "results.csv").read_bytes().endswith(b"\n")
