@@ -93,7 +93,12 @@ def check_target(target, *, folder=False):
     if target.exists() and not target.is_dir() and folder:
         raise InputError(f"{target}: is a file, not a folder; give a folder name for the PNG frames")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{target}: cannot write in the folder {parent} (permission denied)")
+        try:
+            read_only = bool(os.statvfs(parent).f_flag & os.ST_RDONLY)
+        except (OSError, AttributeError):
+            read_only = False
+        reason = "the file system is read-only" if read_only else "permission denied"
+        raise InputError(f"{target}: cannot write in the folder {parent} ({reason})")
     try:
         info, here = parent.stat(), os.geteuid()
     except (OSError, AttributeError):

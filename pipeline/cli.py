@@ -103,9 +103,11 @@ def build_parser():
         epilog=EXAMPLES,
     )
     m.add_argument("images", nargs="*", metavar="IMAGE", help="PNG, GIF, JPEG, TIFF or BMP silhouettes (2 or more)")
-    m.add_argument("-o", "--output", default="morph.gif", help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
+    m.add_argument("-o", "--output", default="morph.gif",
+                   help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
     g = m.add_argument_group("contours")
-    g.add_argument("--points", type=int, help="points per contour, rounded up to D * 2**n (default: the smallest not below the outline's length)")
+    g.add_argument("--points", type=int,
+                   help="points per contour, rounded up to D * 2**n (default: the smallest not below the outline's length)")
     g.add_argument("--coarse", type=int, help="coarse vertices D (default: 3; with --anchors, their number)")
     g.add_argument("--anchors", action="append", metavar='"x,y x,y x,y"', type=_parsed(parse_anchors),
                    help="3 to 8 corresponding points on the outline, in pixels, clockwise on the screen; give it once per image")
@@ -163,7 +165,8 @@ def build_parser():
     s.add_argument("--coarse", type=int, default=3, help="coarse vertices (default: 3)")
     s.add_argument("--match", choices=MATCHES, default="minx", help="minx (default), shift or elastic: see mrmorph morph --help")
     s.add_argument("--workers", type=int, help="processes on this machine (default: the number of cores)")
-    s.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster, e.g. tcp://host:8786 (pip install -e '.[dask]')")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask distributed cluster, e.g. tcp://host:8786 (pip install -e '.[dask]')")
     s.add_argument("--sheets", action="store_true", help="also write a contact sheet per pair, one row per method")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table")
 

@@ -327,7 +327,7 @@ class FrameStore:
 
     def __iter__(self):
         """(start, frames (c, M, 2)) for every chunk, in order."""
-        for start, stop, offset, shape in self._chunks:
+        for start, _, offset, shape in self._chunks:
             self._file.seek(offset)
             yield start, np.frombuffer(self._file.read(8 * int(np.prod(shape))), dtype=np.float64).reshape(shape)
 
@@ -538,8 +538,10 @@ def morph_images(paths, out, **options):
     -------
     dict
         What was written: ``output``, ``frames``, ``size`` (width, height), ``points``,
-        ``method``, ``levels``, ``notes``, for ``mr`` the coarse-vertex ``shifts``, and ``seconds``
-        spent per stage (read, contour, resample, correspond, morph, render, encode).
+        ``method``, ``levels``, ``notes``, for ``mr`` the coarse-vertex ``shifts``, the ``canvas``
+        (a :class:`~pipeline.render.Canvas`: ``canvas.to_pixels`` maps the curves to the picture's
+        pixels), and ``seconds`` spent per stage (read, contour, resample, correspond, morph, render,
+        encode).
     """
     paths = [Path(p) for p in paths]
     o = MorphOptions.check(paths, out, **options)
@@ -558,7 +560,7 @@ def morph_images(paths, out, **options):
     return {
         "output": str(out), "frames": len(plan.t), "size": (canvas.width * len(plan.levels), canvas.height),
         "points": len(shapes[0].points), "method": o.method, "levels": plan.levels, "notes": notes,
-        "shifts": [m.shift for m in plan.morphers], "seconds": watch.seconds,
+        "shifts": [m.shift for m in plan.morphers], "canvas": canvas, "seconds": watch.seconds,
     }
 
 

@@ -14,7 +14,15 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["signed_area", "orient_ccw", "extent", "check_points", "procrustes_distance", "align_to"]
+__all__ = ["signed_area", "orient_ccw", "extent", "check_points", "procrustes_distance", "align_to", "MAX_COORDINATE"]
+
+
+#: Coordinates must be below this in magnitude: the core squares lengths and multiplies
+#: coordinates, and 1e100 leaves 200 orders of magnitude before float64 overflows.
+MAX_COORDINATE = 1e100
+#: A contour must span at least this (relative to its largest coordinate) and this much absolutely:
+#: a smaller one has no measurable area (a squared span of 1e-170 is zero in float64).
+MIN_SPAN = 1e-100
 
 
 def check_points(points, *, name="points", min_points=3, allow_frames=True):
@@ -23,7 +31,7 @@ def check_points(points, *, name="points", min_points=3, allow_frames=True):
     Parameters
     ----------
     points : array_like of shape (N, 2) or (..., N, 2)
-        Vertices (x, y) of a closed polygon, last vertex not repeated.
+        Vertices (x, y) of a closed polygon, last vertex not repeated; real numbers.
     name : str
         The parameter's name, used in error messages.
     min_points : int
@@ -39,14 +47,27 @@ def check_points(points, *, name="points", min_points=3, allow_frames=True):
     Raises
     ------
     InputError
-        When the array has the wrong shape, too few vertices or non-finite values.
+        When the array is not of real numbers, has the wrong shape or too few vertices, holds
+        non-finite values, coordinates beyond :data:`MAX_COORDINATE`, or spans too little to compute with.
 
     Examples
     --------
     >>> check_points([[0, 0], [1, 0], [0, 1]]).dtype
     dtype('float64')
     """
-    arr = np.array(points, dtype=np.float64)  # a copy: stages never alias their input
+    try:
+        kind = np.asarray(points).dtype.kind
+    except (TypeError, ValueError):  # ragged nested lists
+        kind = "O"
+    if kind in "cbUSOV" and not (kind == "O" and _numeric_objects(points)):
+        what = {"c": "complex numbers", "b": "booleans", "U": "strings", "S": "bytes"}.get(
+            kind, "a ragged list or objects that are not numbers")
+        raise InputError(f"{name} must hold real (x, y) coordinates, got {what}")
+    try:
+        arr = np.array(points, dtype=np.float64)  # a copy: stages never alias their input
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be an array of (x, y) coordinates of shape (N, 2), not {type(points).__name__} "
+                         f"({str(exc).splitlines()[0] if str(exc) else 'ragged or not numbers'})") from None
     if arr.ndim < 2 or arr.shape[-1] != 2 or (arr.ndim > 2 and not allow_frames):
         want = "(N, 2)" if not allow_frames else "(N, 2) or (..., N, 2)"
         raise InputError(f"{name} must have shape {want} with (x, y) columns, got shape {arr.shape}")
@@ -54,7 +75,23 @@ def check_points(points, *, name="points", min_points=3, allow_frames=True):
         raise InputError(f"{name} needs at least {min_points} vertices, got {arr.shape[-2]}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} contains NaN or infinite coordinates")
+    biggest = float(np.abs(arr).max())
+    if biggest > MAX_COORDINATE:
+        raise InputError(f"{name} has coordinates up to {biggest:.3g}, beyond the {MAX_COORDINATE:.0e} the core can "
+                         "compute with; scale the contour down")
+    span = float(np.ptp(arr, axis=-2).max(initial=0.0)) if arr.size else 0.0
+    if span < MIN_SPAN or span < 1e-12 * biggest:
+        raise InputError(f"{name} spans only {span:.3g} (around coordinates of {biggest:.3g}): too small to compute with; "
+                         "scale it up or move it nearer the origin")
     return arr
+
+
+def _numeric_objects(points):
+    try:
+        np.array(points, dtype=np.float64)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def signed_area(points):

@@ -103,8 +103,11 @@ def frame_figures(frames, *, closed=True):
     Examples
     --------
     >>> sq = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])
-    >>> {k: v.tolist() for k, v in frame_figures(np.stack([sq, 2 * sq])).items()}
-    {'self_intersecting': [False, False], 'crossings': [0, 0], 'closure_gap': [0.0, 0.0], 'area': [1.0, 4.0], 'extent': [1.4142135623730951, 2.8284271247461903]}
+    >>> figures = frame_figures(np.stack([sq, 2 * sq]))
+    >>> sorted(figures)
+    ['area', 'closure_gap', 'crossings', 'extent', 'self_intersecting']
+    >>> figures["self_intersecting"].tolist(), figures["area"].tolist(), figures["extent"].round(4).tolist()
+    ([False, False], [1.0, 4.0], [1.4142, 2.8284])
     """
     f = np.asarray(frames, dtype=np.float64)
     bad = self_intersecting(f, closed=closed)

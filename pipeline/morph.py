@@ -600,10 +600,10 @@ def morph(source, target, t, *, method="mr", level=None, coarse=3):
     (3, 24, 2)
     >>> morph(a, b, 0.5, method="linear", level=1).shape
     (6, 2)
-    >>> morph(a, b, 0.5, method="cubic")
+    >>> morph(a, b, 0.5, method="cubic")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    pipeline.errors.InputError: 'cubic' is not a valid method, must be one of 'mr', 'linear', 'intrinsic', 'intrinsic-affine', 'intrinsic-tweak'
+    pipeline.errors.InputError: 'cubic' is not a valid method, must be one of 'mr', 'linear', ...
     """
     check_method(method)
     t = check_times(t)

@@ -167,7 +167,7 @@ class MorphOptions:
             fps=check_fps(o.fps), thickness=_number("thickness", o.thickness, 0.25, 64),
             color=parse_color(o.color), background=parse_color(o.background),
             size=None if o.size is None else parse_size(o.size),
-            sheet_frames=None if o.sheet is None else _whole("sheet frames", 6 if o.sheet_frames is None else o.sheet_frames, 1, 64),
+            sheet_frames=None if o.sheet is None else _whole("sheet frames", o.sheet_frames or 6, 1, 64),
             curves=None if o.curves is None else Path(o.curves), sheet=None if o.sheet is None else Path(o.sheet),
             pingpong=bool(o.pingpong), progress=bool(o.progress),
         )
@@ -189,13 +189,24 @@ class MorphOptions:
         return record
 
 
+def _real(path):
+    """The path with links resolved, or made absolute where they cannot be (a link loop)."""
+    try:
+        return path.resolve()
+    except (OSError, RuntimeError):
+        import os
+
+        return Path(os.path.abspath(path))
+
+
 def _check_outputs(out, kind, o, paths):
     extra = [(o.curves, ".npz", "the curves file"), (o.sheet, ".png", "the contact sheet")]
     targets = [out] + [p for p, _, _ in extra if p is not None]
-    resolved = [t.resolve() for t in targets]
+    resolved = [_real(t) for t in targets]
+    sources = [_real(src) for src in paths]
     for t, r in zip(targets, resolved):
-        for src in paths:
-            if r == src.resolve():
+        for src in sources:
+            if r == src:
                 raise InputError(f"{t}: the output would overwrite an input image")
     if len(set(resolved)) < len(resolved):
         raise InputError(f"{targets[-1]}: two outputs of the run have the same name")
@@ -204,8 +215,8 @@ def _check_outputs(out, kind, o, paths):
             raise InputError(f"{path}: {what} must end in {ending}")
     if kind == "folder":
         inside = resolved[0]
-        for src in paths:
-            if inside in src.resolve().parents:
+        for src, real in zip(paths, sources):
+            if inside in real.parents:
                 raise InputError(f"{out}: the output folder holds the input image {src}, and the folder is replaced")
         for t, r in zip(targets[1:], resolved[1:]):
             if inside in r.parents:

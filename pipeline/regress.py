@@ -183,7 +183,8 @@ def regress(cases, reference, *, update=False, tolerance=0.99, pixel_tolerance=P
     for case in cases:
         name, target = case["name"], reference / case["name"]
         if not target.is_dir():
-            out.append({"name": name, "passed": False, "line": f"FAIL {name}: no reference frames in {target} (run with --update)"})
+            line = f"FAIL {name}: no reference frames in {target} (run with --update)"
+            out.append({"name": name, "passed": False, "line": line})
             continue
         with tempfile.TemporaryDirectory() as tmp:
             rendered = Path(tmp) / name

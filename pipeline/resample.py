@@ -9,7 +9,10 @@ import numpy as np
 from .errors import InputError
 from .geometry import check_points
 
-__all__ = ["resample", "arc_fractions", "points_at"]
+__all__ = ["resample", "arc_fractions", "points_at", "MAX_RESAMPLE"]
+
+#: The most points :func:`resample` makes: 2**24 vertices are 256 MiB of float64 already.
+MAX_RESAMPLE = 2**24
 
 
 def _resample_open(chain, count):
@@ -104,8 +107,11 @@ def resample(points, n, *, anchors=None):
     [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]
     """
     p = check_points(points, allow_frames=False)
-    if not isinstance(n, (int, np.integer)) or n < 3:
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 3:
         raise InputError(f"n must be an integer of at least 3, got {n!r}")
+    if n > MAX_RESAMPLE:
+        raise InputError(f"n={n} points is more than the {MAX_RESAMPLE} that resample makes (that many take "
+                         f"{16 * n / 2**30:.0f} GiB)")
     if anchors is None:
         return _resample_open(np.concatenate([p, p[:1]]), int(n))
     idx = np.asarray(anchors)

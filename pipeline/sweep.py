@@ -591,7 +591,7 @@ class _WorkerPool:
                         yield _failure(task, f"the worker process died on this pair ({how}: killed, or out of memory)")
                         if pending:
                             idle.append(self._start())
-            for proc, conn in idle:
+            for _, conn in idle:
                 conn.send(None)
         finally:
             self._stop([p for p, _ in idle] + list(self.busy))

@@ -27,11 +27,12 @@ def contour(name, n):
     return load_contour(DATA / name, points=n)
 
 
-def best_of(repeat, fn):
+def best_of(repeat, fn, *args, **kwargs):
+    """The shortest of ``repeat`` runs of ``fn(*args, **kwargs)``, in seconds."""
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
-        fn()
+        fn(*args, **kwargs)
         times.append(time.perf_counter() - start)
     return min(times)
 
@@ -47,21 +48,21 @@ def main():
     print("|---|---|---|---|---|---|---|---|")
     for n in (3 * 2**8, 3 * 2**10, 3 * 2**12):
         src, tgt = contour("maps/france.png", n), contour("maps/germany.png", n)
-        lin = best_of(args.repeat, lambda: morph(src, tgt, t, method="linear"))
-        prep = best_of(args.repeat, lambda: MRMorph(src, tgt))
-        m = MRMorph(src, tgt)
-        frames = best_of(args.repeat, lambda: m.frames(t))
-        total = best_of(args.repeat, lambda: morph(src, tgt, t))
+        lin = best_of(args.repeat, morph, src, tgt, t, method="linear")
+        prep = best_of(args.repeat, MRMorph, src, tgt)
+        frames = best_of(args.repeat, MRMorph(src, tgt).frames, t)
+        total = best_of(args.repeat, morph, src, tgt, t)
         vf = n * args.frames / 1e6
-        print(f"| {n} | {lin:.4f} | {total:.4f} | {prep:.4f} | {frames:.4f} | {vf / lin:.1f} | {vf / total:.1f} | {total / lin:.1f} |")
+        print(f"| {n} | {lin:.4f} | {total:.4f} | {prep:.4f} | {frames:.4f} | {vf / lin:.1f} | {vf / total:.1f} "
+              f"| {total / lin:.1f} |")
     print("\nCorrespondence (pipeline.correspond), same contours, best of", args.repeat, "\n")
     print("| N | shift (ms) | direct numpy search (ms) | direct / shift | elastic (ms) |")
     print("|---|---|---|---|---|")
     for n in (3 * 2**8, 3 * 2**10, 3 * 2**12):
         src, tgt = contour("maps/france.png", n), contour("maps/germany.png", n)
-        shift = best_of(args.repeat, lambda: correspond(src, tgt, match="shift"))
-        direct = best_of(max(1, args.repeat // 2), lambda: direct_search(src, tgt))
-        elastic = best_of(args.repeat, lambda: correspond(src, tgt, match="elastic"))
+        shift = best_of(args.repeat, correspond, src, tgt, match="shift")
+        direct = best_of(max(1, args.repeat // 2), direct_search, src, tgt)
+        elastic = best_of(args.repeat, correspond, src, tgt, match="elastic")
         print(f"| {n} | {1e3 * shift:.2f} | {1e3 * direct:.1f} | {direct / shift:.0f} | {1e3 * elastic:.0f} |")
 
 

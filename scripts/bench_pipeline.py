@@ -78,7 +78,8 @@ def main():
         return child(kind, fmt, int(frames), out)
     stages = ("read", "contour", "resample", "morph", "render", "encode")
     print(f"France -> Germany, 8192 points, coarse 4, {args.frames} frames at 1024x1024\n")
-    print("| output | " + " | ".join(f"{s} (s)" for s in stages) + " | pipeline wall (s) | encoder alone (s) | ratio | peak RSS (MB) | ffmpeg RSS (MB) |")
+    print("| output | " + " | ".join(f"{s} (s)" for s in stages)
+          + " | pipeline wall (s) | encoder alone (s) | ratio | peak RSS (MB) | ffmpeg RSS (MB) |")
     print("|---" * (len(stages) + 6) + "|")
     for fmt in ("mp4", "gif"):
         full = run("pipeline", fmt, args.frames)
@@ -93,7 +94,8 @@ def main():
         for fmt in ("mp4", "gif"):
             for n in (args.frames, args.memory_frames):
                 r = run("pipeline", fmt, n)
-                print(f"| {fmt} | {r['frames']} | {r['wall']:.1f} | {r['rss_mb']:.0f} | {r['children_rss_mb']:.0f} | {r['bytes'] / 1e6:.1f} |")
+                print(f"| {fmt} | {r['frames']} | {r['wall']:.1f} | {r['rss_mb']:.0f} | {r['children_rss_mb']:.0f} "
+                      f"| {r['bytes'] / 1e6:.1f} |")
     print("\nThe default run (mrmorph -q, France to Germany, 6144 points, 61 frames to GIF) by --match, "
           f"best of {args.repeat} fresh processes:\n")
     print("| match | wall (s) | against minx |")

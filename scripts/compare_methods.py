@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _shapes import DATA, dense_contour, data_pairs
+from _shapes import DATA, data_pairs, dense_contour
 
 import pipeline.metrics as metrics
 from pipeline import MATCHES, METHODS, correspond, morph

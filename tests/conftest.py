@@ -18,3 +18,33 @@ if os.environ.get("CI"):
 def data_pair(request):
     a, b = request.param
     return data_contour(a), data_contour(b)
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """A factory of small file systems: ``tmpfs(kib, read_only=False, fill=0)`` mounts a tmpfs of that
+    size under tmp_path (optionally read-only, or filled with a file leaving about ``fill`` KiB)
+    and returns its folder. Needs the right to mount (root, as in CI); skips otherwise."""
+    import subprocess
+
+    mounted = []
+
+    def make(kib, *, read_only=False, files=None, leave=None):
+        where = tmp_path / f"disk{len(mounted)}"
+        where.mkdir()
+        done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={kib}k", "tmpfs", str(where)], capture_output=True)
+        if done.returncode != 0:
+            pytest.skip(f"cannot mount a tmpfs here ({done.stderr.decode().strip()})")
+        mounted.append(where)
+        for name, data in (files or {}).items():
+            (where / name).write_bytes(data)
+        if leave is not None:  # fill the disk up to about `leave` KiB
+            free = os.statvfs(where).f_bavail * os.statvfs(where).f_frsize
+            (where / "filler").write_bytes(b"\0" * max(0, free - leave * 1024))
+        if read_only:
+            subprocess.run(["mount", "-o", "remount,ro", str(where)], check=True)
+        return where
+
+    yield make
+    for where in reversed(mounted):
+        subprocess.run(["umount", "-l", str(where)], capture_output=True)

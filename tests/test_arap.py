@@ -85,10 +85,25 @@ def test_no_common_triangulation_is_a_clear_error():
 
 
 def test_rotation_angles_of_neighbouring_triangles_agree():
-    # a hexagon turned by 179 degrees: each triangle's own atan2 could give +-179
+    """Triangles turned by about 180 degrees, some a little more, some a little less: their own atan2
+    angles are near +180 and near -180. Without making them agree, neighbours would turn opposite
+    ways round and tear the polygon apart half way."""
+    from pipeline.arap import polar_rotation
+
     hexagon = np.c_[np.cos(np.arange(6) * np.pi / 3), np.sin(np.arange(6) * np.pi / 3)] * [2.0, 1.0]
-    target = hexagon @ rot(np.radians(179.5)).T
+    target = hexagon @ rot(np.radians(180.0)).T
+    target[1] = target[1] @ rot(np.radians(4.0)).T  # one side a little further round
+    target[4] = target[4] @ rot(np.radians(-4.0)).T  # the other a little less
     path = RigidPath(hexagon, target)
-    assert np.ptp(path._gamma) < 1e-9
-    mid = path(0.5)
-    np.testing.assert_allclose(mid - mid.mean(0), (hexagon - hexagon.mean(0)) @ rot(np.radians(89.75)).T, atol=1e-9)
+    tri = path.triangles
+    own = [float(np.degrees(polar_rotation((np.c_[target[b] - target[a], target[c] - target[a]]
+                                             @ np.linalg.inv(np.c_[hexagon[b] - hexagon[a], hexagon[c] - hexagon[a]])))[0]))
+           for a, b, c in tri]
+    assert max(own) > 175 and min(own) < -175  # the case the wrap exists for
+    assert np.ptp(np.degrees(path._gamma)) < 10
+    mid = path(np.linspace(0, 1, 21))
+    from pipeline import signed_area
+
+    assert np.all(signed_area(mid) > 0.5 * signed_area(hexagon))  # never torn or folded on the way
+    turn = np.degrees(np.angle(np.sum(np.conj((hexagon - hexagon.mean(0)) @ [1, 1j]) * ((mid[10] - mid[10].mean(0)) @ [1, 1j]))))
+    assert abs(abs(turn) - 90) < 5  # half way round

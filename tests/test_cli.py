@@ -1,4 +1,6 @@
+import functools
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -36,6 +38,28 @@ def test_progress_and_quiet(tmp_path, capsys):
     assert captured.out == "" and captured.err == "" and out.exists()
 
 
+@functools.lru_cache(maxsize=None)
+def _huge_png():
+    """A 9000 x 9000 PNG of 100 KB: too many pixels for the default limit."""
+    import io
+
+    buf = io.BytesIO()
+    Image.fromarray(np.zeros((9000, 9000), np.uint8)).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _files(*folders):
+    """Every file and folder under the folders, with the bytes of the files (links and pipes by name)."""
+    out = {}
+    for folder in folders:
+        for p in sorted(Path(folder).rglob("*")):
+            if p.is_symlink() or not (p.is_file() or p.is_dir()):
+                out[p] = "special"
+            else:
+                out[p] = p.read_bytes() if p.is_file() else "folder"
+    return out
+
+
 def _one_pixel(path):
     img = np.zeros((20, 20), np.uint8)
     img[10, 10] = 255
@@ -64,6 +88,20 @@ CASES = {
     "no output folder": ([BAT, BIRD, "-o", "missing/out.gif"], "does not exist"),
     "output is input": (["copy.gif", BIRD, "-o", "copy.gif"], "would overwrite an input"),
     "one image": ([BAT], "needs a second image"),
+    "output is a folder": ([BAT, BIRD, "-o", "afolder.gif"], "afolder.gif: is a folder"),
+    "frames output is a file": ([BAT, BIRD, "-o", "afile"], "afile: is a file, not a folder"),
+    "input inside the frames folder": (["fr/frame_00000.png", BIRD, "-o", "fr"], "fr: the output folder holds the input image"),
+    "sheet names a folder": ([BAT, BIRD, "--sheet", "afolder.png", "-o", "morph.gif"], "afolder.png: is a folder"),
+    "a pipe as input": (["pipe.png", BIRD], "pipe.png: is not a regular file"),
+    "a link loop as input": (["loop.png", BIRD], "loop.png: cannot open it (too many levels of symbolic links)"),
+    "a device as input": (["/dev/zero", BIRD], "/dev/zero: is not a regular file"),
+    "NaN in a float TIFF": (["nan.tif", BIRD], "nan.tif: the image holds NaN or infinite values"),
+    "too many pixels": (["huge.png", BIRD], "huge.png: the image is 9000x9000 = 81000000 pixels, more than the 40000000 allowed"),
+    "level and levels": ([BAT, BIRD, "--level", "3", "--levels", "3,2"], "--level and --levels both choose what to render"),
+    "coarse and anchors": ([BAT, BIRD, "--coarse", "4", "--anchors", "1,1 2,2 3,3", "--anchors", "1,1 2,2 3,3"],
+                           "--coarse 4 and 3 anchors per image"),
+    "sheet frames without sheet": ([BAT, BIRD, "--sheet-frames", "4"], "--sheet-frames sets the frames of the contact sheet"),
+    "unknown colour syntax": ([BAT, BIRD, "--background", "1,2"], "argument --background: '1,2' is not a colour"),
 }
 
 
@@ -77,7 +115,16 @@ def test_bad_input_is_one_line_exit_2_and_no_output(case, tmp_path, monkeypatch,
     with Image.open(BAT) as im:
         im.save(tmp_path / "copy.gif")
     (tmp_path / "morph.gif").write_bytes(b"an earlier result")
-    before = sorted(p.name for p in tmp_path.iterdir())
+    (tmp_path / "afolder.gif").mkdir()
+    (tmp_path / "afolder.png").mkdir()
+    (tmp_path / "afile").write_bytes(b"a file")
+    (tmp_path / "fr").mkdir()
+    (tmp_path / "fr" / "frame_00000.png").write_bytes(Path(BAT).read_bytes())
+    os.mkfifo(tmp_path / "pipe.png")
+    (tmp_path / "loop.png").symlink_to(tmp_path / "loop.png")
+    Image.fromarray(np.array([[0.0, np.nan], [1.0, 1.0]] * 8, dtype=np.float32)).save(tmp_path / "nan.tif")
+    (tmp_path / "huge.png").write_bytes(_huge_png())
+    before = _files(tmp_path)
     argv, message = CASES[case]
     code = None
     try:
@@ -88,8 +135,7 @@ def test_bad_input_is_one_line_exit_2_and_no_output(case, tmp_path, monkeypatch,
     assert code == 2
     assert err.count("\n") == 1 and "Traceback" not in err, err
     assert message in err, err
-    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written, nothing left behind
-    assert (tmp_path / "morph.gif").read_bytes() == b"an earlier result"
+    assert _files(tmp_path) == before  # nothing written, nothing left behind, every byte as it was
 
 
 def test_anchors_out_of_order(tmp_path, capsys):
@@ -102,7 +148,8 @@ def test_anchors_out_of_order(tmp_path, capsys):
     assert main(["morph", BAT, BAT, "-o", str(tmp_path / "a.gif"), "--anchors", good, "--anchors", bad, "--frames", "2"]) == 2
     assert "not in contour order" in capsys.readouterr().err
     assert not (tmp_path / "a.gif").exists()
-    assert main(["morph", BAT, BAT, "-o", str(tmp_path / "a.gif"), "--anchors", good, "--anchors", good, "--frames", "2", "-q"]) == 0
+    argv = ["morph", BAT, BAT, "-o", str(tmp_path / "a.gif"), "--anchors", good, "--anchors", good, "--frames", "2", "-q"]
+    assert main(argv) == 0
 
 
 def test_a_bug_keeps_its_traceback(monkeypatch):
@@ -144,3 +191,292 @@ def test_anchors_with_a_match_is_one_clear_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "anchors and match 'shift' both fix the correspondence" in err
     assert not out.exists()
+
+
+FRANCE, GERMANY = str(DATA / "maps" / "france.png"), str(DATA / "maps" / "germany.png")
+
+
+def _leftovers(*folders):
+    return [p for f in folders for p in Path(f).rglob(".mrmorph-*")]
+
+
+def _refused(argv, capsys, message):
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert message.lower() in err.lower(), err
+
+
+def _earlier(path):
+    """An earlier output at path: a file, or a frames folder."""
+    if path.suffix:
+        path.write_bytes(b"an earlier result")
+    else:
+        path.mkdir()
+        (path / "frame_00000.png").write_bytes(b"an earlier frame")
+
+
+@pytest.mark.parametrize("name", ["m.gif", "m.mp4", "frames"])
+def test_a_full_disk_is_one_line_and_the_earlier_output_survives(tmpfs, capsys, name):
+    disk = tmpfs(192)
+    _earlier(disk / name)
+    before = _files(disk)
+    _refused(["morph", FRANCE, GERMANY, "-o", str(disk / name), "--frames", "20", "-q"], capsys, "no space left on")
+    assert _files(disk) == before and not _leftovers(disk)
+
+
+@pytest.mark.parametrize("option, name", [("--curves", "c.npz"), ("--sheet", "s.png")])
+def test_curves_or_a_sheet_that_cannot_be_written_leave_the_video_alone(tmp_path, tmpfs, capsys, option, name):
+    disk = tmpfs(96, leave=8)
+    (disk / name).write_bytes(b"an earlier result")
+    _earlier(tmp_path / "m.gif")
+    before = _files(disk, tmp_path)
+    _refused(["morph", FRANCE, GERMANY, "-o", str(tmp_path / "m.gif"), option, str(disk / name), "--frames", "20", "-q"],
+             capsys, "no space left on the device")
+    assert _files(disk, tmp_path) == before and not _leftovers(disk, tmp_path)  # all outputs or none
+
+
+def test_a_read_only_folder_is_one_line(tmpfs, capsys):
+    disk = tmpfs(64, read_only=True)
+    _refused(["morph", BAT, BIRD, "-o", str(disk / "m.gif")], capsys, "cannot write in the folder")
+    _refused(["morph", BAT, BIRD, "-o", str(disk / "m.gif")], capsys, "the file system is read-only")
+
+
+def test_a_long_but_legal_output_name_works(tmp_path, capsys):
+    out = tmp_path / ("x" * 250 + ".gif")  # 254 bytes: legal, but too long for a temporary name built on it
+    assert main(["morph", BAT, BIRD, "-o", str(out), "--frames", "2", "--points", "192", "-q"]) == 0
+    assert out.exists() and not _leftovers(tmp_path)
+    _refused(["morph", BAT, BIRD, "-o", str(tmp_path / ("y" * 260 + ".gif"))], capsys, "is longer than the 255 bytes")
+
+
+def test_a_commit_that_the_file_system_refuses_is_one_line(tmp_path, monkeypatch, capsys):
+    """What a sticky folder does to another user's file, simulated: the rename is refused."""
+    import pipeline.atomic
+
+    _earlier(tmp_path / "m.gif")
+    before = _files(tmp_path)
+
+    def refuse(src, dst):
+        raise PermissionError(1, "Operation not permitted", str(dst))
+
+    monkeypatch.setattr(pipeline.atomic.os, "replace", refuse)
+    _refused(["morph", BAT, BIRD, "-o", str(tmp_path / "m.gif"), "--frames", "2", "--points", "192"], capsys,
+             "m.gif: cannot replace it (operation not permitted)")
+    assert _files(tmp_path) == before and not _leftovers(tmp_path)
+
+
+def _as_nobody(*argv, cwd):
+    return subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", sys.executable, *argv],
+                          capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+def test_a_sticky_folder_keeps_another_users_output(capsys):
+    """For real: a file of root's in a sticky folder, and mrmorph run by nobody."""
+    import shutil
+    import tempfile
+
+    if os.geteuid() != 0 or shutil.which("setpriv") is None:
+        pytest.skip("needs root and setpriv to run as another user")
+    folder = Path(tempfile.mkdtemp(dir="/tmp"))
+    try:
+        os.chmod(folder, 0o1777)
+        probe = _as_nobody("-c", "import pipeline", cwd=folder)
+        if probe.returncode != 0:
+            pytest.skip(f"nobody cannot run this Python ({probe.stderr.strip()[-200:]})")
+        for image in (BAT, BIRD):
+            shutil.copy(image, folder)
+        (folder / "m.gif").write_bytes(b"root's earlier result")
+        before = _files(folder)
+        run = _as_nobody("-m", "pipeline", "morph", "bat-1.png", "bird-1.png", "-o", "m.gif", "--frames", "2", cwd=folder)
+        assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
+        assert "m.gif: belongs to another user in a sticky folder" in run.stderr
+        assert _files(folder) == before and not _leftovers(folder)
+        os.chmod(folder, 0o555)  # and a folder nobody may write in
+        run = _as_nobody("-m", "pipeline", "morph", "bat-1.png", "bird-1.png", "-o", "n.gif", "--frames", "2", cwd=folder)
+        assert run.returncode == 2 and "cannot write in the folder" in run.stderr and "permission denied" in run.stderr
+    finally:
+        os.chmod(folder, 0o755)
+        shutil.rmtree(folder)
+
+
+def test_sigterm_stops_cleanly_and_leaves_no_temporary_file(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "m.gif"
+    _earlier(out)
+    with subprocess.Popen([sys.executable, "-m", "pipeline", "morph", FRANCE, GERMANY, "-o", str(out), "--frames", "600", "-q"],
+                          stderr=subprocess.PIPE, text=True) as run:
+        deadline = time.monotonic() + 60
+        while not _leftovers(tmp_path) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _leftovers(tmp_path), "the run never started writing"
+        time.sleep(0.3)
+        run.send_signal(signal.SIGTERM)
+        assert run.wait(timeout=30) == 143
+        assert run.stderr.read() == "mrmorph: terminated; no output was written\n"
+    assert out.read_bytes() == b"an earlier result" and not _leftovers(tmp_path)
+
+
+def test_a_red_shape_on_blue_is_two_colours_not_one(tmp_path, capsys):
+    a = np.zeros((60, 80, 3), np.uint8)
+    a[:] = (0, 0, 255)
+    a[15:45, 20:60] = (255, 0, 0)  # the same mean gray as the blue
+    Image.fromarray(a).convert("P", palette=Image.Palette.ADAPTIVE, colors=2).save(tmp_path / "redblue.png")
+    assert main(["morph", str(tmp_path / "redblue.png"), BIRD, "-o", str(tmp_path / "m.gif"), "--frames", "2", "-q"]) == 0
+    from pipeline.io import read_mask
+
+    assert read_mask(tmp_path / "redblue.png").sum() == 30 * 40
+
+
+def _limited(argv, cwd):
+    """Run mrmorph in a child and return (status, stderr, seconds, peak resident MiB)."""
+    import time
+
+    start = time.monotonic()
+    with subprocess.Popen([sys.executable, "-m", "pipeline", *argv], cwd=cwd, stderr=subprocess.PIPE, text=True) as child:
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = os.waitstatus_to_exitcode(status)
+        return child.returncode, child.stderr.read(), time.monotonic() - start, usage.ru_maxrss / 1024
+
+
+@pytest.mark.parametrize("case", ["thin", "checkerboard", "huge", "zero"])
+def test_any_input_stays_within_ten_seconds_and_a_gigabyte(tmp_path, case):
+    """The inputs that used to take minutes and gigabytes: each ends in seconds, one line if refused."""
+    if case == "thin":  # 304 bytes, 10 x 20000 pixels
+        a = np.zeros((10, 20000), np.uint8)
+        a[2:8, 5:19995] = 255
+    elif case == "checkerboard":
+        a = (np.indices((1024, 1024)).sum(axis=0) % 2 * 255).astype(np.uint8)
+    if case in ("thin", "checkerboard"):
+        Image.fromarray(a).save(tmp_path / "in.png")
+        source = "in.png"
+    else:
+        source = "/dev/zero" if case == "zero" else "huge.png"
+        (tmp_path / "huge.png").write_bytes(_huge_png())
+    status, err, seconds, mib = _limited(["morph", source, BAT, "-o", "m.gif", "-q"], tmp_path)
+    assert seconds < 10 and mib < 1024, (seconds, mib, err)
+    if case in ("thin", "checkerboard"):
+        assert status == 0, err
+    else:
+        assert status == 2 and err.count("\n") == 1, err
+
+
+def test_holes_and_other_components_are_said_once_naming_the_file(tmp_path, capsys):
+    a = np.zeros((80, 80), np.uint8)
+    a[10:70, 10:70] = 255
+    a[30:50, 30:50] = 0  # a hole
+    a[74:78, 74:78] = 255  # a speck
+    Image.fromarray(a).save(tmp_path / "donut.png")
+    assert main(["morph", str(tmp_path / "donut.png"), BIRD, "-o", str(tmp_path / "m.gif"), "--frames", "2"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("donut.png: 1 other component and 1 hole ignored") == 1
+
+
+def test_corner_touching_blocks_are_one_shape(tmp_path):
+    """Two blocks that touch at a corner are one 8-connected component: the contour goes round both."""
+    from pipeline import load_contour, signed_area
+
+    a = np.zeros((40, 40), np.uint8)
+    a[5:20, 5:20] = 255
+    a[20:35, 20:35] = 255
+    Image.fromarray(a).save(tmp_path / "blocks.png")
+    area = signed_area(load_contour(tmp_path / "blocks.png", points=384))
+    assert area == pytest.approx(2 * 15 * 15, rel=0.02)  # not half of it
+
+
+def test_an_open_chain_is_drawn_open(tmp_path):
+    from pipeline import morph_images
+    from pipeline.render import rasterize
+
+    frames = tmp_path / "frames"
+    curves = tmp_path / "c.npz"
+    summary = morph_images([BAT, BIRD], frames, method="intrinsic", outline=True, frames=2, points=192, curves=curves)
+    with np.load(curves) as z:
+        middle = z["points"][1]
+        assert middle.shape == (193, 2)
+        gap = np.hypot(*(middle[-1] - middle[0]))
+    assert gap > 3  # the intrinsic morph does not close
+    drawn = np.asarray(Image.open(frames / "frame_00001.png").convert("L"))
+    canvas = summary["canvas"]
+    open_chain = rasterize(middle, canvas, outline=True, thickness=2, closed=False)
+    closed = rasterize(middle, canvas, outline=True, thickness=2, closed=True)
+    assert np.abs(drawn.astype(int) - open_chain).max() <= 1 and np.abs(drawn.astype(int) - closed).max() > 100
+
+
+def test_curves_of_a_sequence_keep_every_key_transition_level_and_option(tmp_path):
+    curves = tmp_path / "c.npz"
+    argv = [BAT, BIRD, str(DATA / "mpeg7" / "ray-1.png"), "-o", str(tmp_path / "m.gif"), "--frames", "3", "--points", "192",
+            "--levels", "6,3", "--curves", str(curves), "--color", "red", "--size", "80x60", "-q"]
+    assert main(["morph", *argv]) == 0
+    with np.load(curves) as z:
+        assert z["keys"].shape == (3, 192, 2) and z["transition"].tolist() == [0, 0, 0, 1, 1, 1, 1]
+        assert z["t"].tolist() == pytest.approx([0, 1 / 3, 2 / 3, 0, 1 / 3, 2 / 3, 1])
+        assert z["levels"].tolist() == [6, 3]
+        assert z["points_level_6"].shape == (7, 192, 2) and z["points_level_3"].shape == (7, 24, 2)
+        np.testing.assert_array_equal(z["points_level_3"], z["points_level_6"][:, ::8])
+        np.testing.assert_allclose(z["points"][3], z["keys"][1], atol=1e-9)  # the middle key, exactly
+        options = json.loads(str(z["options"]))
+    assert options["levels"] == [6, 3] and options["color"] == [220, 30, 30] and options["size"] == [80, 60]
+    assert options["anchors"] is None and len(options["inputs"]) == 3
+
+
+def _odd_images(folder):
+    """Broken, odd and hostile image files: truncations, random bytes, odd layouts and types."""
+    import io
+    import struct
+    import zlib
+
+    rng = np.random.default_rng(11)
+    good = Path(BAT).read_bytes()
+    out = {}
+    for cut in (0, 8, 16, 33, 57, 100, 400, len(good) // 2, len(good) - 12):
+        out[f"cut{cut}.png"] = good[:cut]
+    for name in ("noise.png", "noise.tif", "noise.jpg", "noise.gif", "noise.bmp"):
+        out[name] = bytes(rng.integers(0, 256, 300, dtype=np.uint8))
+    out["header-and-noise.png"] = good[:33] + bytes(rng.integers(0, 256, 500, dtype=np.uint8))
+    # a PNG header claiming 100000 x 100000 pixels, with one tiny compressed row
+    ihdr = struct.pack(">IIBBBBB", 100000, 100000, 8, 0, 0, 0, 0)
+    chunk = lambda kind, data: struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))  # noqa: E731
+    body = chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\0" * 10)) + chunk(b"IEND", b"")
+    out["claims-huge.png"] = b"\x89PNG\r\n\x1a\n" + body
+    out["text.png"] = b"not an image at all\n" * 10
+
+    def save(name, array, **kw):
+        buf = io.BytesIO()
+        Image.fromarray(array).save(buf, format=kw.pop("format", Path(name).suffix[1:].replace("tif", "tiff")), **kw)
+        out[name] = buf.getvalue()
+
+    save("one-pixel.png", np.full((1, 1), 255, np.uint8))
+    save("one-row.png", np.full((1, 50), 255, np.uint8))
+    save("two-by-two.png", np.array([[0, 255], [255, 0]], np.uint8))
+    save("all-white.png", np.full((30, 30), 255, np.uint8))
+    save("sixteen-bit.png", (np.indices((40, 40)).sum(0) * 800).astype(np.uint16))
+    save("float-constant.tif", np.full((20, 20), 3.5, np.float32))
+    save("float-inf.tif", np.where(np.indices((20, 20))[0] > 10, np.inf, 0).astype(np.float32))
+    save("noise-gray.png", rng.integers(0, 256, (64, 64), dtype=np.uint8))
+    save("rgba-flat-alpha.png", np.dstack([rng.integers(0, 256, (30, 30, 3), dtype=np.uint8), np.full((30, 30), 255, np.uint8)]))
+    save("speckles.png", (rng.random((80, 80)) > 0.5).astype(np.uint8) * 255)
+    cmyk = Image.fromarray(rng.integers(0, 256, (30, 30, 3), dtype=np.uint8)).convert("CMYK")
+    buf = io.BytesIO()
+    cmyk.save(buf, format="JPEG")
+    out["cmyk.jpg"] = buf.getvalue()
+    for name, data in out.items():
+        (folder / name).write_bytes(data)
+    (folder / "folder.png").mkdir()
+    return sorted(out) + ["folder.png"]
+
+
+def test_every_refusal_is_one_line(tmp_path, capsys):
+    names = _odd_images(tmp_path)
+    outcomes = {}
+    for name in names:
+        code = main(["morph", str(tmp_path / name), BIRD, "-o", str(tmp_path / "m.gif"), "--frames", "2", "--points", "96", "-q"])
+        err = capsys.readouterr().err
+        outcomes[name] = code
+        assert code in (0, 2), (name, err)
+        if code == 2:
+            assert err.count("\n") == 1 and "Traceback" not in err and name in err, (name, err)
+        assert not _leftovers(tmp_path)
+    assert sum(c == 2 for c in outcomes.values()) >= 20, outcomes  # most of them are refused

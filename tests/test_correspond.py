@@ -54,8 +54,11 @@ def test_elastic_undoes_a_warp_of_the_arc_length(name):
     assert elastic < 0.03 and elastic < 0.5 * shift
 
 
+PAIRS = [("mpeg7/horse-1", "mpeg7/horse-2"), ("mpeg7/bat-1", "mpeg7/bird-1"), ("maps/norway", "maps/italy")]
+
+
 @pytest.mark.parametrize("match", MATCHES)
-@pytest.mark.parametrize("pair", [("mpeg7/horse-1", "mpeg7/horse-2"), ("mpeg7/bat-1", "mpeg7/bird-1"), ("maps/norway", "maps/italy")])
+@pytest.mark.parametrize("pair", PAIRS)
 def test_the_result_is_the_target_curve_counterclockwise_with_the_sources_n(pair, match):
     src, tgt = data_contour(pair[0], 384), data_contour(pair[1], 1000)
     out = correspond(src, tgt, match=match)

@@ -1,12 +1,13 @@
 import numpy as np
 import pytest
 import shapely
-from shapes import SQUARE, ZIGZAG, data_contour
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from shapes import SQUARE, ZIGZAG, data_contour
 
 from pipeline import InputError, crossing_frames, extent, orient_ccw, signed_area
 from pipeline.geometry import check_points, require_ccw
+from pipeline.testing import assert_contours_equal
 
 
 def test_signed_area_sign_in_both_vertex_orders():
@@ -73,3 +74,36 @@ def test_crossing_frames_per_frame():
     bowtie = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
     np.testing.assert_array_equal(crossing_frames(np.stack([SQUARE, bowtie, 2 * SQUARE])), [False, True, False])
     assert not crossing_frames(ZIGZAG)
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ("a square", "got strings"),
+        ([[0, 0], [1, 2, 3], [4, 5]], "ragged list"),
+        (np.array([[0, 0], [1, 0], [0, 1]], dtype=complex), "got complex numbers"),
+        (np.array([[0, 0], [1, 0], [0, 1]], dtype=bool), "got booleans"),
+        (SQUARE * 1e160, "beyond the 1e\\+100"),
+        (SQUARE * 1e300, "beyond the 1e\\+100"),
+        (SQUARE * 1e-170, "too small to compute with"),
+        (SQUARE * 1e-9 + 1e6, "too small to compute with"),  # a tiny shape far from the origin
+    ],
+)
+def test_what_cannot_be_computed_is_refused_with_the_reason(bad, message):
+    from pipeline import morph
+
+    with pytest.raises(InputError, match=message):
+        check_points(bad)
+    with pytest.raises(InputError, match=message):  # and through the API, never NaN frames or raw numpy errors
+        morph(bad, SQUARE, [0.0, 1.0], method="linear")
+
+
+def test_coordinates_within_range_still_work():
+    from pipeline import morph
+
+    t = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    a = np.c_[np.cos(t), np.sin(t)]
+    for scale in (1e-90, 1e90):
+        f = morph(a * scale, 2 * a * scale, [0.0, 0.5, 1.0])
+        assert np.all(np.isfinite(f))
+        assert_contours_equal(f[-1], 2 * a * scale, rtol=1e-12)

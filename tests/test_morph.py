@@ -251,3 +251,34 @@ def test_spirals_without_a_common_positive_coarse_triangle_still_morph(pair):
     assert np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() <= 0.05 * s
     assert extent(f).max() <= 1.5 * s
     np.testing.assert_allclose(m.frames(T101[::10], level=0), f[::10, ::256], atol=1e-9 * s)
+
+
+def test_long_runs_of_frames_in_blocks_equal_frames_one_at_a_time():
+    """Runs longer than a block are synthesised block by block (FRAME_BLOCK vertex-frames): every
+    frame must still be the frame of its own time, in order, whatever the order of the times."""
+    from pipeline.morph import FRAME_BLOCK
+
+    src, tgt = data_contour("mpeg7/bird-1", 3072), data_contour("mpeg7/bird-2", 3072)
+    m = MRMorph(src, tgt)
+    t = np.random.default_rng(1).permutation(np.linspace(0, 1, 401))
+    assert len(t) * len(src) > 3 * FRAME_BLOCK  # at least three blocks
+    f = m.frames(t)
+    for k in (0, 1, 150, 151, 260, 400):  # across block boundaries
+        np.testing.assert_allclose(f[k], m.frames(t[k]), atol=1e-9 * size(src, tgt))
+
+
+def test_a_zero_length_coarse_segment_moves_its_vertex_all_the_way():
+    """A spike out and straight back makes two even vertices coincide: the removed vertex between
+    them has no segment to be measured against, and its offset is interpolated instead."""
+    from shapes import SPECIAL
+
+    src = SPECIAL  # vertices 6 and 8 are the same point (4, 2); vertex 7 is the spike's tip
+    t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    tgt = np.c_[2.5 + 2.5 * np.cos(t), 1.5 + 1.5 * np.sin(t)]
+    m = MRMorph(src, tgt, shift=0)
+    assert sum(r["offset"] for r in m.rules) >= 1  # the rule under test is used
+    f = m.frames(np.linspace(0, 1, 11))
+    assert_contours_equal(f[-1], tgt, atol=1e-9)  # the spike's tip arrives too
+    path = f[:, 7]
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    assert steps.max() < 3 * steps.mean() + 1e-9  # it moves on the way, not at the end

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-from shapes import SPECIAL, ZIGZAG, data_contour, polygons, star
 from hypothesis import given, settings
+from shapes import SPECIAL, ZIGZAG, data_contour, polygons, star
 
 from pipeline import InputError, MRCurve, decompose, from_angle_length, to_angle_length
 from pipeline.multires import analyze_step, check_resolution, synthesize_step

@@ -1,23 +1,84 @@
+import re
 import subprocess
 import sys
+import zipfile
+from pathlib import Path
 
-import pipeline
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CORE = ("geometry", "resample", "correspond", "multires", "arap", "morph", "contour", "errors")
+HEAVY = ("tqdm", "cv2", "imageio", "imageio_ffmpeg", "skimage", "shapely", "matplotlib", "PIL", "scipy")
 
 
-def test_public_names_are_exported():
-    for name in pipeline.__all__:
-        assert hasattr(pipeline, name), name
+def _fresh(code):
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
 
 
-def test_geometry_core_imports_without_opencv_or_imageio():
+def test_the_core_imports_with_every_io_library_blocked():
+    blocked = "; ".join(f"sys.modules[{m!r}] = None" for m in HEAVY)
     code = (
-        "import sys; sys.modules['cv2'] = None; sys.modules['imageio'] = None; sys.modules['skimage'] = None\n"
+        f"import sys; {blocked}\n"
         "import numpy as np, pipeline\n"
-        "from pipeline import multires, arap, morph, geometry, correspond, resample\n"
+        f"from pipeline import {', '.join(CORE)}\n"
         "t = np.linspace(0, 2 * np.pi, 48, endpoint=False)\n"
         "a = np.c_[np.cos(t), np.sin(t)]\n"
         "b = pipeline.correspond(a, 2 * a, match='elastic')\n"
         "print(pipeline.morph(a, b, [0.0, 1.0]).shape)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = _fresh(code)
+    assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "(2, 48, 2)"
+
+
+def test_importing_the_package_loads_no_io_library():
+    out = _fresh("import sys, pipeline; print(sorted(m for m in %r if m in sys.modules))" % (HEAVY,))
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_every_name_the_readme_uses_is_reachable():
+    """`pipeline.x` and `pipeline.x.y` in README's code resolve, lazily loaded where they need I/O libraries."""
+    text = (ROOT / "README.md").read_text()
+    names = sorted(set(re.findall(r"\bpipeline\.([a-z_][A-Za-z_0-9]*(?:\.[A-Za-z_][A-Za-z_0-9]*)?)", text)))
+    assert "metrics.report" in names and "morph_images" in names  # the README's own examples
+    code = ("import pipeline\n"
+            f"for n in {names!r}:\n"
+            "    obj = pipeline\n"
+            "    for part in n.split('.'):\n"
+            "        obj = getattr(obj, part)\n")
+    out = _fresh(code)
+    assert out.returncode == 0, out.stderr
+
+
+def test_all_lists_public_names_only_and_each_resolves():
+    import pipeline
+
+    for name in pipeline.__all__:
+        assert not name.startswith("_"), name
+        assert getattr(pipeline, name) is not None
+    assert set(pipeline.__all__) <= set(dir(pipeline))
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        _ = pipeline.nothing
+
+
+def test_one_version_source():
+    from importlib import metadata
+
+    import pipeline
+
+    assert pipeline.__version__ == metadata.version("pipeline")
+    assert f'version = "{pipeline.__version__}"' in (ROOT / "pyproject.toml").read_text()
+
+
+def test_the_wheel_ships_the_default_pair(tmp_path):
+    """After a plain `pip install .` (not editable), `mrmorph` must still find France and Germany."""
+    from pipeline.compose import DEFAULT_PAIR
+
+    package = Path(__import__("pipeline").__file__).parent
+    assert all(p.is_file() and package in p.parents for p in DEFAULT_PAIR)
+    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+                           capture_output=True, text=True, timeout=300)
+    assert built.returncode == 0, built.stderr
+    (wheel,) = tmp_path.glob("pipeline-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert {"pipeline/data/france.png", "pipeline/data/germany.png"} <= set(names)

@@ -7,7 +7,8 @@ from shapes import DATA
 from pipeline import InputError, load_contour
 from pipeline.render import Canvas, contact_sheet, fit_canvas, panels, parse_color, parse_size, rasterize
 
-ALL_SHAPES = sorted(p.relative_to(DATA).with_suffix("").as_posix() for folder in ("maps", "mpeg7") for p in (DATA / folder).glob("*.png"))
+ALL_SHAPES = sorted(p.relative_to(DATA).with_suffix("").as_posix()
+                    for folder in ("maps", "mpeg7") for p in (DATA / folder).glob("*.png"))
 
 
 @pytest.mark.parametrize("name", ALL_SHAPES)

@@ -36,3 +36,8 @@ def test_anchors_land_on_equal_arcs():
 def test_bad_options(kwargs, message):
     with pytest.raises(InputError, match=message):
         resample(data_contour("mpeg7/bat-1", 100), **kwargs)
+
+
+def test_a_huge_n_is_refused_not_a_memory_error():
+    with pytest.raises(InputError, match="more than the 16777216"):
+        resample(data_contour("mpeg7/bat-1", 100), 2**40)

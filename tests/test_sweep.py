@@ -215,7 +215,8 @@ def test_unreachable_or_nonsense_scheduler_is_a_clear_error(tmp_path, monkeypatc
     monkeypatch.setattr(sw, "CONNECT_TIMEOUT", 1)
     with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
         sweep(IMAGES[:2], tmp_path / "r", methods=["linear"], scheduler="tcp://127.0.0.1:9", **FAST)
-    code = main(["sweep", *map(str, IMAGES[:2]), "-o", str(tmp_path / "r2"), "--scheduler", "nonsense://x", "--methods", "linear"])
+    argv = ["sweep", *map(str, IMAGES[:2]), "-o", str(tmp_path / "r2"), "--scheduler", "nonsense://x", "--methods", "linear"]
+    code = main(argv)
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "nonsense://x: cannot reach the Dask scheduler" in err
 
