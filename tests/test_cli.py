@@ -97,6 +97,7 @@ CASES = {
     "a device as input": (["/dev/zero", BIRD], "/dev/zero: is not a regular file"),
     "NaN in a float TIFF": (["nan.tif", BIRD], "nan.tif: the image holds NaN or infinite values"),
     "too many pixels": (["huge.png", BIRD], "huge.png: the image is 9000x9000 = 81000000 pixels, more than the 40000000 allowed"),
+    "a raised pixel limit": (["huge.png", BIRD, "--max-pixels", "90000000"], "huge.png: the image has one colour only"),
     "level and levels": ([BAT, BIRD, "--level", "3", "--levels", "3,2"], "--level and --levels both choose what to render"),
     "coarse and anchors": ([BAT, BIRD, "--coarse", "4", "--anchors", "1,1 2,2 3,3", "--anchors", "1,1 2,2 3,3"],
                            "--coarse 4 and 3 anchors per image"),
