@@ -78,12 +78,7 @@ def _command(sub, name, *, help, description, epilog=None):
 
 
 def build_parser():
-    from .correspond import MATCHES
-    from .io import MAX_PIXELS
-    from .morph import METHODS
-    from .options import parse_anchors, parse_levels
-    from .render import parse_color, parse_size
-
+    """The parser of every subcommand of ``mrmorph``."""
     top = _Parser(
         prog="mrmorph",
         description="Multiresolution morphing of planar shapes (Hahmann et al. 2007): binary images in, "
@@ -93,6 +88,14 @@ def build_parser():
     )
     top.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = top.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    for add in (_morph_parser, _sweep_parser, _compare_parser, _regress_parser):
+        add(sub)
+    return top
+
+
+def _morph_parser(sub):
+    """``mrmorph morph``: its options, grouped as --help shows them."""
+
     m = _command(
         sub,
         "morph",
@@ -105,6 +108,17 @@ def build_parser():
     m.add_argument("images", nargs="*", metavar="IMAGE", help="PNG, GIF, JPEG, TIFF or BMP silhouettes (2 or more)")
     m.add_argument("-o", "--output", default="morph.gif",
                    help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
+    _contour_options(m)
+    _picture_options(m)
+    m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+
+
+def _contour_options(m):
+    """The options that decide the contours and their correspondence."""
+    from .correspond import MATCHES
+    from .io import MAX_PIXELS
+    from .options import parse_anchors
+
     g = m.add_argument_group("contours")
     g.add_argument("--points", type=int,
                    help="points per contour, rounded up to D * 2**n (default: the smallest not below the outline's length)")
@@ -117,6 +131,14 @@ def build_parser():
     g.add_argument("--match", choices=MATCHES, default="minx", help=MATCH_HELP)
     g.add_argument("--max-pixels", type=int, metavar="N",
                    help=f"refuse images of more than N pixels (default: {MAX_PIXELS}, about 10 s and 1 GB of work)")
+
+
+def _picture_options(m):
+    """The options of the morph, its timing, its picture and the other outputs."""
+    from .morph import METHODS
+    from .options import parse_levels
+    from .render import parse_color, parse_size
+
     g = m.add_argument_group("morph")
     g.add_argument("--method", choices=METHODS, default="mr", help="mr (default) or a baseline of the paper's comparisons")
     g.add_argument("--level", type=int, help="render at this level of detail (default: the finest)")
@@ -137,11 +159,18 @@ def build_parser():
     g.add_argument("--size", metavar="WxH", type=_parsed(parse_size),
                    help=f"the picture's size (default: the inputs' size, at most {2048} on a side; "
                    "the view zooms out only where a frame would leave it)")
+    g.add_argument("--crf", type=float, help="MP4: x264's quality, 0 (lossless) to 51 (default: 18)")
+    g.add_argument("--preset", help="MP4: x264's speed, ultrafast ... veryslow (default: superfast)")
     g = m.add_argument_group("other outputs")
     g.add_argument("--curves", metavar="FILE.npz", help="also write the curves: t, points (T, M, 2), source, target, options")
     g.add_argument("--sheet", metavar="FILE.png", help="also write a contact sheet of evenly spaced frames")
     g.add_argument("--sheet-frames", type=int, metavar="K", help="frames on the contact sheet (default: 6; needs --sheet)")
-    m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+
+
+def _sweep_parser(sub):
+    """``mrmorph sweep``."""
+    from .correspond import MATCHES
+    from .morph import METHODS
 
     s = _command(
         sub,
@@ -170,6 +199,11 @@ def build_parser():
     s.add_argument("--sheets", action="store_true", help="also write a contact sheet per pair, one row per method")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table")
 
+
+
+def _compare_parser(sub):
+    """``mrmorph compare``."""
+
     c = _command(
         sub,
         "compare",
@@ -187,6 +221,11 @@ def build_parser():
     c.add_argument("--diff", metavar="OUT.png", help="write the worst frame's difference: A only red, B only blue, both white")
     c.add_argument("-q", "--quiet", action="store_true", help="only the verdict line")
 
+
+
+def _regress_parser(sub):
+    """``mrmorph regress``."""
+
     r = _command(
         sub,
         "regress",
@@ -201,8 +240,6 @@ def build_parser():
     r.add_argument("--pixel-tolerance", type=int, default=16, metavar="LEVELS",
                    help="largest acceptable difference of a pixel value, 0 to 255 (default: 16)")
     r.add_argument("-q", "--quiet", action="store_true", help="only the verdict lines")
-    return top
-
 
 def _run_morph(args):
     from .compose import DEFAULT_PAIR, morph_images
@@ -216,7 +253,7 @@ def _run_morph(args):
         frames=args.frames, fps=args.fps, hold=args.hold,
         pingpong=args.pingpong, ease=args.ease, level=args.level, levels=args.levels, outline=args.outline,
         thickness=args.thickness, color=args.color, background=args.background, size=args.size,
-        curves=args.curves, sheet=args.sheet, sheet_frames=args.sheet_frames,
+        curves=args.curves, sheet=args.sheet, sheet_frames=args.sheet_frames, crf=args.crf, preset=args.preset,
         progress=not args.quiet and sys.stderr.isatty(),
     )
     if not args.quiet:

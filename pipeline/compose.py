@@ -334,6 +334,13 @@ class FrameStore:
     def close(self):
         self._file.close()
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
 
 def choose_canvas(image_shapes, lower, upper, *, size=None, max_side=MAX_SIDE):
     """The picture: its size from the inputs only, its view zoomed out only where a frame would leave it.
@@ -531,6 +538,9 @@ def morph_images(paths, out, **options):
         Also write the curves to this ``.npz`` (see :func:`write_curves_streamed`).
     sheet : str or Path, optional, keyword-only
         Also write a contact sheet of ``sheet_frames`` (default 6) evenly spaced frames, one row per level.
+    crf, preset : float and str, optional, keyword-only
+        x264's constant rate factor (0 lossless to 51) and preset for an MP4 (default
+        :data:`pipeline.io.MP4_CRF` and :data:`pipeline.io.MP4_PRESET`).
     progress : bool, keyword-only
         Show a progress bar on stderr.
 
@@ -546,17 +556,19 @@ def morph_images(paths, out, **options):
     paths = [Path(p) for p in paths]
     o = MorphOptions.check(paths, out, **options)
     watch = Stopwatch()
-    shapes, notes = prepare_shapes(paths, points=o.points, coarse=o.coarse, anchors=o.anchors, smooth=o.smooth,
-                                   foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
-    plan = plan_morph(shapes, o, watch, notes)
-    store = FrameStore(plan, watch)
-    try:
-        canvas, note = choose_canvas([s.image_shape for s in shapes], store.lower, store.upper, size=o.size)
-        if note:
-            notes.append(note)
-        _write_outputs(Path(out), store, plan, canvas, watch)
-    finally:
-        store.close()
+    with Transaction() as outputs:  # every output appears when all are written, or none does
+        sinks = Sinks(outputs, Path(out), o)  # the encoder starts now, beside the work below
+        try:
+            shapes, notes = prepare_shapes(paths, points=o.points, coarse=o.coarse, anchors=o.anchors, smooth=o.smooth,
+                                           foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
+            plan = plan_morph(shapes, o, watch, notes)
+            with FrameStore(plan, watch) as store:
+                canvas, note = choose_canvas([s.image_shape for s in shapes], store.lower, store.upper, size=o.size)
+                notes += [note] if note else []
+                sinks.write(store, plan, canvas, watch)
+        except BaseException:
+            sinks.abort()
+            raise
     return {
         "output": str(out), "frames": len(plan.t), "size": (canvas.width * len(plan.levels), canvas.height),
         "points": len(shapes[0].points), "method": o.method, "levels": plan.levels, "notes": notes,
@@ -564,32 +576,40 @@ def morph_images(paths, out, **options):
     }
 
 
-def _write_outputs(out, store, plan, canvas, watch):
-    """The video, sheet and curves of a run, committed together when all are written."""
-    from tqdm import tqdm
+class Sinks:
+    """Where the frames go: the video (its encoder started at once), the contact sheet and the curves.
 
-    o = plan.options
-    colours = palette(o.color, o.background)
-    style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
-    with Transaction() as outputs:
-        kind, video = stage_video(outputs, out)
-        sheet = None if o.sheet is None else SheetSink(outputs.stage(o.sheet), canvas, o.sheet_frames, len(plan.t), colours)
-        curves = None if o.curves is None else outputs.stage(o.curves)
-        writer = frame_writer(kind, video, colours, fps=o.fps)
-        bar = tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False)
-        try:
+    All are staged in one :class:`~pipeline.atomic.Transaction`; :meth:`write` fills them.
+    """
+
+    def __init__(self, outputs, out, options):
+        self.options = options
+        self.colours = palette(options.color, options.background)
+        kind, self.video = stage_video(outputs, out)
+        self.sheet = None if options.sheet is None else outputs.stage(options.sheet)
+        self.curves = None if options.curves is None else outputs.stage(options.curves)
+        mp4 = {k: v for k, v in (("crf", options.crf), ("preset", options.preset)) if v is not None}
+        self.writer = frame_writer(kind, self.video, self.colours, fps=options.fps, **mp4)
+
+    def write(self, store, plan, canvas, watch):
+        """Draw every frame into the video (the sheet's frames on the way), then the sheet and the curves."""
+        from tqdm import tqdm
+
+        o = self.options
+        style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
+        sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, len(plan.t), self.colours)
+        with tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False) as bar:
             for image in _ahead(_draw(store, plan, canvas, style, sheet, watch)):
                 with watch("encode"):
-                    writer.append(image)
+                    self.writer.append(image)
                 bar.update(1)
-            with watch("encode"):  # the writer's close (flushing the encoder) counts as encoding
-                writer.close()
-        except BaseException:
-            writer.abort()
-            raise
-        finally:
-            bar.close()
+        with watch("encode"):  # the writer's close (flushing the encoder) counts as encoding
+            self.writer.close()
         if sheet is not None:
             sheet.write()
-        if curves is not None:
-            write_curves_streamed(curves, store, plan, o.as_record([s.path for s in plan.shapes], len(plan.shapes[0].points)))
+        if self.curves is not None:
+            record = o.as_record([s.path for s in plan.shapes], len(plan.shapes[0].points))
+            write_curves_streamed(self.curves, store, plan, record)
+
+    def abort(self):
+        self.writer.abort()

@@ -140,7 +140,6 @@ def trace(mask, *, smooth=0.0):
     Outline
     """
     from skimage import measure
-    from skimage.filters import gaussian
 
     comp, others = _component(mask)
     rows, cols = np.flatnonzero(comp.any(axis=1)), np.flatnonzero(comp.any(axis=0))
@@ -148,7 +147,9 @@ def trace(mask, *, smooth=0.0):
     comp, holes = _fill_holes(comp[r0 : rows[-1] + 1, c0 : cols[-1] + 1])
     pad = 2 + int(np.ceil(3 * smooth))
     field = np.pad(comp.astype(np.float64), pad)
-    if smooth > 0:
+    if smooth > 0:  # skimage.filters takes a fifth of a second to import: only when asked for
+        from skimage.filters import gaussian
+
         field = gaussian(field, sigma=smooth, preserve_range=True)
     contours = measure.find_contours(field, 0.5, fully_connected="high")
     if not contours:

@@ -330,42 +330,161 @@ class FrameWriter:
             pass
 
 
-class GifWriter(FrameWriter):
-    """Animated GIF, written frame by frame with Pillow's GIF encoder; loops forever.
+def gif_delays(count, fps):
+    """Frame delays in GIF's 10 ms steps whose sum keeps ``fps``: frame k ends at ``round(100 (k + 1) / fps)``.
 
-    The frame duration is ``1000 / fps`` milliseconds rounded to GIF's 10 ms steps.
+    Examples
+    --------
+    >>> gif_delays(6, 30)
+    [3, 4, 3, 3, 4, 3]
+    >>> sum(gif_delays(61, 30))   # 61 frames at 30 fps: 2.03 s
+    203
+    """
+    ends = [0]
+    for k in range(count):
+        ends.append(_gif_end(k, fps, ends[-1]))
+    return np.diff(ends).tolist()
+
+
+def _widen_pipe(stream, size=1 << 20):
+    """Let a pipe hold a whole frame (Linux F_SETPIPE_SZ), so that the writer hands a frame over and
+    goes back to rendering instead of waiting for the encoder to read it piece by piece."""
+    try:
+        import fcntl
+
+        fcntl.fcntl(stream.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), size)
+    except (OSError, ImportError, ValueError):
+        pass
+
+
+def _gif_end(k, fps, previous):
+    """When frame k ends, in 10 ms steps: on the fps clock, and at least one step after the frame before."""
+    return max(int(round(100.0 * (k + 1) / fps)), previous + 1)
+
+
+#: GIF frames shorter than this (ms) are slowed down by browsers, often to 100 ms.
+GIF_SHORTEST_DELAY = 20
+
+# The GIF encoder runs in a child process: Pillow's LZW encoder holds the GIL, so in this process
+# it would take turns with the rendering instead of running beside it on the other core. It
+# reads the target path and the palette, then (height, width, delay in 10 ms) and the pixels of
+# each frame, and encodes each frame after the first only within the rectangle that changed
+# (frames are not disposed, so the rest stays), as Pillow's own save_all does, but one frame at a
+# time, so memory does not grow with the frames. A failure prints the errno and the message on
+# stderr and exits 1.
+_GIF_CHILD = r"""
+import struct, sys
+from PIL import GifImagePlugin, Image, ImageChops
+src = sys.stdin.buffer
+try:
+    path = src.read(struct.unpack("<I", src.read(4))[0]).decode()
+    palette = src.read(768)
+    with open(path, "wb") as fp:
+        previous = None
+        while True:
+            head = src.read(12)
+            if len(head) < 12:
+                break
+            h, w, delay = struct.unpack("<III", head)
+            pixels = src.read(h * w)
+            gray = Image.frombytes("L", (w, h), pixels)
+            im = Image.frombytes("P", (w, h), pixels)
+            im.putpalette(palette)
+            if previous is None:
+                header, _ = GifImagePlugin.getheader(im, palette, {"loop": 0, "duration": 10 * delay})
+                fp.writelines(header)
+                box = (0, 0, w, h)
+            else:  # frames are not disposed: only the rectangle that changed is drawn again
+                box = ImageChops.difference(previous, gray).getbbox() or (0, 0, 1, 1)
+            part = im if box == (0, 0, w, h) else im.crop(box)
+            part.putpalette(palette)
+            fp.writelines(GifImagePlugin.getdata(part, offset=box[:2], duration=10 * delay, disposal=1))
+            previous = gray
+        fp.write(b";")
+except OSError as exc:
+    sys.stderr.write(f"{exc.errno or 0}\t{exc.strerror or exc}\n")
+    sys.exit(1)
+"""
+
+
+class GifWriter(FrameWriter):
+    """Animated GIF, coverage frames as palette indices, encoded by Pillow in a child process; loops forever.
+
+    Frame delays keep ``fps`` over the whole animation (GIF counts in 10 ms steps, so at 30 fps
+    they alternate between 30 and 40 ms, see :func:`gif_delays`).
     """
 
     def __init__(self, path, colours, *, fps, name=None):
+        import subprocess
+        import sys
+
         super().__init__(path, colours, name=name)
-        self._palette = self.colours.tobytes()
-        self.duration = max(10, int(round(100.0 / fps)) * 10)
-        self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in _finish
+        self.fps = fps
+        self._ends = 0  # the running sum of delays, so that any number of frames keeps fps
+        self._log = tempfile.TemporaryFile()  # noqa: SIM115 - closed in _finish
+        self._proc = subprocess.Popen([sys.executable, "-c", _GIF_CHILD], stdin=subprocess.PIPE,
+                                      stdout=subprocess.DEVNULL, stderr=self._log)
+        _widen_pipe(self._proc.stdin)
+        target = str(self.path).encode()
+        self._send(len(target).to_bytes(4, "little") + target + self.colours.tobytes())
+
+    def _send(self, data):
+        try:
+            self._proc.stdin.write(data)
+        except BrokenPipeError:
+            self._proc.wait()
+            raise self._failure() from None
+
+    def _failure(self):
+        self._log.seek(0)
+        text = self._log.read().decode(errors="replace").strip().splitlines()
+        code, _, message = (text[-1] if text else "0\tthe GIF encoder stopped").partition("\t")
+        reason = describe(OSError(int(code), message)) if code.isdigit() and int(code) else (message or "it stopped")
+        return InputError(f"{self.name}: cannot write it ({reason})")
 
     def _append(self, coverage):
-        from PIL import GifImagePlugin, Image
+        import struct
 
-        im = Image.frombytes("P", coverage.shape[::-1], np.ascontiguousarray(coverage).tobytes())
-        im.putpalette(self._palette)
-        if self.count == 0:
-            header, _ = GifImagePlugin.getheader(im, self._palette, {"loop": 0, "duration": self.duration})
-            for chunk in header:
-                self._fp.write(chunk)
-        for chunk in GifImagePlugin.getdata(im, duration=self.duration, disposal=1):
-            self._fp.write(chunk)
+        end = _gif_end(self.count, self.fps, self._ends)
+        delay, self._ends = end - self._ends, end
+        h, w = coverage.shape
+        self._send(struct.pack("<III", h, w, delay))
+        self._send(memoryview(np.ascontiguousarray(coverage)).cast("B"))
 
     def _finish(self):
-        if not self._fp.closed:
+        if self._proc is None:
+            return
+        proc, self._proc = self._proc, None
+        try:
             try:
-                self._fp.write(b";")
-            finally:
-                self._fp.close()
+                proc.stdin.close()
+            except BrokenPipeError:
+                pass
+            proc.wait()
+            if proc.returncode != 0:
+                self._proc = proc
+                failure = self._failure()
+                self._proc = None
+                raise failure
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+            self._log.close()
+
+    def abort(self):
+        if self._proc is not None:
+            self._proc.kill()
+        super().abort()
 
 
-#: x264 settings of the MP4 writer: the preset and the constant rate factor (crf 10 is what
-#: imageio-ffmpeg's quality 8 gives).
-MP4_PRESET = "medium"
-MP4_CRF = 10
+#: x264 settings of the MP4 writer, chosen by measurement on France to Germany at 1024x1024
+#: (``scripts/bench_pipeline.py``): superfast at crf 18 gives 53 dB PSNR for half the time of
+#: medium at crf 10 (57 dB, imageio-ffmpeg's quality 8), and a file of the same size.
+MP4_PRESET = "superfast"
+MP4_CRF = 18
+#: The presets x264 knows, fastest first.
+MP4_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
 
 
 class Mp4Writer(FrameWriter):
@@ -396,6 +515,7 @@ class Mp4Writer(FrameWriter):
         ]
         self._log = tempfile.TemporaryFile()  # noqa: SIM115 - closed in _finish
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self._log)
+        _widen_pipe(self._proc.stdin)
 
     def _append(self, coverage):
         import cv2
@@ -503,8 +623,11 @@ def stage_video(outputs, path):
 
 
 def frame_writer(kind, staged, colours, *, fps, **mp4):
-    """The writer of ``kind`` for a staged output."""
+    """The writer of ``kind`` for a staged output (``mp4``: ``crf`` and ``preset`` for x264)."""
     if kind == "gif":
+        if fps > 1000 / GIF_SHORTEST_DELAY:
+            warnings.warn(f"{staged.target}: {fps:g} fps asks for GIF frames shorter than {GIF_SHORTEST_DELAY} ms, which "
+                          "browsers slow down (often to 10 fps); use --fps 50 or less, or an MP4", stacklevel=2)
         return GifWriter(staged.path, colours, fps=fps, name=staged.target)
     if kind == "mp4":
         return Mp4Writer(staged.path, colours, fps=fps, name=staged.target, **mp4)

@@ -69,7 +69,7 @@ import numpy as np
 from .arap import RigidPath, _quality, common_triangulation
 from .errors import InputError
 from .geometry import check_points, crossing_frames, extent, require_ccw, signed_area
-from .multires import check_resolution, decompose, from_angle_length, to_angle_length
+from .multires import _analyze, check_resolution, from_angle_length, to_angle_length
 
 __all__ = ["MRMorph", "morph", "morph_sequence", "check_method", "METHODS", "MORPH_SINE"]
 
@@ -363,22 +363,38 @@ class MRMorph:
         size = float(extent(np.concatenate([src, tgt])))
         best = None
         for tried, choice in enumerate(self._choices(src, tgt, n), start=1):
-            self._build(src, tgt, *choice)
             if search == 1:
+                best = (None, choice)
                 break
-            preview = self.frames(PREVIEW_TIMES, level=max(preview_level, choice[1]))
-            score = _preview_score(preview, size)
+            score = _preview_score(self._preview(src, tgt, n, choice, preview_level), size)
             if best is None or score < best[0]:
                 best = (score, choice)
             if score[0] == 0 or tried >= search:
                 break
-        if best is not None:
-            if best[1] != (self.shift, self.rigid_level, self.linear_coarse):
-                self._build(src, tgt, *best[1])
+        self._build(src, tgt, *best[1])
+        if best[0] is not None:
             self.preview_crossings = best[0][0]
         if self.shift or self.rigid_level or self.linear_coarse:
             log.info("coarse vertices shifted by %d, rigid level %d%s (preview crossings: %d)", self.shift,
                      self.rigid_level, ", linear coarse path" if self.linear_coarse else "", self.preview_crossings)
+
+    def _preview(self, src, tgt, n, choice, level):
+        """The frames at PREVIEW_TIMES, at ``level``, of the hierarchy ``choice`` = (shift, rigid, linear).
+
+        The same frames as the full morph's, from a morph of the contours subsampled to the one level
+        the frames need: the polygon of level j of a shifted hierarchy is the shifted contour
+        subsampled, and its details depend on nothing finer. A preview thus costs the few hundred
+        points it shows, not the whole contour.
+        """
+        shift, rigid, linear = choice
+        level = max(level, rigid)
+        upto = max(level, n - _trailing_zeros(shift)) if shift else level
+        stride = 2 ** (n - upto)  # the shift is a multiple of it
+        small = MRMorph.__new__(MRMorph)
+        small.coarse, small.preview_crossings = self.coarse, -1
+        small._build(np.roll(src, -shift, axis=0)[::stride], np.roll(tgt, -shift, axis=0)[::stride], 0, rigid, linear)
+        f = small.frames(PREVIEW_TIMES)  # its finest level is level `upto` of the full morph
+        return np.roll(f, shift // stride, axis=-2)[..., :: 2 ** (upto - level), :]
 
     def _choices(self, src, tgt, n):
         """(shift, rigid level, linear) choices to try, best first.
@@ -438,16 +454,19 @@ class MRMorph:
 
     def _build(self, src, tgt, shift, rigid=0, linear=False):
         self.shift, self.rigid_level, self.linear_coarse = shift, rigid, linear
-        src, tgt = np.roll(src, -shift, axis=0), np.roll(tgt, -shift, axis=0)
-        self.source_mr = decompose(src, coarse=self.coarse)
-        self.target_mr = decompose(tgt, coarse=self.coarse)
-        polys_s, polys_t = self.source_mr.polygons(), self.target_mr.polygons()
-        self.coarse_path = LinearPath(polys_s[0], polys_t[0]) if linear else RigidPath(polys_s[rigid], polys_t[rigid])
-        self._details = [None] * rigid + [
-            _DetailPath(ds, dt, polys_s[j + 1], polys_t[j + 1])
-            for j, (ds, dt) in enumerate(zip(self.source_mr.details, self.target_mr.details))
-            if j >= rigid
-        ]
+        n = check_resolution(len(src), self.coarse, name="source")
+        self.source_mr, self._polys_s = _analyze(np.roll(src, -shift, axis=0), n)
+        self.target_mr, self._polys_t = _analyze(np.roll(tgt, -shift, axis=0), n)
+        s0, t0 = self._polys_s[rigid], self._polys_t[rigid]
+        self.coarse_path = LinearPath(self._polys_s[0], self._polys_t[0]) if linear else RigidPath(s0, t0)
+        self._details = [None] * n  # built when a frame first needs the level (a preview needs few)
+
+    def _detail(self, j):
+        """How the details of level j move (level j to j + 1), built on first use."""
+        if self._details[j] is None:
+            self._details[j] = _DetailPath(self.source_mr.details[j], self.target_mr.details[j],
+                                           self._polys_s[j + 1], self._polys_t[j + 1])
+        return self._details[j]
 
     @property
     def levels(self):
@@ -457,7 +476,7 @@ class MRMorph:
     @property
     def rules(self):
         """How many details per level use formula (5), the ratio rule and the offset rule."""
-        return [d.counts for d in self._details if d is not None]
+        return [self._detail(j).counts for j in range(self.rigid_level, self.levels)]
 
     def frames(self, t, *, level=None):
         """The morph at times ``t``, synthesised up to ``level``.
@@ -490,7 +509,7 @@ class MRMorph:
         upto = max(upto, self.rigid_level)
         coarse = self.coarse_path(t)
         p = coarse[..., 0] + 1j * coarse[..., 1]  # complex x + iy from here to the end
-        for d in self._details[self.rigid_level : upto]:
+        for d in map(self._detail, range(self.rigid_level, upto)):
             fine = np.empty(p.shape[:-1] + (2 * p.shape[-1],), dtype=np.complex128)
             fine[..., 0::2] = p
             d.apex(p, t, out=fine[..., 1::2])

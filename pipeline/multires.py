@@ -413,11 +413,20 @@ def decompose(points, *, coarse=3):
     p = check_points(points)
     n = check_resolution(p.shape[-2], coarse)
     require_ccw(p, func="pipeline.decompose")
-    details = []
+    return _analyze(p, n)[0]
+
+
+def _analyze(p, n):
+    """``n`` analysis steps of ``p``: the MRCurve and every level's polygon, coarsest first.
+
+    The polygons are the analysis's own (the input subsampled), not resynthesised.
+    """
+    details, polys = [], [p]
     for _ in range(n):
         p, d = analyze_step(p)
         details.append(d)
-    return MRCurve(p, details[::-1])
+        polys.append(p)
+    return MRCurve(p, details[::-1]), polys[::-1]
 
 
 def to_angle_length(points):

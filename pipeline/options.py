@@ -108,6 +108,8 @@ class MorphOptions:
     curves: Path = None
     sheet: Path = None
     sheet_frames: int = None
+    crf: float = None
+    preset: str = None
     progress: bool = False
 
     @classmethod
@@ -120,9 +122,6 @@ class MorphOptions:
 
         ``out=None`` checks no output (the contour stages alone); ``least`` is the fewest images.
         """
-        from .io import MAX_PIXELS, check_fps, output_kind
-        from .render import parse_color, parse_size
-
         unknown = sorted(set(options) - set(cls.names()))
         if unknown:
             raise InputError(f"{unknown[0]!r} is not an option of morph_images, must be one of {', '.join(cls.names())}")
@@ -130,48 +129,10 @@ class MorphOptions:
         paths = [Path(p) for p in paths]
         if len(paths) < least:
             raise InputError(f"a morph needs at least {least} images, got {len(paths)}")
-        check_method(o.method)
-        check_match(o.match)
-        anchors = _check_anchor_sets(o.anchors, len(paths))
-        coarse = o.coarse
-        if anchors is not None:
-            if o.match != "minx":
-                raise InputError(f"anchors and match {o.match!r} both fix the correspondence: give one or the other")
-            if coarse is not None and coarse != len(anchors[0]):
-                raise InputError(f"--coarse {coarse} and {len(anchors[0])} anchors per image: the anchors are the "
-                                 "coarse vertices, so give one or the other")
-            coarse = len(anchors[0])
-        coarse = 3 if coarse is None else _whole("coarse", coarse, 3, 64)
-        if o.points is not None:
-            _whole("points", o.points, 1)
-        if o.level is not None and o.levels is not None:
-            raise InputError("--level and --levels both choose what to render: give one or the other")
-        levels = None
-        if o.levels is not None:
-            raw = parse_levels(o.levels) if isinstance(o.levels, str) else list(o.levels)
-            levels = tuple(_whole("a level", lv, 0, 30) for lv in raw)
-            if not levels:
-                raise InputError("--levels names no level")
-        level = None if o.level is None else _whole("level", o.level, 0, 30)
-        if o.sheet_frames is not None and o.sheet is None:
-            raise InputError("--sheet-frames sets the frames of the contact sheet: it needs --sheet FILE.png")
-        if o.foreground not in ("auto", "white", "black"):
-            raise InputError(f"{o.foreground!r} is not a valid foreground, must be one of 'auto', 'white', 'black'")
-        if o.ease not in EASES:
-            raise InputError(f"{o.ease!r} is not a valid ease, must be one of 'linear', 'smooth'")
-        checked = replace(
-            o, coarse=coarse, anchors=anchors, levels=levels, level=level,
-            smooth=_number("smooth", o.smooth, 0, 50),
-            max_pixels=MAX_PIXELS if o.max_pixels is None else _whole("max_pixels", o.max_pixels, 1),
-            frames=_whole("frames", o.frames, 1, 100_000), hold=_whole("hold", o.hold, 0, 100_000),
-            fps=check_fps(o.fps), thickness=_number("thickness", o.thickness, 0.25, 64),
-            color=parse_color(o.color), background=parse_color(o.background),
-            size=None if o.size is None else parse_size(o.size),
-            sheet_frames=None if o.sheet is None else _whole("sheet frames", o.sheet_frames or 6, 1, 64),
-            curves=None if o.curves is None else Path(o.curves), sheet=None if o.sheet is None else Path(o.sheet),
-            pingpong=bool(o.pingpong), progress=bool(o.progress),
-        )
+        checked = replace(o, **_contour_fields(o, len(paths)), **_picture_fields(o, out))
         if out is not None:
+            from .io import output_kind
+
             out = Path(out)
             _check_outputs(out, output_kind(out), checked, paths)
         return checked
@@ -197,6 +158,64 @@ def _real(path):
         import os
 
         return Path(os.path.abspath(path))
+
+
+def _contour_fields(o, count):
+    """The checked options of the contours and their correspondence: method, match, anchors, coarse, points."""
+    from .io import MAX_PIXELS
+
+    check_method(o.method)
+    check_match(o.match)
+    anchors = _check_anchor_sets(o.anchors, count)
+    coarse = o.coarse
+    if anchors is not None:
+        if o.match != "minx":
+            raise InputError(f"anchors and match {o.match!r} both fix the correspondence: give one or the other")
+        if coarse is not None and coarse != len(anchors[0]):
+            raise InputError(f"--coarse {coarse} and {len(anchors[0])} anchors per image: the anchors are the "
+                             "coarse vertices, so give one or the other")
+        coarse = len(anchors[0])
+    if o.points is not None:
+        _whole("points", o.points, 1)
+    if o.foreground not in ("auto", "white", "black"):
+        raise InputError(f"{o.foreground!r} is not a valid foreground, must be one of 'auto', 'white', 'black'")
+    return {"coarse": 3 if coarse is None else _whole("coarse", coarse, 3, 64), "anchors": anchors,
+            "smooth": _number("smooth", o.smooth, 0, 50),
+            "max_pixels": MAX_PIXELS if o.max_pixels is None else _whole("max_pixels", o.max_pixels, 1)}
+
+
+def _picture_fields(o, out):
+    """The checked options of the timeline, the picture and the outputs."""
+    from .io import MP4_PRESETS, check_fps, output_kind
+    from .render import parse_color, parse_size
+
+    if o.level is not None and o.levels is not None:
+        raise InputError("--level and --levels both choose what to render: give one or the other")
+    levels = None
+    if o.levels is not None:
+        raw = parse_levels(o.levels) if isinstance(o.levels, str) else list(o.levels)
+        levels = tuple(_whole("a level", lv, 0, 30) for lv in raw)
+        if not levels:
+            raise InputError("--levels names no level")
+    if o.sheet_frames is not None and o.sheet is None:
+        raise InputError("--sheet-frames sets the frames of the contact sheet: it needs --sheet FILE.png")
+    if (o.crf is not None or o.preset is not None) and out is not None and output_kind(out) != "mp4":
+        raise InputError(f"--crf and --preset set the MP4 encoder, but {out} is not an .mp4")
+    if o.preset is not None and o.preset not in MP4_PRESETS:
+        raise InputError(f"{o.preset!r} is not an x264 preset, must be one of {', '.join(MP4_PRESETS)}")
+    if o.ease not in EASES:
+        raise InputError(f"{o.ease!r} is not a valid ease, must be one of 'linear', 'smooth'")
+    return {
+        "levels": levels, "level": None if o.level is None else _whole("level", o.level, 0, 30),
+        "crf": None if o.crf is None else _number("crf", o.crf, 0, 51),
+        "frames": _whole("frames", o.frames, 1, 100_000), "hold": _whole("hold", o.hold, 0, 100_000),
+        "fps": check_fps(o.fps), "thickness": _number("thickness", o.thickness, 0.25, 64),
+        "color": parse_color(o.color), "background": parse_color(o.background),
+        "size": None if o.size is None else parse_size(o.size),
+        "sheet_frames": None if o.sheet is None else _whole("sheet frames", o.sheet_frames or 6, 1, 64),
+        "curves": None if o.curves is None else Path(o.curves), "sheet": None if o.sheet is None else Path(o.sheet),
+        "pingpong": bool(o.pingpong), "progress": bool(o.progress),
+    }
 
 
 def _check_outputs(out, kind, o, paths):

@@ -174,7 +174,9 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     else:
         gc.set_linewidth(0.0)
         renderer.draw_path(gc, Path(v, codes), IdentityTransform(), (1.0, 1.0, 1.0, 1.0))
-    return np.ascontiguousarray(np.asarray(renderer.buffer_rgba())[..., 3])
+    import cv2
+
+    return cv2.extractChannel(np.asarray(renderer.buffer_rgba()), 3)  # the coverage is the alpha
 
 
 _AGG = __import__("threading").local()

@@ -1,21 +1,25 @@
-"""Time and memory of the whole pipeline against the encoder alone, measured in the same run.
+"""Time and memory of the whole pipeline against the encoder alone on the same frames, in the same run.
 
-    python scripts/bench_pipeline.py [--frames 120] [--memory-frames 2000]
+    python scripts/bench_pipeline.py [--frames 120] [--memory-frames 2000] [--repeat 3]
 
 France to Germany at 8192 points with 4 coarse vertices (``--points 8192 --coarse 4``), 120
-frames at 1024 x 1024, to MP4 and to GIF. Each measurement runs in a fresh Python process, so
-that its peak resident memory (``ru_maxrss``) is its own:
+frames at 1024 x 1024, to MP4 (x264 at the default preset and crf) and to GIF. Each measurement
+runs in a fresh Python process, best of ``--repeat``:
 
-* ``pipeline``: ``pipeline.morph_images``; seconds per stage (read, contour, resample, morph,
-  render, encode; rendering runs in a thread beside encoding, so the stages add up to more than
-  the wall time) and the wall time;
-* ``encoder alone``: the same frames, rendered beforehand and kept in memory, written with the
-  same writer; only the writing is timed.
+* ``pipeline``: ``pipeline.morph_images`` in a warm process (the libraries it uses imported first,
+  as the encoder's are): reading, contours, morph, rendering, encoding, writing; and its seconds
+  per stage (the encoder runs in its own process beside the rendering, so stages overlap);
+* ``command``: the whole ``mrmorph`` command, interpreter start and imports included;
+* ``encoder alone``: the very same frames, decoded beforehand from the pipeline's own PNG frames
+  into memory, encoded the way a user would without this project, with the same settings: raw
+  ``imageio_ffmpeg.write_frames`` (gray frames, libx264 with the same preset and crf, yuv420p) for
+  MP4, and Pillow's ``Image.save(save_all=True)`` of palette images (same palette, same frame
+  delays) for GIF. Only the encoding is timed.
 
-Then one long run (``--memory-frames``, default 2000 frames) of each format checks that peak
-memory does not grow with the number of frames, and the default run (``mrmorph`` with no
-arguments: France to Germany, 6144 points, 61 frames to GIF) is timed with each ``--match``,
-best of ``--repeat`` fresh processes. Prints Markdown tables.
+The ratio is pipeline / encoder alone. Then one long run (``--memory-frames``) of each format
+checks that peak memory does not grow with the number of frames, and the default run (``mrmorph``
+with no arguments: France to Germany, 6144 points, 61 frames to GIF) is timed with each
+``--match``. Prints Markdown tables.
 """
 
 import argparse
@@ -29,28 +33,63 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 PAIR = [str(ROOT / "data" / "maps" / "france.png"), str(ROOT / "data" / "maps" / "germany.png")]
+OPTIONS = {"points": 8192, "coarse": 4}
+
+
+def _warm():
+    """Import what morph_images loads on first use (the encoder's child imports its own libraries too)."""
+    import cv2  # noqa: F401
+    import imageio.v3  # noqa: F401
+    import PIL.Image  # noqa: F401
+    import skimage.measure  # noqa: F401
+    from matplotlib.backends.backend_agg import RendererAgg  # noqa: F401
+    from tqdm import tqdm  # noqa: F401
+
+    import pipeline.compose  # noqa: F401
 
 
 def child(kind, fmt, frames, out):
     import numpy as np
 
     import pipeline
-    from pipeline.io import open_writer
-    from pipeline.render import Canvas, rasterize
 
     if kind == "pipeline":
+        _warm()
         start = time.perf_counter()
-        r = pipeline.morph_images(PAIR, out, points=8192, coarse=4, frames=frames - 1)
-        wall = time.perf_counter() - start
-        result = {"wall": wall, "seconds": r["seconds"], "frames": r["frames"]}
-    else:
-        a = pipeline.load_contour(PAIR[0], points=8192, coarse=4)
-        b = pipeline.load_contour(PAIR[1], points=8192, coarse=4)
-        images = [rasterize(f, Canvas(1024, 1024)) for f in pipeline.morph(a, b, np.linspace(0, 1, frames), coarse=4)]
-        start = time.perf_counter()
-        with open_writer(out) as w:
+        r = pipeline.morph_images(PAIR, out, frames=frames - 1, **OPTIONS)
+        result = {"wall": time.perf_counter() - start, "seconds": r["seconds"], "frames": r["frames"]}
+    else:  # the encoder alone on the frames of the pipeline's own PNG output, decoded into memory first
+        import imageio.v3 as iio
+
+        images = [iio.imread(p)[..., 0].copy() for p in sorted(Path(kind).glob("frame_*.png"))]
+        h, w = images[0].shape
+        if fmt == "mp4":
+            import imageio_ffmpeg
+
+            from pipeline.io import MP4_CRF, MP4_PRESET
+
+            start = time.perf_counter()
+            writer = imageio_ffmpeg.write_frames(out, (w, h), fps=30, codec="libx264", pix_fmt_in="gray",
+                                                 pix_fmt_out="yuv420p", macro_block_size=1, ffmpeg_log_level="error",
+                                                 output_params=["-preset", MP4_PRESET, "-crf", str(MP4_CRF)])
+            writer.send(None)
             for im in images:
-                w.append(im)
+                writer.send(im)
+            writer.close()
+        else:
+            from PIL import Image
+
+            from pipeline.io import gif_delays
+
+            palette = np.repeat(np.arange(256, dtype=np.uint8), 3).tobytes()
+            start = time.perf_counter()
+            pictures = []
+            for im in images:
+                p = Image.frombytes("P", (w, h), im.tobytes())
+                p.putpalette(palette)
+                pictures.append(p)
+            durations = [10 * d for d in gif_delays(len(pictures), 30)]
+            pictures[0].save(out, save_all=True, append_images=pictures[1:], duration=durations, loop=0, optimize=False)
         result = {"wall": time.perf_counter() - start, "frames": len(images)}
     result["rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     result["children_rss_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
@@ -58,60 +97,71 @@ def child(kind, fmt, frames, out):
     print(json.dumps(result))
 
 
-def run(kind, fmt, frames):
-    with tempfile.TemporaryDirectory() as d:
-        out = str(Path(d) / f"bench.{fmt}")
-        p = subprocess.run([sys.executable, __file__, "--child", kind, fmt, str(frames), out],
-                           capture_output=True, text=True, check=True)
-        return json.loads(p.stdout.strip().splitlines()[-1])
+def run(kind, fmt, frames, folder):
+    out = str(Path(folder) / f"bench.{fmt}")
+    p = subprocess.run([sys.executable, __file__, "--child", kind, fmt, str(frames), out],
+                       capture_output=True, text=True, check=True)
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def command(args, folder):
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "pipeline", "-q", *args], check=True, cwd=folder)
+    return time.perf_counter() - start
+
+
+def best(runs):
+    return min(runs, key=lambda r: r["wall"])
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=120)
     ap.add_argument("--memory-frames", type=int, default=2000)
-    ap.add_argument("--repeat", type=int, default=5, help="runs of the default command per matching")
+    ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         kind, fmt, frames, out = args.child
         return child(kind, fmt, int(frames), out)
+    from pipeline.io import MP4_CRF, MP4_PRESET
+
     stages = ("read", "contour", "resample", "morph", "render", "encode")
-    print(f"France -> Germany, 8192 points, coarse 4, {args.frames} frames at 1024x1024\n")
+    print(f"France -> Germany, 8192 points, coarse 4, {args.frames} frames at 1024x1024; x264 {MP4_PRESET} crf {MP4_CRF}; "
+          f"best of {args.repeat} fresh processes\n")
     print("| output | " + " | ".join(f"{s} (s)" for s in stages)
-          + " | pipeline wall (s) | encoder alone (s) | ratio | peak RSS (MB) | ffmpeg RSS (MB) |")
-    print("|---" * (len(stages) + 6) + "|")
-    for fmt in ("mp4", "gif"):
-        full = run("pipeline", fmt, args.frames)
-        enc = run("encoder", fmt, args.frames)
-        sec = " | ".join(f"{full['seconds'].get(s, 0):.2f}" for s in stages)
-        print(f"| {fmt} | {sec} | {full['wall']:.2f} | {enc['wall']:.2f} | {full['wall'] / enc['wall']:.2f} "
-              f"| {full['rss_mb']:.0f} | {full['children_rss_mb']:.0f} |")
-    if args.memory_frames:
-        print("\nPeak memory against the number of frames (same pair, 1024x1024):\n")
-        print("| output | frames | wall (s) | peak RSS (MB) | ffmpeg RSS (MB) | file (MB) |")
-        print("|---|---|---|---|---|---|")
+          + " | pipeline (s) | encoder alone (s) | ratio | command (s) | peak RSS (MB) | encoder RSS (MB) |")
+    print("|---" * (len(stages) + 7) + "|")
+    with tempfile.TemporaryDirectory() as folder:
+        frames_dir = Path(folder) / "frames"
+        subprocess.run([sys.executable, "-m", "pipeline", *PAIR, "-q", "-o", str(frames_dir), "--frames", str(args.frames - 1),
+                        "--points", "8192", "--coarse", "4"], check=True)
         for fmt in ("mp4", "gif"):
-            for n in (args.frames, args.memory_frames):
-                r = run("pipeline", fmt, n)
-                print(f"| {fmt} | {r['frames']} | {r['wall']:.1f} | {r['rss_mb']:.0f} | {r['children_rss_mb']:.0f} "
-                      f"| {r['bytes'] / 1e6:.1f} |")
-    print("\nThe default run (mrmorph -q, France to Germany, 6144 points, 61 frames to GIF) by --match, "
-          f"best of {args.repeat} fresh processes:\n")
-    print("| match | wall (s) | against minx |")
-    print("|---|---|---|")
-    base = None
-    for match in ("minx", "shift", "elastic"):
-        wall = min(default_run(match) for _ in range(args.repeat))
-        base = base or wall
-        print(f"| {match} | {wall:.2f} | {wall / base - 1:+.1%} |")
-
-
-def default_run(match):
-    with tempfile.TemporaryDirectory() as d:
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "pipeline", "-q", "-o", str(Path(d) / "morph.gif"), "--match", match], check=True)
-        return time.perf_counter() - start
+            full = best([run("pipeline", fmt, args.frames, folder) for _ in range(args.repeat)])
+            alone = best([run(str(frames_dir), fmt, args.frames, folder) for _ in range(args.repeat)])
+            cmd = min(command([*PAIR, "-o", f"c.{fmt}", "--frames", str(args.frames - 1), "--points", "8192", "--coarse", "4"],
+                              folder) for _ in range(args.repeat))
+            sec = " | ".join(f"{full['seconds'].get(s, 0):.2f}" for s in stages)
+            print(f"| {fmt} | {sec} | {full['wall']:.2f} | {alone['wall']:.2f} | {full['wall'] / alone['wall']:.2f} | {cmd:.2f} "
+                  f"| {full['rss_mb']:.0f} | {full['children_rss_mb']:.0f} |")
+        if args.memory_frames:
+            print("\nPeak memory against the number of frames (same pair, 1024x1024):\n")
+            print("| output | frames | pipeline (s) | peak RSS (MB) | encoder RSS (MB) | file (MB) |")
+            print("|---|---|---|---|---|---|")
+            for fmt in ("mp4", "gif"):
+                for n in (args.frames, args.memory_frames):
+                    r = run("pipeline", fmt, n, folder)
+                    print(f"| {fmt} | {r['frames']} | {r['wall']:.1f} | {r['rss_mb']:.0f} | {r['children_rss_mb']:.0f} "
+                          f"| {r['bytes'] / 1e6:.1f} |")
+        print("\nThe default run (mrmorph -q, France to Germany, 6144 points, 61 frames to GIF) by --match, "
+              f"best of {args.repeat} fresh processes:\n")
+        print("| match | command (s) | against minx |")
+        print("|---|---|---|")
+        base = None
+        for match in ("minx", "shift", "elastic"):
+            wall = min(command(["-o", "morph.gif", "--match", match], folder) for _ in range(args.repeat))
+            base = base or wall
+            print(f"| {match} | {wall:.2f} | {wall / base - 1:+.1%} |")
 
 
 if __name__ == "__main__":

@@ -144,3 +144,45 @@ def test_each_key_of_a_sequence_is_matched_to_the_one_before(tmp_path):
     with np.load(curves) as z:
         assert z["points"].shape == (13, 768, 2)
         assert procrustes_distance(z["points"], z["source"]).max() < 0.03  # turns all the way, never squeezes
+
+
+def test_every_frame_is_computed_once(tmp_path, monkeypatch):
+    """Video, sheet, curves and two levels: the frames of the morph are computed once, all of them."""
+    import pipeline.compose as compose
+
+    times = []
+    real = compose.Plan.frames
+
+    def counting(self, transition, t):
+        times.extend(np.atleast_1d(t).tolist())
+        return real(self, transition, t)
+
+    monkeypatch.setattr(compose.Plan, "frames", counting)
+    for method in ("mr", "intrinsic"):
+        times.clear()
+        summary = morph_images([BAT, BIRD, RAY], tmp_path / f"{method}.gif", method=method, frames=5, points=192,
+                               levels=[6, 4], sheet=tmp_path / f"{method}.png", curves=tmp_path / f"{method}.npz")
+        assert len(times) == summary["frames"] == 11
+
+
+def test_no_frame_is_clipped_and_the_picture_size_depends_on_the_inputs_only(tmp_path):
+    """Whatever the method and the number of frames, the same inputs give the same picture size, and
+    every vertex of every frame lies inside the picture (the view zooms out where needed)."""
+    turned = tmp_path / "turned.png"
+    with Image.open(DATA / "maps" / "norway.png") as im:
+        im.convert("L").rotate(30, expand=True).save(turned)
+    cases = [((DATA / "maps" / "norway.png", DATA / "maps" / "italy.png"), {}),
+             ((DATA / "maps" / "norway.png", turned), {"match": "shift"})]
+    for pair, extra in cases:
+        sizes = set()
+        for method in ("mr", "linear", "intrinsic", "intrinsic-affine", "intrinsic-tweak"):
+            for frames in (3, 8):
+                curves = tmp_path / "c.npz"
+                summary = morph_images(pair, tmp_path / "m.gif", method=method, frames=frames, points=768, curves=curves,
+                                       **extra)
+                sizes.add(summary["size"])
+                with np.load(curves) as z:
+                    pixels = summary["canvas"].to_pixels(z["points"])
+                w, h = summary["size"]
+                assert pixels.min() >= -0.5 and pixels[..., 0].max() <= w - 0.5 and pixels[..., 1].max() <= h - 0.5, method
+        assert len(sizes) == 1, sizes

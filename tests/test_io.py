@@ -168,3 +168,59 @@ def test_curves_and_png(tmp_path):
         assert json.loads(str(z["options"])) == {"a": 1}
     write_png(tmp_path / "x.png", np.zeros((5, 6, 3), np.uint8))
     assert iio.imread(tmp_path / "x.png").shape == (5, 6, 3)
+
+
+@pytest.mark.parametrize("count, fps", [(61, 30), (61, 24), (61, 25), (61, 50), (7, 30)])
+def test_gif_frame_delays_keep_the_frame_rate(tmp_path, count, fps):
+    """GIF delays come in 10 ms steps: they alternate so that the whole lasts count / fps (61 frames at
+    30 fps: 2.03 s), read back by Pillow."""
+    from PIL import Image, ImageSequence
+
+    out = tmp_path / "t.gif"
+    with open_writer(out, fps=fps) as w:
+        for k in range(count):
+            w.append(np.full((6, 8), (k * 37) % 256, np.uint8))
+    with Image.open(out) as im:
+        delays = [f.info["duration"] for f in ImageSequence.Iterator(im)]
+    assert len(delays) == count and set(delays) <= {10 * (100 // fps), 10 * (100 // fps + 1)}
+    assert abs(sum(delays) - 1000 * count / fps) <= 10
+
+
+def test_gif_above_50_fps_warns_that_browsers_slow_it(tmp_path):
+    with pytest.warns(UserWarning, match="browsers slow down"):
+        with open_writer(tmp_path / "t.gif", fps=60) as w:
+            w.append(np.zeros((4, 4), np.uint8))
+
+
+def test_gif_frames_after_the_first_encode_only_what_changed(tmp_path):
+    """The GIF encoder draws a frame's changed rectangle only; the frames read back are the frames given."""
+    from PIL import Image, ImageSequence
+
+    frames = [np.zeros((40, 50), np.uint8) for _ in range(4)]
+    frames[1][10:20, 5:15] = 255
+    frames[2] = frames[1].copy()  # no change at all
+    frames[3][30:35, 40:45] = 128
+    out = tmp_path / "t.gif"
+    with open_writer(out, fps=10) as w:
+        for f in frames:
+            w.append(f)
+    with Image.open(out) as im:
+        back = [np.asarray(f.convert("L")) for f in ImageSequence.Iterator(im)]
+    assert all(np.array_equal(a, b) for a, b in zip(back, frames))
+    assert out.stat().st_size < 4 * 40 * 50 / 4  # far less than four whole frames
+
+
+def test_mp4_settings_reach_x264(tmp_path):
+    """x264 writes its options into the stream: the preset and crf asked for are the ones used."""
+    from pipeline import morph_images
+
+    bat, bird = DATA / "mpeg7" / "bat-1.png", DATA / "mpeg7" / "bird-1.png"
+    morph_images([bat, bird], tmp_path / "d.mp4", frames=2, points=96, size="64x48")
+    morph_images([bat, bird], tmp_path / "u.mp4", frames=2, points=96, size="64x48", crf=10, preset="ultrafast")
+    default, fast = (tmp_path / "d.mp4").read_bytes(), (tmp_path / "u.mp4").read_bytes()
+    assert b"crf=18.0" in default and b"cabac=1" in default  # superfast keeps CABAC
+    assert b"crf=10.0" in fast and b"cabac=0" in fast  # ultrafast turns it off
+    with pytest.raises(InputError, match="--crf and --preset set the MP4 encoder"):
+        morph_images([bat, bird], tmp_path / "g.gif", crf=10)
+    with pytest.raises(InputError, match="'quick' is not an x264 preset"):
+        morph_images([bat, bird], tmp_path / "q.mp4", preset="quick")

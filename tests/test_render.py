@@ -124,3 +124,20 @@ def test_colours_and_sizes():
         parse_size("big")
     with pytest.raises(InputError, match="out of range"):
         parse_size("0x10")
+
+
+@pytest.mark.parametrize("stem", ["horse-7", "camel-5", "octopus-6", "device9-4", "spring-3"])
+def test_held_out_shapes_are_drawn_to_their_exact_coverage(stem):
+    """The contour of a held-out MPEG-7 shape drawn at its image's size: the edge pixels within 2 grey
+    levels of the exact area (GEOS, pixel by pixel), the whole area within 0.02 px times the perimeter."""
+    from shapes import archive_contour
+
+    points = archive_contour(stem, 3072)
+    polygon = shapely.Polygon(points)
+    height, width = int(points[:, 1].max()) + 4, int(points[:, 0].max()) + 4
+    drawn = rasterize(points, Canvas(width, height)).astype(np.float64)
+    rows, cols = np.nonzero((drawn > 0) & (drawn < 255))
+    boxes = shapely.box(cols - 0.5, rows - 0.5, cols + 0.5, rows + 0.5)
+    exact = 255 * shapely.area(shapely.intersection(boxes, polygon))
+    assert np.abs(drawn[rows, cols] - exact).mean() < 2
+    assert abs(drawn.sum() / 255 - polygon.area) < 0.02 * polygon.length

@@ -330,12 +330,18 @@ def test_killed_at_random_moments_and_rerun_it_ends_with_the_rows_of_one_run(tmp
     expected = _comparable(_rows(tmp_path / "clean" / "results.csv"))
     assert len(expected) == 59 * 2
     out, cut = tmp_path / "killed", 0
-    for moment in np.random.default_rng(5).uniform(1.0, 2.5, size=10):
+    rng = np.random.default_rng(5)
+    count = lambda: len(_rows(out / "results.csv")) if (out / "results.csv").exists() else 0  # noqa: E731
+    for k in range(10):
+        before = count()
         with subprocess.Popen(command + [str(out)]) as run:
-            time.sleep(moment)
+            if k % 4 == 3:  # now and then a moment during start-up, before any row
+                time.sleep(rng.uniform(0.0, 1.0))
+            else:  # else a random moment once this run is writing rows
+                _wait_for(lambda: count() > before or run.poll() is not None, timeout=60)  # noqa: B023
+                time.sleep(rng.uniform(0.0, 0.3))
             run.kill()
-        done = len(_rows(out / "results.csv")) if (out / "results.csv").exists() else 0
-        cut += 0 < done < len(expected)  # killed in the middle of writing rows
+        cut += before < count() < len(expected)  # killed in the middle of writing rows
     subprocess.run(command + [str(out)], check=True)
     assert cut >= 3  # the kills did land while rows were being written
     assert _comparable(_rows(out / "results.csv")) == expected  # no duplicate, no lost row, no cut line
