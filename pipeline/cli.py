@@ -159,8 +159,8 @@ def _picture_options(m):
     g.add_argument("--size", metavar="WxH", type=_parsed(parse_size),
                    help=f"the picture's size (default: the inputs' size, at most {2048} on a side; "
                    "the view zooms out only where a frame would leave it)")
-    g.add_argument("--crf", type=float, help="MP4: x264's quality, 0 (lossless) to 51 (default: 18)")
-    g.add_argument("--preset", help="MP4: x264's speed, ultrafast ... veryslow (default: superfast)")
+    g.add_argument("--crf", type=float, help="MP4: x264's quality, 0 (lossless) to 51 (default: 16)")
+    g.add_argument("--preset", help="MP4: x264's speed, ultrafast ... veryslow (default: veryfast)")
     g = m.add_argument_group("other outputs")
     g.add_argument("--curves", metavar="FILE.npz", help="also write the curves: t, points (T, M, 2), source, target, options")
     g.add_argument("--sheet", metavar="FILE.png", help="also write a contact sheet of evenly spaced frames")

@@ -308,28 +308,44 @@ def plan_morph(shapes, options, watch, notes):
 class FrameStore:
     """Every frame of a plan computed once, chunk by chunk, and kept in an unnamed temporary file.
 
-    Memory holds one chunk at a time whatever the number of frames; :attr:`lower` and :attr:`upper`
-    bound every vertex of every frame, so the canvas can be chosen before anything is drawn.
+    Iterating computes the chunks not yet computed (so the first pass streams: frames are drawn
+    while the next ones are computed) and reads back those already kept. Memory holds one chunk
+    at a time whatever the number of frames; :attr:`lower` and :attr:`upper` bound every vertex of
+    the frames computed so far (of all of them after :meth:`complete`).
     """
 
     def __init__(self, plan, watch):
-        self.plan = plan
+        self.plan, self.watch = plan, watch
         self._file = tempfile.TemporaryFile()  # noqa: SIM115 - closed in close(); gone even after a crash
         self._chunks = []
+        self._todo = list(plan.chunks())
         self.lower, self.upper = np.full(2, np.inf), np.full(2, -np.inf)
-        for start, stop, i in plan.chunks():
-            with watch("morph"):
-                f = np.ascontiguousarray(plan.frames(i, plan.t[start:stop]), dtype=np.float64)
-            self.lower = np.minimum(self.lower, f.min(axis=(0, 1)))
-            self.upper = np.maximum(self.upper, f.max(axis=(0, 1)))
-            self._chunks.append((start, stop, self._file.tell(), f.shape))
-            self._file.write(memoryview(f).cast("B"))
+
+    def _compute(self):
+        start, stop, i = self._todo.pop(0)
+        with self.watch("morph"):
+            f = np.ascontiguousarray(self.plan.frames(i, self.plan.t[start:stop]), dtype=np.float64)
+        self.lower = np.minimum(self.lower, f.min(axis=(0, 1)))
+        self.upper = np.maximum(self.upper, f.max(axis=(0, 1)))
+        self._file.seek(0, 2)
+        self._chunks.append((start, self._file.tell(), f.shape))
+        self._file.write(memoryview(f).cast("B"))
+        return start, f
+
+    def complete(self):
+        """Compute the frames not computed yet."""
+        while self._todo:
+            self._compute()
 
     def __iter__(self):
         """(start, frames (c, M, 2)) for every chunk, in order."""
-        for start, _, offset, shape in self._chunks:
-            self._file.seek(offset)
-            yield start, np.frombuffer(self._file.read(8 * int(np.prod(shape))), dtype=np.float64).reshape(shape)
+        for k in range(len(self._chunks) + len(self._todo)):
+            if k == len(self._chunks):
+                yield self._compute()
+            else:
+                start, offset, shape = self._chunks[k]
+                self._file.seek(offset)
+                yield start, np.frombuffer(self._file.read(8 * int(np.prod(shape))), dtype=np.float64).reshape(shape)
 
     def close(self):
         self._file.close()
@@ -342,14 +358,18 @@ class FrameStore:
         return False
 
 
+class LeavesPicture(Exception):
+    """A frame leaves the picture chosen before all frames were known: choose again, draw again."""
+
+
 def choose_canvas(image_shapes, lower, upper, *, size=None, max_side=MAX_SIDE):
     """The picture: its size from the inputs only, its view zoomed out only where a frame would leave it.
 
     The size is that of the inputs (the largest width and height when they differ), or ``size``;
-    without ``size`` a side beyond ``max_side`` pixels is scaled down to fit. The view is the
-    inputs' own pixels; when the frames' bounds ``lower``-``upper`` leave the inputs' frame, the
-    view covers both, with a margin, so that no frame is ever clipped. The same inputs thus give
-    the same picture size whatever the method or the number of frames.
+    without ``size`` a side beyond ``max_side`` pixels is scaled down to fit. The view shows the
+    inputs' own pixels (fitted to the size, centred); when the frames' bounds ``lower``-``upper``
+    leave that view, it covers both, with a margin, so that no frame is ever clipped. The same
+    inputs thus give the same picture size whatever the method or the number of frames.
 
     Returns
     -------
@@ -366,18 +386,19 @@ def choose_canvas(image_shapes, lower, upper, *, size=None, max_side=MAX_SIDE):
     w = max(s[1] for s in image_shapes)
     lo, hi = np.array([-0.5, -0.5]), np.array([w - 0.5, h - 0.5])
     notes = []
-    if np.any(lower < lo) or np.any(upper > hi):
-        span = np.maximum(upper, hi) - np.minimum(lower, lo)
-        pad = 0.02 * span.max() + 1.0
-        lo, hi = np.minimum(lower, lo) - pad, np.maximum(upper, hi) + pad
-        notes.append("some frames leave the images' frame: the view is zoomed out to show them whole")
     if size is None and max(w, h) > max_side:
         k = max_side / max(w, h)
         notes.append(f"the {w}x{h} picture is scaled down to fit {max_side} pixels (choose another with --size)")
         w, h = max(8, round(w * k)), max(8, round(h * k))
-    if size is not None:
-        w, h = size
-    return Canvas.fitting(lo, hi, w, h), ("; ".join(notes) or None)
+    w, h = size or (w, h)
+    canvas = Canvas.fitting(lo, hi, w, h)
+    shown = canvas.view()
+    if np.any(lower < shown[0]) or np.any(upper > shown[1]):
+        span = np.maximum(upper, hi) - np.minimum(lower, lo)
+        pad = 0.02 * span.max() + 1.0
+        canvas = Canvas.fitting(np.minimum(lower, lo) - pad, np.maximum(upper, hi) + pad, w, h)
+        notes.append("some frames leave the images' frame: the view is zoomed out to show them whole")
+    return canvas, ("; ".join(notes) or None)
 
 
 # ---- 5. drawing and the sinks ---------------------------------------------------------------------
@@ -482,9 +503,14 @@ def write_curves_streamed(staged, store, plan, record):
         raise InputError(f"{staged.target}: cannot write it ({describe(exc)})") from None
 
 
-def _draw(store, plan, canvas, style, sheet, watch):
-    """Every output frame as one coverage image (its levels side by side); fills the sheet on the way."""
+def _draw(store, plan, canvas, style, sheet, watch, inside=None):
+    """Every output frame as one coverage image (its levels side by side); fills the sheet on the way.
+
+    With ``inside`` = (lower, upper), a chunk of frames that leaves that box raises LeavesPicture.
+    """
     for start, frames in store:
+        if inside is not None and (np.any(frames.min(axis=(0, 1)) < inside[0]) or np.any(frames.max(axis=(0, 1)) > inside[1])):
+            raise LeavesPicture()
         views = plan.level_views(frames)
         for k in range(len(frames)):
             with watch("render"):
@@ -563,9 +589,7 @@ def morph_images(paths, out, **options):
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
             plan = plan_morph(shapes, o, watch, notes)
             with FrameStore(plan, watch) as store:
-                canvas, note = choose_canvas([s.image_shape for s in shapes], store.lower, store.upper, size=o.size)
-                notes += [note] if note else []
-                sinks.write(store, plan, canvas, watch)
+                canvas = _stream(store, plan, sinks, shapes, watch, notes)
         except BaseException:
             sinks.abort()
             raise
@@ -574,6 +598,25 @@ def morph_images(paths, out, **options):
         "points": len(shapes[0].points), "method": o.method, "levels": plan.levels, "notes": notes,
         "shifts": [m.shift for m in plan.morphers], "canvas": canvas, "seconds": watch.seconds,
     }
+
+
+def _stream(store, plan, sinks, shapes, watch, notes):
+    """Draw the frames as they are computed, in the inputs' own view; if one leaves it (rare: the
+    view is chosen before all frames are known), compute the rest, choose the view again and draw
+    everything again from the frames kept. Returns the canvas drawn on."""
+    images, size = [s.image_shape for s in shapes], plan.options.size
+    canvas, _ = choose_canvas(images, np.full(2, np.inf), np.full(2, -np.inf), size=size)
+    inside = canvas.view()
+    try:
+        sinks.write(store, plan, canvas, watch, inside=inside)
+    except LeavesPicture:
+        store.complete()
+        canvas, _ = choose_canvas(images, store.lower, store.upper, size=size)
+        sinks.restart()
+        sinks.write(store, plan, canvas, watch)
+    note = choose_canvas(images, store.lower, store.upper, size=size)[1]
+    notes += [note] if note else []
+    return canvas
 
 
 class Sinks:
@@ -585,21 +628,36 @@ class Sinks:
     def __init__(self, outputs, out, options):
         self.options = options
         self.colours = palette(options.color, options.background)
-        kind, self.video = stage_video(outputs, out)
+        self.kind, self.video = stage_video(outputs, out)
         self.sheet = None if options.sheet is None else outputs.stage(options.sheet)
         self.curves = None if options.curves is None else outputs.stage(options.curves)
-        mp4 = {k: v for k, v in (("crf", options.crf), ("preset", options.preset)) if v is not None}
-        self.writer = frame_writer(kind, self.video, self.colours, fps=options.fps, **mp4)
+        self.writer = self._writer()
 
-    def write(self, store, plan, canvas, watch):
-        """Draw every frame into the video (the sheet's frames on the way), then the sheet and the curves."""
+    def _writer(self):
+        o = self.options
+        mp4 = {k: v for k, v in (("crf", o.crf), ("preset", o.preset)) if v is not None}
+        return frame_writer(self.kind, self.video, self.colours, fps=o.fps, **mp4)
+
+    def restart(self):
+        """Begin the video again (the frames drawn so far were in a view that is too small)."""
+        self.writer.abort()
+        if self.video.folder:
+            for frame in self.video.path.iterdir():
+                frame.unlink()
+        self.writer = self._writer()
+
+    def write(self, store, plan, canvas, watch, *, inside=None):
+        """Draw every frame into the video (the sheet's frames on the way), then the sheet and the curves.
+
+        ``inside``: the box (lower, upper) the frames must stay in, else :class:`LeavesPicture`.
+        """
         from tqdm import tqdm
 
         o = self.options
         style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
         sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, len(plan.t), self.colours)
         with tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False) as bar:
-            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch)):
+            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, inside)):
                 with watch("encode"):
                     self.writer.append(image)
                 bar.update(1)

@@ -365,124 +365,135 @@ def _gif_end(k, fps, previous):
 #: GIF frames shorter than this (ms) are slowed down by browsers, often to 100 ms.
 GIF_SHORTEST_DELAY = 20
 
-# The GIF encoder runs in a child process: Pillow's LZW encoder holds the GIL, so in this process
-# it would take turns with the rendering instead of running beside it on the other core. It
-# reads the target path and the palette, then (height, width, delay in 10 ms) and the pixels of
-# each frame, and encodes each frame after the first only within the rectangle that changed
-# (frames are not disposed, so the rest stays), as Pillow's own save_all does, but one frame at a
-# time, so memory does not grow with the frames. A failure prints the errno and the message on
-# stderr and exits 1.
+# GIF frames are compressed in child processes: Pillow's LZW encoder holds the GIL, so in this
+# process it would take turns with the rendering instead of running beside it, and frames after
+# the first are independent once their changed rectangle is known (frames are not disposed, so
+# the rest stays). A child reads the palette, then for each frame (height, width, left, top,
+# delay in 10 ms) and the pixels of its rectangle, and answers with the frame's GIF bytes.
 _GIF_CHILD = r"""
 import struct, sys
-from PIL import GifImagePlugin, Image, ImageChops
-src = sys.stdin.buffer
-try:
-    path = src.read(struct.unpack("<I", src.read(4))[0]).decode()
-    palette = src.read(768)
-    with open(path, "wb") as fp:
-        previous = None
-        while True:
-            head = src.read(12)
-            if len(head) < 12:
-                break
-            h, w, delay = struct.unpack("<III", head)
-            pixels = src.read(h * w)
-            gray = Image.frombytes("L", (w, h), pixels)
-            im = Image.frombytes("P", (w, h), pixels)
-            im.putpalette(palette)
-            if previous is None:
-                header, _ = GifImagePlugin.getheader(im, palette, {"loop": 0, "duration": 10 * delay})
-                fp.writelines(header)
-                box = (0, 0, w, h)
-            else:  # frames are not disposed: only the rectangle that changed is drawn again
-                box = ImageChops.difference(previous, gray).getbbox() or (0, 0, 1, 1)
-            part = im if box == (0, 0, w, h) else im.crop(box)
-            part.putpalette(palette)
-            fp.writelines(GifImagePlugin.getdata(part, offset=box[:2], duration=10 * delay, disposal=1))
-            previous = gray
-        fp.write(b";")
-except OSError as exc:
-    sys.stderr.write(f"{exc.errno or 0}\t{exc.strerror or exc}\n")
-    sys.exit(1)
+from PIL import GifImagePlugin, Image
+src, out = sys.stdin.buffer, sys.stdout.buffer
+palette = src.read(768)
+while True:
+    head = src.read(20)
+    if len(head) < 20:
+        break
+    h, w, x, y, delay = struct.unpack("<IIIII", head)
+    im = Image.frombytes("P", (w, h), src.read(h * w))
+    im.putpalette(palette)
+    data = b"".join(GifImagePlugin.getdata(im, offset=(x, y), duration=10 * delay, disposal=1))
+    out.write(struct.pack("<I", len(data)) + data)
+    out.flush()
 """
 
 
 class GifWriter(FrameWriter):
-    """Animated GIF, coverage frames as palette indices, encoded by Pillow in a child process; loops forever.
+    """Animated GIF, coverage frames as palette indices; loops forever.
 
-    Frame delays keep ``fps`` over the whole animation (GIF counts in 10 ms steps, so at 30 fps
-    they alternate between 30 and 40 ms, see :func:`gif_delays`).
+    Frames are compressed by Pillow in ``workers`` child processes, in turn, each after the first
+    only within the rectangle that changed (as Pillow's own ``save_all`` does, but one frame at a
+    time, so memory does not grow with the frames); this process writes the file. Frame delays
+    keep ``fps`` over the whole animation (GIF counts in 10 ms steps, so at 30 fps they alternate
+    between 30 and 40 ms, see :func:`gif_delays`).
     """
 
-    def __init__(self, path, colours, *, fps, name=None):
+    def __init__(self, path, colours, *, fps, name=None, workers=None):
+        import os
         import subprocess
         import sys
 
         super().__init__(path, colours, name=name)
         self.fps = fps
         self._ends = 0  # the running sum of delays, so that any number of frames keeps fps
-        self._log = tempfile.TemporaryFile()  # noqa: SIM115 - closed in _finish
-        self._proc = subprocess.Popen([sys.executable, "-c", _GIF_CHILD], stdin=subprocess.PIPE,
-                                      stdout=subprocess.DEVNULL, stderr=self._log)
-        _widen_pipe(self._proc.stdin)
-        target = str(self.path).encode()
-        self._send(len(target).to_bytes(4, "little") + target + self.colours.tobytes())
+        self._previous = None
+        self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in _finish
+        count = workers or max(1, min(2, os.cpu_count() or 1))
+        self._children = [subprocess.Popen([sys.executable, "-c", _GIF_CHILD], stdin=subprocess.PIPE,
+                                           stdout=subprocess.PIPE) for _ in range(count)]
+        for child in self._children:
+            _widen_pipe(child.stdin)
+            self._send(child, self.colours.tobytes())
 
-    def _send(self, data):
+    def _send(self, child, data):
         try:
-            self._proc.stdin.write(data)
+            child.stdin.write(data)
+            child.stdin.flush()
         except BrokenPipeError:
-            self._proc.wait()
-            raise self._failure() from None
+            raise InputError(f"{self.name}: the GIF encoder stopped") from None
 
-    def _failure(self):
-        self._log.seek(0)
-        text = self._log.read().decode(errors="replace").strip().splitlines()
-        code, _, message = (text[-1] if text else "0\tthe GIF encoder stopped").partition("\t")
-        reason = describe(OSError(int(code), message)) if code.isdigit() and int(code) else (message or "it stopped")
-        return InputError(f"{self.name}: cannot write it ({reason})")
+    def _receive(self, index):
+        """Write the GIF bytes of frame ``index`` (sent to child ``index % workers``)."""
+        child = self._children[index % len(self._children)]
+        head = child.stdout.read(4)
+        if len(head) < 4:
+            raise InputError(f"{self.name}: the GIF encoder stopped")
+        self._fp.write(child.stdout.read(int.from_bytes(head, "little")))
 
     def _append(self, coverage):
         import struct
 
+        h, w = coverage.shape
+        if self._previous is None:  # the header, with the screen size, the palette and the loop
+            from PIL import GifImagePlugin, Image
+
+            im = Image.frombytes("P", (w, h), bytes(w * h))
+            header, _ = GifImagePlugin.getheader(im, self.colours.tobytes(), {"loop": 0})
+            self._fp.writelines(header)
+            box = (0, 0, w, h)
+        else:  # only the rectangle that changed is drawn again
+            import cv2
+
+            x, y, bw, bh = cv2.boundingRect(cv2.absdiff(coverage, self._previous))  # of the pixels that differ
+            box = (x, y, x + bw, y + bh) if bw else (0, 0, 1, 1)
         end = _gif_end(self.count, self.fps, self._ends)
         delay, self._ends = end - self._ends, end
-        h, w = coverage.shape
-        self._send(struct.pack("<III", h, w, delay))
-        self._send(memoryview(np.ascontiguousarray(coverage)).cast("B"))
+        part = np.ascontiguousarray(coverage[box[1]:box[3], box[0]:box[2]])
+        child = self._children[self.count % len(self._children)]
+        self._send(child, struct.pack("<IIIII", part.shape[0], part.shape[1], box[0], box[1], delay))
+        self._send(child, memoryview(part).cast("B"))
+        self._previous = coverage
+        if self.count >= len(self._children) - 1:  # the frame sent before the others: its bytes are ready first
+            self._receive(self.count - len(self._children) + 1)
 
     def _finish(self):
-        if self._proc is None:
+        if self._fp.closed:
             return
-        proc, self._proc = self._proc, None
         try:
-            try:
-                proc.stdin.close()
-            except BrokenPipeError:
-                pass
-            proc.wait()
-            if proc.returncode != 0:
-                self._proc = proc
-                failure = self._failure()
-                self._proc = None
-                raise failure
+            for index in range(max(0, self.count - len(self._children) + 1), self.count):
+                self._receive(index)
+            self._fp.write(b";")
         finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-            self._log.close()
+            self._fp.close()
+            self._stop()
+
+    def _stop(self):
+        for child in self._children:
+            try:
+                child.stdin.close()
+            except OSError:
+                pass
+            if child.poll() is None:
+                try:
+                    child.wait(timeout=5)
+                except Exception:  # noqa: BLE001 - a child that does not end is killed
+                    child.kill()
+                    child.wait()
+            child.stdout.close()
 
     def abort(self):
-        if self._proc is not None:
-            self._proc.kill()
+        for child in self._children:
+            child.kill()
         super().abort()
 
 
-#: x264 settings of the MP4 writer, chosen by measurement on France to Germany at 1024x1024
-#: (``scripts/bench_pipeline.py``): superfast at crf 18 gives 53 dB PSNR for half the time of
-#: medium at crf 10 (57 dB, imageio-ffmpeg's quality 8), and a file of the same size.
-MP4_PRESET = "superfast"
-MP4_CRF = 18
+#: x264 settings of the MP4 writer, chosen by measurement on France to Germany at 1024x1024, 120
+#: frames (README, Speed): near 50 dB PSNR, veryfast at crf 16 makes the smallest file but for
+#: medium's (0.53 MB against 0.50, 49.8 dB) in two thirds of its time (1.1 s against 1.7 s);
+#: superfast is faster still (0.74 s at crf 20, 51 dB) but its file is 25% larger. imageio-ffmpeg's
+#: quality 8 (medium, crf 10) takes 1.9 s for 57 dB and 0.79 MB.
+MP4_PRESET = "veryfast"
+MP4_CRF = 16
 #: The presets x264 knows, fastest first.
 MP4_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
 

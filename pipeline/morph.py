@@ -93,6 +93,8 @@ MIN_COARSE_QUALITY = 1e-3
 #: at 10,000 points and more (crossings mostly start at the coarser levels).
 PREVIEW_TIMES = np.linspace(0, 1, 21)[1:-1]
 PREVIEW_POINTS = 1024
+#: The preview frames tested first: a candidate that crosses in one of them is rejected at once.
+QUICK = slice(2, None, 4)
 
 #: Vertex-frames synthesised together; longer runs of times are done block by block, so that the
 #: working arrays stay small enough for the caches.
@@ -361,16 +363,28 @@ class MRMorph:
             raise InputError(f"search must be a positive integer, got {search!r}")
         preview_level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
         size = float(extent(np.concatenate([src, tgt])))
-        best = None
+        best, rejected = None, []
         for tried, choice in enumerate(self._choices(src, tgt, n), start=1):
             if search == 1:
                 best = (None, choice)
                 break
-            score = _preview_score(self._preview(src, tgt, n, choice, preview_level), size)
-            if best is None or score < best[0]:
-                best = (score, choice)
-            if score[0] == 0 or tried >= search:
+            # most candidates cross in many frames: a few spread-out frames reject them cheaply, and
+            # only a candidate that passes is previewed whole (the choice is the same either way)
+            if crossing_frames(self._preview(src, tgt, n, choice, preview_level, PREVIEW_TIMES[QUICK])).any():
+                rejected.append(choice)
+            else:
+                score = _preview_score(self._preview(src, tgt, n, choice, preview_level), size)
+                if best is None or score < best[0]:
+                    best = (score, choice)
+                if score[0] == 0:
+                    break
+            if tried >= search:
                 break
+        if best is None or best[0] is not None and best[0][0]:  # nothing clean: the best of all, by whole previews
+            for choice in rejected:
+                score = _preview_score(self._preview(src, tgt, n, choice, preview_level), size)
+                if best is None or score < best[0]:
+                    best = (score, choice)
         self._build(src, tgt, *best[1])
         if best[0] is not None:
             self.preview_crossings = best[0][0]
@@ -378,8 +392,8 @@ class MRMorph:
             log.info("coarse vertices shifted by %d, rigid level %d%s (preview crossings: %d)", self.shift,
                      self.rigid_level, ", linear coarse path" if self.linear_coarse else "", self.preview_crossings)
 
-    def _preview(self, src, tgt, n, choice, level):
-        """The frames at PREVIEW_TIMES, at ``level``, of the hierarchy ``choice`` = (shift, rigid, linear).
+    def _preview(self, src, tgt, n, choice, level, times=PREVIEW_TIMES):
+        """The frames at ``times``, at ``level``, of the hierarchy ``choice`` = (shift, rigid, linear).
 
         The same frames as the full morph's, from a morph of the contours subsampled to the one level
         the frames need: the polygon of level j of a shifted hierarchy is the shifted contour
@@ -393,7 +407,7 @@ class MRMorph:
         small = MRMorph.__new__(MRMorph)
         small.coarse, small.preview_crossings = self.coarse, -1
         small._build(np.roll(src, -shift, axis=0)[::stride], np.roll(tgt, -shift, axis=0)[::stride], 0, rigid, linear)
-        f = small.frames(PREVIEW_TIMES)  # its finest level is level `upto` of the full morph
+        f = small.frames(times)  # its finest level is level `upto` of the full morph
         return np.roll(f, shift // stride, axis=-2)[..., :: 2 ** (upto - level), :]
 
     def _choices(self, src, tgt, n):

@@ -88,6 +88,11 @@ class Canvas:
         """Points (..., 2) in contour coordinates to output pixel coordinates."""
         return (np.asarray(points, dtype=np.float64) - np.asarray(self.origin)) * self.scale
 
+    def view(self):
+        """The box (lower, upper) of contour coordinates that the canvas shows, edge to edge."""
+        lo = np.asarray(self.origin) - 0.5 / self.scale
+        return lo, lo + np.array([self.width, self.height]) / self.scale
+
     @classmethod
     def fitting(cls, lower, upper, width, height):
         """A ``width`` x ``height`` canvas showing the box ``lower``-``upper`` whole, centred, at one scale.
@@ -104,9 +109,7 @@ class Canvas:
 
     def resized(self, size):
         """The same view fitted into ``size`` = (width, height), centred."""
-        lo = np.asarray(self.origin) - 0.5 / self.scale
-        hi = lo + np.array([self.width, self.height]) / self.scale
-        return Canvas.fitting(lo, hi, *size)
+        return Canvas.fitting(*self.view(), *size)
 
 
 def fit_canvas(lower, upper, *, margin=0.05):
@@ -174,9 +177,7 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     else:
         gc.set_linewidth(0.0)
         renderer.draw_path(gc, Path(v, codes), IdentityTransform(), (1.0, 1.0, 1.0, 1.0))
-    import cv2
-
-    return cv2.extractChannel(np.asarray(renderer.buffer_rgba()), 3)  # the coverage is the alpha
+    return np.ascontiguousarray(np.asarray(renderer.buffer_rgba())[..., 3])  # the coverage is the alpha
 
 
 _AGG = __import__("threading").local()
@@ -203,7 +204,9 @@ def _agg(width, height):
 
 def panels(images, *, gap=0):
     """Coverage images of equal height side by side, ``gap`` background pixels apart."""
-    if gap and len(images) > 1:
+    if len(images) == 1:
+        return images[0]
+    if gap:
         spacer = np.zeros((images[0].shape[0], gap), dtype=np.uint8)
         images = [x for im in images for x in (im, spacer)][:-1]
     return np.concatenate(images, axis=1)

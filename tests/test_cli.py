@@ -220,7 +220,7 @@ def _earlier(path):
 
 @pytest.mark.parametrize("name", ["m.gif", "m.mp4", "frames"])
 def test_a_full_disk_is_one_line_and_the_earlier_output_survives(tmpfs, capsys, name):
-    disk = tmpfs(192)
+    disk = tmpfs(64)  # less than any of the outputs of 21 frames of France to Germany
     _earlier(disk / name)
     before = _files(disk)
     _refused(["morph", FRANCE, GERMANY, "-o", str(disk / name), "--frames", "20", "-q"], capsys, "no space left on")

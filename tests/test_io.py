@@ -218,7 +218,7 @@ def test_mp4_settings_reach_x264(tmp_path):
     morph_images([bat, bird], tmp_path / "d.mp4", frames=2, points=96, size="64x48")
     morph_images([bat, bird], tmp_path / "u.mp4", frames=2, points=96, size="64x48", crf=10, preset="ultrafast")
     default, fast = (tmp_path / "d.mp4").read_bytes(), (tmp_path / "u.mp4").read_bytes()
-    assert b"crf=18.0" in default and b"cabac=1" in default  # superfast keeps CABAC
+    assert b"crf=16.0" in default and b"cabac=1" in default  # veryfast keeps CABAC
     assert b"crf=10.0" in fast and b"cabac=0" in fast  # ultrafast turns it off
     with pytest.raises(InputError, match="--crf and --preset set the MP4 encoder"):
         morph_images([bat, bird], tmp_path / "g.gif", crf=10)
