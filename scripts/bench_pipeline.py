@@ -1,6 +1,7 @@
 """Time and memory of the whole pipeline against the encoder alone on the same frames, in the same run.
 
     python scripts/bench_pipeline.py [--frames 120] [--memory-frames 2000] [--repeat 3]
+    python scripts/bench_pipeline.py --presets      # x264 presets and crf on the same frames: time, size, PSNR
 
 France to Germany at 8192 points with 4 coarse vertices (``--points 8192 --coarse 4``), 120
 frames at 1024 x 1024, to MP4 (x264 at the default preset and crf) and to GIF. Each measurement
@@ -104,6 +105,44 @@ def run(kind, fmt, frames, folder):
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def presets(frames, settings=(("ultrafast", 18), ("superfast", 18), ("superfast", 20), ("veryfast", 14), ("veryfast", 16),
+                               ("veryfast", 18), ("faster", 16), ("medium", 16), ("medium", 10))):
+    """x264 on the pipeline's own frames (gray, 1024x1024): wall and CPU seconds, size, PSNR, 99.99th percentile error."""
+    import os
+
+    import imageio.v3 as iio
+    import imageio_ffmpeg
+    import numpy as np
+
+    with tempfile.TemporaryDirectory() as folder:
+        subprocess.run([sys.executable, "-m", "pipeline", *PAIR, "-q", "-o", f"{folder}/frames", "--frames", str(frames - 1),
+                        "--points", "8192", "--coarse", "4"], check=True)
+        images = np.stack([iio.imread(p)[..., 0] for p in sorted(Path(folder, "frames").glob("*.png"))])
+        h, w = images.shape[1:]
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+        print(f"x264 on the {len(images)} frames of France to Germany ({w}x{h}, gray in, yuv420p out), best of 2\n")
+        print("| preset | crf | wall (s) | CPU (s) | MB | PSNR (dB) | 99.99th percentile error |")
+        print("|---|---|---|---|---|---|---|")
+        for preset, crf in settings:
+            out = f"{folder}/{preset}-{crf}.mp4"
+            cmd = [exe, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "gray", "-s", f"{w}x{h}", "-framerate", "30",
+                   "-i", "-", "-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-pix_fmt", "yuv420p", out]
+            runs = []
+            for _ in range(2):
+                start, before = time.perf_counter(), os.times()
+                subprocess.run(cmd, input=images.tobytes(), check=True)
+                after = os.times()
+                runs.append((time.perf_counter() - start, after.children_user - before.children_user
+                             + after.children_system - before.children_system))
+            wall, cpu = min(runs)
+            back = subprocess.run([exe, "-v", "error", "-i", out, "-f", "rawvideo", "-pix_fmt", "gray", "-"], capture_output=True)
+            back = np.frombuffer(back.stdout, np.uint8).reshape(images.shape).astype(float)
+            error = np.abs(back - images)
+            psnr = 10 * np.log10(255**2 / np.mean(error**2))
+            print(f"| {preset} | {crf} | {wall:.2f} | {cpu:.2f} | {Path(out).stat().st_size / 1e6:.2f} | {psnr:.1f} "
+                  f"| {np.percentile(error, 99.99):.0f} |")
+
+
 def command(args, folder):
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "pipeline", "-q", *args], check=True, cwd=folder)
@@ -119,11 +158,14 @@ def main():
     ap.add_argument("--frames", type=int, default=120)
     ap.add_argument("--memory-frames", type=int, default=2000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--presets", action="store_true", help="only the table of x264 presets and crf")
     ap.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         kind, fmt, frames, out = args.child
         return child(kind, fmt, int(frames), out)
+    if args.presets:
+        return presets(args.frames)
     from pipeline.io import MP4_CRF, MP4_PRESET
 
     stages = ("read", "contour", "resample", "morph", "render", "encode")
