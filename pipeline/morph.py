@@ -48,10 +48,35 @@ correspondence unchanged but builds another hierarchy. It matters: on real silho
 hierarchy decides whether thin parts cross on the way. So :class:`MRMorph` tries up to
 ``search`` shifts, first those whose coarse polygons are well shaped in both shapes and that
 are multiples of large powers of two (so that the coarse levels keep vertex 0), previews each
-on 19 frames with :func:`pipeline.geometry.crossing_frames`, and keeps the first without a
-crossing that does not run wild (grow beyond 1.3 times the shapes' extent, or move a vertex by
-more than 15% of it between preview frames); failing that, the one with the fewest crossing
-frames. ``shift=0`` with ``search=1`` is the paper's plain choice.
+on 19 frames (on the contours subsampled to at most PREVIEW_POINTS vertices) with GEOS's
+``is_simple`` (:func:`pipeline.metrics.self_intersecting`, the predicate of the reports), and
+keeps the first without a crossing that does not run wild (grow beyond 1.3 times the shapes'
+extent, or move a vertex by more than 15% of it between preview frames); failing that, the one
+with the fewest crossing frames. ``shift=0`` with ``search=1`` is the paper's plain choice. This
+is ``method="mr-plain"``.
+
+The robust morph (``method="mr"``)
+----------------------------------
+The MR morph of springs, spirals and thin legs can cross itself whatever the coarse vertices: the
+coarse path cannot unwind a coil without one part passing through another. ``method="mr"``
+keeps the MR morph wherever it is simple and takes another path where it is not:
+
+* the search above previews 39 frames instead of 19 (CHECK_TIMES; the 19 among them), so that a
+  crossing between two of the 19 is found too;
+* a clean MR morph whose vertices would move unevenly (one jumping more than PACE_ABOVE of the
+  size between two of 101 frames) is re-timed: the same frames, at times that even out its
+  largest vertex motion (``paced``);
+* where no choice is clean, the **flow path**: both shapes flow by curve-shortening flow
+  (:mod:`pipeline.flow`), which unwinds coils and retracts thin parts without ever crossing, to
+  the first convexity defect of FLOW_RUNGS at which the MR morph of the two flowed shapes is
+  clean; the morph runs source -> flowed source -> (MR) -> flowed target -> target, time shared
+  by each part's largest vertex motion. The whole path is checked on 99 frames at full
+  resolution; the least flow that passes is taken (``flow_defect``). Every frame is still a
+  frame at every level (coarser levels subsample the finest frame from vertex 0), both ends are
+  the inputs exactly, and vertex k is vertex k all the way.
+
+If even the flow path cannot be made clean (an input that crosses itself), the path of the two
+with fewer crossing frames is kept.
 
 Baselines (Figures 6 and 9)
 ---------------------------
@@ -68,7 +93,8 @@ import numpy as np
 
 from .arap import RigidPath, _quality, common_triangulation
 from .errors import InputError
-from .geometry import check_points, crossing_frames, extent, require_ccw, signed_area
+from .flow import Flow
+from .geometry import check_points, extent, require_ccw, signed_area
 from .multires import _analyze, check_resolution, from_angle_length, to_angle_length
 
 __all__ = ["MRMorph", "morph", "morph_sequence", "check_method", "METHODS", "MORPH_SINE"]
@@ -76,7 +102,7 @@ __all__ = ["MRMorph", "morph", "morph_sequence", "check_method", "METHODS", "MOR
 log = logging.getLogger("pipeline")
 
 #: The morph methods, for ``morph(..., method=...)``.
-METHODS = ("mr", "linear", "intrinsic", "intrinsic-affine", "intrinsic-tweak")
+METHODS = ("mr", "mr-plain", "linear", "intrinsic", "intrinsic-affine", "intrinsic-tweak")
 
 #: A detail triangle with ``|sin(alpha + beta)|`` below this in either shape is interpolated by the
 #: ratio rule instead of formula (5). It bounds formula (5)'s length factor by its inverse.
@@ -93,8 +119,27 @@ MIN_COARSE_QUALITY = 1e-3
 #: at 10,000 points and more (crossings mostly start at the coarser levels).
 PREVIEW_TIMES = np.linspace(0, 1, 21)[1:-1]
 PREVIEW_POINTS = 1024
+#: The robust morph previews its chosen hierarchy on these (PREVIEW_TIMES among them, and the
+#: ends): a crossing between two of the 19 is found too, and the pace is measured.
+CHECK_TIMES = np.linspace(0, 1, 41)
 #: The preview frames tested first: a candidate that crosses in one of them is rejected at once.
 QUICK = slice(2, None, 4)
+
+#: How many choices of coarse vertices are previewed at most (before the robust morph takes the
+#: flow path; Norway's pairs at 12,288 points find theirs after 40 to 50), and how many for the MR
+#: morph between two flowed shapes (smooth, they rarely need more than two).
+SEARCH, INNER_SEARCH = 64, 8
+
+#: The convexity defects (:func:`pipeline.flow.convexity_defect`) tried, least flow first, where
+#: the MR morph crosses itself, and the frames the whole path is checked on.
+FLOW_RUNGS = (6.0, 3.0, 1.5, 0.8, 0.4, 0.2, 0.1, 0.05, 0.02)
+ROBUST_TIMES = np.linspace(0, 1, 101)
+#: The inner MR morph of the flow path is paced by its largest vertex motion over this many frames.
+PACE_FRAMES = 41
+#: An MR morph in which a vertex would move more than this fraction of the shapes' size between
+#: two of 101 frames (measured on CHECK_TIMES) is re-timed so that its largest vertex motion is
+#: even: the same frames, shown at other times.
+PACE_ABOVE = 0.015
 
 #: Vertex-frames synthesised together; longer runs of times are done block by block, so that the
 #: working arrays stay small enough for the caches.
@@ -142,13 +187,39 @@ class _NoCoarse(Exception):
     """No shift makes the polygons of a level positively oriented in both shapes."""
 
 
-def _preview_score(preview, size):
+def _crossing(frames):
+    """Which frames (T, N, 2) are not simple, by GEOS: the predicate of :mod:`pipeline.metrics`."""
+    from .metrics import self_intersecting
+
+    return self_intersecting(frames)
+
+
+def _pacing(frames, times, *, above=0.0):
+    """How to re-time a morph so that its largest vertex motion is even: (motion fractions, times).
+
+    ``frames`` (T, N, 2) at increasing ``times`` from 0 to 1; None when no vertex moves more than
+    ``above`` between two of them. Re-timed, ``t`` shows the frame at ``np.interp(t, *pacing)``.
+    """
+    moved = np.hypot(*np.diff(frames, axis=0).transpose(2, 0, 1)).max(axis=1)
+    if len(moved) == 0 or moved.max() <= above or moved.sum() == 0:
+        return None
+    cum = np.concatenate([[0.0], np.cumsum(moved + 1e-9 * moved.mean())])  # strictly increasing
+    return cum / cum[-1], np.asarray(times, dtype=np.float64)
+
+
+def _preview_score(preview, size, times=PREVIEW_TIMES):
     """How bad a previewed hierarchy is: (crossing frames, plus all of them again when the morph runs
     wild, i.e. grows beyond 1.3 times the shapes' extent or moves a vertex by more than 15% of it
-    between two preview frames; then the largest extent). Smaller is better; 0 first is accepted."""
-    crossing = int(crossing_frames(preview).sum())
+    between two of the PREVIEW_TIMES frames; then the largest extent). Smaller is better; 0 first is
+    accepted. ``preview`` holds the frames at ``times``: PREVIEW_TIMES, or CHECK_TIMES (whose two
+    ends, the inputs themselves, are not counted)."""
+    if len(times) == len(CHECK_TIMES):
+        crossing = int(_crossing(preview[1:-1]).sum())
+        steps = np.diff(preview[2:-1:2], axis=0)  # the frames of PREVIEW_TIMES
+    else:
+        crossing = int(_crossing(preview).sum())
+        steps = np.diff(preview, axis=0)
     grow = float(extent(preview).max()) / size
-    steps = np.diff(preview, axis=0)
     jump = float(np.hypot(steps[..., 0], steps[..., 1]).max()) / size
     wild = grow > 1.3 or jump > 0.15
     return (crossing + (len(preview) if wild else 0), grow)
@@ -295,6 +366,41 @@ class _DetailPath:
             out[..., o] += self.off0 + t[..., None] * self.doff
 
 
+class _FlowMorph:
+    """The flow path: source flow ``fs``, the MR morph ``inner`` of the flowed shapes, target flow ``ft``.
+
+    Time is shared among the three parts in proportion to their largest vertex motion, and each
+    part is paced by it, so that no vertex jumps more between two frames than the path requires.
+    """
+
+    def __init__(self, fs, inner, ft):
+        self.fs, self.inner, self.ft = fs, inner, ft
+        tk = np.linspace(0, 1, PACE_FRAMES)
+        f = inner.frames(tk)
+        self.inner_length = float(np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max(axis=1).sum())
+        self._pace = _pacing(f, tk)
+        lengths = np.array([fs.length, self.inner_length, ft.length])
+        total = lengths.sum() if lengths.sum() > 0 else 1.0
+        self.t1, self.t2 = lengths[0] / total, 1 - lengths[2] / total
+
+    def frames(self, t):
+        """Frames ``t.shape + (N, 2)`` at times in [0, 1]."""
+        t = np.asarray(t, dtype=np.float64)
+        flat = t.ravel()
+        out = np.empty(flat.shape + self.fs.checkpoints.shape[1:])
+        t1, t2 = self.t1, self.t2
+        lead, tail = flat < t1, flat > t2
+        mid = ~(lead | tail)
+        if lead.any():
+            out[lead] = self.fs.at(flat[lead] / t1)
+        if mid.any():
+            u = (flat[mid] - t1) / (t2 - t1) if t2 > t1 else np.zeros(mid.sum())
+            out[mid] = self.inner.frames(u if self._pace is None else np.interp(u, *self._pace))
+        if tail.any():
+            out[tail] = self.ft.at((1 - flat[tail]) / (1 - t2))
+        return out.reshape(t.shape + out.shape[1:])
+
+
 class MRMorph:
     """A multiresolution morph between two contours, prepared once for any times and levels.
 
@@ -310,9 +416,22 @@ class MRMorph:
     search : int, keyword-only
         How many choices of coarse vertices to preview at most when ``shift`` is None (1: take
         the first whose coarse polygons are positively oriented).
+    robust : bool, keyword-only
+        True (default, ``method="mr"``): where no choice of coarse vertices gives a morph whose
+        preview is simple, take the flow path (see "The robust morph" in the module docstring), and
+        re-time a morph that moves unevenly. False (``method="mr-plain"``): the MR morph alone.
 
     Attributes
     ----------
+    path : {'mr', 'flow'}
+        ``'mr'``: the frames are those of the MR morph of source and target; ``'flow'``: the flow
+        path was taken.
+    flow_defect : float or None
+        On the flow path, the convexity defect both shapes flowed to.
+    paced : bool
+        Whether the MR morph was re-timed to an even pace (its frames shown at other times).
+    tried : int
+        How many choices of coarse vertices were previewed.
     shift : int
         The cyclic shift applied to both shapes before decomposing (0: the coarse vertices are
         ``0, N/D, 2N/D, ...``).
@@ -349,11 +468,12 @@ class MRMorph:
     True
     """
 
-    def __init__(self, source, target, *, coarse=3, shift=None, search=64):
+    def __init__(self, source, target, *, coarse=3, shift=None, search=SEARCH, robust=True):
         src, tgt = _check_pair(source, target)
         n = check_resolution(len(src), coarse, name="source")
         self.coarse = coarse
-        self.preview_crossings = -1
+        self.preview_crossings, self.tried = -1, 1
+        self.path, self.flow, self.flow_defect, self._pace = "mr", None, None, None
         if shift is not None:
             if not isinstance(shift, (int, np.integer)):
                 raise InputError(f"shift must be an integer, got {shift!r}")
@@ -361,36 +481,101 @@ class MRMorph:
             return
         if not isinstance(search, (int, np.integer)) or search < 1:
             raise InputError(f"search must be a positive integer, got {search!r}")
-        preview_level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
+        level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
         size = float(extent(np.concatenate([src, tgt])))
-        best, rejected = None, []
+        # the robust morph previews the 39 frames between the ends of CHECK_TIMES (those of
+        # PREVIEW_TIMES among them): crossings that fall between the 19 are found too, and the pace
+        times = CHECK_TIMES if robust else PREVIEW_TIMES
+        best, rejected = self._search(src, tgt, n, search, level, size, times, whole=n if robust else level)
+        clean = best is not None and best[0] is not None and best[0][0] == 0
+        if robust and clean:
+            self._pace = _pacing(best[2], CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
+        flow_crossing = self._robust(src, tgt) if robust and search > 1 and not clean else -1
+        if not clean and flow_crossing != 0:  # nothing clean: the best of all, by whole previews
+            for choice in rejected:
+                score = _preview_score(self._preview(src, tgt, n, choice, level, times), size, times)
+                if best is None or score < best[0]:
+                    best = (score, choice, None)
+        elif best is None:  # the flow path is clean; the hierarchy behind the attributes: the first choice
+            best = (_preview_score(self._preview(src, tgt, n, rejected[0], level, times), size, times), rejected[0], None)
+        small, self._small = getattr(self, "_small", None), None
+        if small is not None and small[0] == (best[1], n):  # the last preview showed every vertex: it is the morph
+            self.__dict__.update({k: v for k, v in vars(small[1]).items() if k not in ("path", "flow", "_pace")})
+            self.shift, self.rigid_level, self.linear_coarse = best[1]
+        else:
+            self._build(src, tgt, *best[1])
+        if best[0] is not None:
+            self.preview_crossings = best[0][0]
+        if self.flow is not None and flow_crossing > 0:  # neither is clean: the one that crosses less
+            if int(_crossing(self._mr_frames(ROBUST_TIMES[1:-1], self.levels)).sum()) <= flow_crossing:
+                self.flow = None
+        if self.flow is not None:
+            self.path = "flow"
+            log.info("the MR morph crosses itself: both shapes flow to convexity defect %g first%s", self.flow_defect,
+                     "" if flow_crossing == 0 else f" ({flow_crossing} crossing frames of {len(ROBUST_TIMES) - 2} remain)")
+        elif self._pace is not None:
+            log.info("the MR morph is re-timed: a vertex would jump more than %g of the size between frames", PACE_ABOVE)
+        if self.shift or self.rigid_level or self.linear_coarse:
+            log.info("coarse vertices shifted by %d, rigid level %d%s (preview crossings: %d)", self.shift,
+                     self.rigid_level, ", linear coarse path" if self.linear_coarse else "", self.preview_crossings)
+
+    def _search(self, src, tgt, n, search, level, size, times=PREVIEW_TIMES, whole=None):
+        """Preview up to ``search`` choices of coarse vertices; stop at the first clean one.
+
+        Each choice is previewed on the QUICK frames of PREVIEW_TIMES at ``level`` first, and only
+        if those are simple on all of ``times``, at level ``whole`` (default: ``level``). Returns
+        ``(best, rejected)``: best = (preview score, choice, frames) of those previewed whole, or
+        None; rejected: the choices that crossed in the quick frames. Sets ``self.tried``.
+        """
+        best, rejected, whole = None, [], level if whole is None else whole
         for tried, choice in enumerate(self._choices(src, tgt, n), start=1):
+            self.tried = tried
             if search == 1:
-                best = (None, choice)
-                break
+                return (None, choice, None), rejected
             # most candidates cross in many frames: a few spread-out frames reject them cheaply, and
             # only a candidate that passes is previewed whole (the choice is the same either way)
-            if crossing_frames(self._preview(src, tgt, n, choice, preview_level, PREVIEW_TIMES[QUICK])).any():
+            if _crossing(self._preview(src, tgt, n, choice, level, PREVIEW_TIMES[QUICK])).any():
                 rejected.append(choice)
             else:
-                score = _preview_score(self._preview(src, tgt, n, choice, preview_level), size)
+                frames = self._preview(src, tgt, n, choice, whole, times)
+                score = _preview_score(frames, size, times)
                 if best is None or score < best[0]:
-                    best = (score, choice)
+                    best = (score, choice, frames)
                 if score[0] == 0:
                     break
             if tried >= search:
                 break
-        if best is None or best[0] is not None and best[0][0]:  # nothing clean: the best of all, by whole previews
-            for choice in rejected:
-                score = _preview_score(self._preview(src, tgt, n, choice, preview_level), size)
-                if best is None or score < best[0]:
-                    best = (score, choice)
-        self._build(src, tgt, *best[1])
-        if best[0] is not None:
-            self.preview_crossings = best[0][0]
-        if self.shift or self.rigid_level or self.linear_coarse:
-            log.info("coarse vertices shifted by %d, rigid level %d%s (preview crossings: %d)", self.shift,
-                     self.rigid_level, ", linear coarse path" if self.linear_coarse else "", self.preview_crossings)
+        return best, rejected
+
+    def _robust(self, src, tgt):
+        """Source -> (flow) -> flowed source -> (MR) -> flowed target -> (flow, backwards) -> target.
+
+        Both shapes flow towards convex (:mod:`pipeline.flow`; the flow never crosses itself), and
+        the least flow is taken, from the ladder FLOW_RUNGS of convexity defects, for which the MR
+        morph of the flowed shapes previews clean and the whole path checks clean on ROBUST_TIMES
+        frames at full resolution (the two ends are the inputs and not checked). Returns the number
+        of crossing frames of the path taken (-1 when none could be built).
+        """
+        flows = Flow(src), Flow(tgt)
+        best, last = None, None
+        for rung in FLOW_RUNGS:
+            fs, ft = flows[0].until(rung), flows[1].until(rung)
+            if last is not None and (len(fs.motion), len(ft.motion)) == last:
+                continue  # both flows stopped short of this rung: the same path again
+            last = (len(fs.motion), len(ft.motion))
+            inner = MRMorph(fs.end, ft.end, coarse=self.coarse, search=INNER_SEARCH, robust=False)
+            if inner.preview_crossings:
+                continue
+            path = _FlowMorph(fs, inner, ft)
+            crossing = int(_crossing(path.frames(ROBUST_TIMES[1:-1])).sum())
+            if best is None or crossing < best[0]:
+                best = (crossing, path, rung)
+            if crossing == 0:
+                break
+        if best is None:
+            return -1
+        self.flow, self.flow_defect = best[1], best[2]
+        return best[0]
 
     def _preview(self, src, tgt, n, choice, level, times=PREVIEW_TIMES):
         """The frames at ``times``, at ``level``, of the hierarchy ``choice`` = (shift, rigid, linear).
@@ -398,15 +583,21 @@ class MRMorph:
         The same frames as the full morph's, from a morph of the contours subsampled to the one level
         the frames need: the polygon of level j of a shifted hierarchy is the shifted contour
         subsampled, and its details depend on nothing finer. A preview thus costs the few hundred
-        points it shows, not the whole contour.
+        points it shows, not the whole contour. The small morph of the last choice is kept, so
+        that previewing it again at other times costs only those frames.
         """
         shift, rigid, linear = choice
         level = max(level, rigid)
         upto = max(level, n - _trailing_zeros(shift)) if shift else level
         stride = 2 ** (n - upto)  # the shift is a multiple of it
-        small = MRMorph.__new__(MRMorph)
-        small.coarse, small.preview_crossings = self.coarse, -1
-        small._build(np.roll(src, -shift, axis=0)[::stride], np.roll(tgt, -shift, axis=0)[::stride], 0, rigid, linear)
+        cached = getattr(self, "_small", None)
+        if cached is not None and cached[0] == (choice, level):
+            small = cached[1]
+        else:
+            small = MRMorph.__new__(MRMorph)
+            small.coarse, small.preview_crossings, small.path, small.flow, small._pace = self.coarse, -1, "mr", None, None
+            small._build(np.roll(src, -shift, axis=0)[::stride], np.roll(tgt, -shift, axis=0)[::stride], 0, rigid, linear)
+            self._small = ((choice, level), small)
         f = small.frames(times)  # its finest level is level `upto` of the full morph
         return np.roll(f, shift // stride, axis=-2)[..., :: 2 ** (upto - level), :]
 
@@ -483,6 +674,11 @@ class MRMorph:
         return self._details[j]
 
     @property
+    def paced(self):
+        """Whether the MR morph is re-timed to an even pace."""
+        return self._pace is not None
+
+    @property
     def levels(self):
         """The finest level ``n`` (``N = D * 2**n``)."""
         return self.source_mr.levels
@@ -513,11 +709,17 @@ class MRMorph:
         """
         t = check_times(t)
         level = self.source_mr._level(level)
+        if self.flow is not None:  # the finest frames of the flow path, subsampled from vertex 0
+            return self.flow.frames(t)[..., :: 2 ** (self.levels - level), :]
+        return self._mr_frames(t if self._pace is None else np.interp(t, *self._pace), level)
+
+    def _mr_frames(self, t, level):
+        """The multiresolution morph's frames at checked times ``t``, up to ``level``."""
         block = max(4, FRAME_BLOCK // (self.coarse * 2**level))
         if t.ndim == 1 and len(t) > block:  # blocks of frames stay in cache: 25% faster at 12288 points
             out = np.empty(t.shape + (self.coarse * 2**level, 2))
             for i in range(0, len(t), block):
-                out[i : i + block] = self.frames(t[i : i + block], level=level)
+                out[i : i + block] = self._mr_frames(t[i : i + block], level)
             return out
         upto = max(level, self.levels - _trailing_zeros(self.shift)) if self.shift else level
         upto = max(upto, self.rigid_level)
@@ -572,7 +774,7 @@ def _intrinsic_tweak(src, tgt, t):
     tol = max(1e-4 * diff.max(), 1e-9 * l_s.mean())
     w = np.maximum(diff, tol) ** 2  # weights: edges that change more may change more
     c, s = unit[..., 0], unit[..., 1]
-    gap = edges.sum(axis=-2)  # (..., 2): what the chain misses the start by
+    gap = np.stack([edges[..., 0].sum(axis=-1), edges[..., 1].sum(axis=-1)], axis=-1)  # what the chain misses the start by
     m00, m01, m11 = (w * c * c).sum(-1), (w * c * s).sum(-1), (w * s * s).sum(-1)
     det = m00 * m11 - m01**2
     det = np.where(det > 0, det, 1.0)
@@ -636,12 +838,12 @@ def morph(source, target, t, *, method="mr", level=None, coarse=3):
     >>> morph(a, b, 0.5, method="cubic")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    pipeline.errors.InputError: 'cubic' is not a valid method, must be one of 'mr', 'linear', ...
+    pipeline.errors.InputError: 'cubic' is not a valid method, must be one of 'mr', 'mr-plain', 'linear', ...
     """
     check_method(method)
     t = check_times(t)
-    if method == "mr":
-        return MRMorph(source, target, coarse=coarse).frames(t, level=level)
+    if method in ("mr", "mr-plain"):
+        return MRMorph(source, target, coarse=coarse, robust=method == "mr").frames(t, level=level)
     src, tgt = _check_pair(source, target)
     frames = _BASELINES[method](src, tgt, t)
     if level is not None:

@@ -1,10 +1,13 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from shapes import DATA_PAIRS, archive_contour, data_contour, polygons, spiral, star
 
 from pipeline import METHODS, InputError, MRMorph, extent, morph, morph_sequence, signed_area
-from pipeline.metrics import report
+from pipeline.flow import convexity_defect
+from pipeline.metrics import report, self_intersecting
 from pipeline.multires import Details, synthesize_step
 from pipeline.testing import assert_contours_equal
 
@@ -40,15 +43,21 @@ def test_mr_is_continuous_bounded_and_consistent_across_levels(data_pair):
 
 
 def test_mr_has_the_fewest_self_intersecting_frames_on_the_data():
-    """The paper's claim, on every pair of data/ (41 frames): fewer self-intersecting frames than every baseline."""
+    """The paper's claim, on every pair of data/ (41 frames): fewer self-intersecting frames than every
+    baseline; and the robust morph none at all but the ends where an input crosses itself (Norway's
+    fjords at 768 points)."""
     t = np.linspace(0, 1, 41)
     totals = dict.fromkeys(METHODS, 0)
     for a, b in DATA_PAIRS:
         src, tgt = data_contour(a), data_contour(b)
+        forced = int(self_intersecting(np.stack([src, tgt])).sum())
+        assert forced == 0 or "norway" in a + b
         for method in METHODS:
             frames = morph(src, tgt, t, method=method)
             totals[method] += report(frames, src, tgt, t=t, closed=method != "intrinsic")["self_intersecting_frames"]
-    assert all(totals["mr"] < totals[m] for m in METHODS if m != "mr"), totals
+        totals["mr"] -= forced
+    assert all(totals["mr-plain"] < totals[m] for m in METHODS if not m.startswith("mr")), totals
+    assert totals["mr"] == 0, totals
 
 
 @settings(max_examples=40, deadline=None)
@@ -211,7 +220,7 @@ def test_inputs_are_not_modified():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"method": "cubic"}, "'cubic' is not a valid method, must be one of 'mr', 'linear'"),
+        ({"method": "cubic"}, "'cubic' is not a valid method, must be one of 'mr', 'mr-plain', 'linear'"),
         ({"level": 9}, "level must be an integer from 0 to 4"),
         ({"coarse": 4}, "not coarse \\* 2\\*\\*n"),
     ],
@@ -282,3 +291,117 @@ def test_a_zero_length_coarse_segment_moves_its_vertex_all_the_way():
     path = f[:, 7]
     steps = np.hypot(*np.diff(path, axis=0).T)
     assert steps.max() < 3 * steps.mean() + 1e-9  # it moves on the way, not at the end
+
+
+# ---- the robust path: where the MR morph crosses itself ------------------------------------------
+def _drawn(name):
+    from pipeline.compose import prepare_shapes
+
+    return prepare_shapes([f"{DRAWN}/{name[0]}.png", f"{DRAWN}/{name[1]}.png"])[0]
+
+
+DRAWN = Path(__file__).resolve().parent.parent / "data" / "drawn"
+
+
+def _simple_whole_path(m, src, tgt, *, jump=0.025):
+    f = m.frames(T101)
+    s = size(src, tgt)
+    assert not self_intersecting(f).any()
+    assert_contours_equal(f[0], src, rtol=1e-12)
+    assert_contours_equal(f[-1], tgt, rtol=1e-12)
+    assert np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() <= jump * s
+    assert extent(f).max() <= 1.3 * s
+    for level in (0, 2, m.levels - 1):  # every level is the finest frame subsampled
+        np.testing.assert_array_equal(m.frames(T101[::25], level=level), f[::25, :: 2 ** (m.levels - level)])
+    return f
+
+
+@pytest.mark.parametrize("pair", [("spiral", "circle"), ("circle", "spiral"), ("square", "spiral")])
+def test_a_hand_drawn_spiral_morphs_without_crossing_itself(pair):
+    """data/drawn at the command line's resolution (6144 points): the plain MR morph crosses in most
+    frames; the robust one takes the flow path, and every one of 101 frames is simple."""
+    src, tgt = (s.points for s in _drawn(pair))
+    plain = MRMorph(src, tgt, robust=False)
+    assert self_intersecting(plain.frames(T101)).sum() > 20
+    m = MRMorph(src, tgt)
+    assert m.path == "flow" and m.flow_defect > 0
+    _simple_whole_path(m, src, tgt)
+
+
+@pytest.mark.parametrize("spring", ["spring-1", "spring-8", "spring-10"])
+def test_a_spring_morphs_into_a_frog_without_crossing_itself(spring):
+    src, tgt = archive_contour(spring), data_contour("mpeg7/frog-1")
+    assert self_intersecting(MRMorph(src, tgt, robust=False).frames(T101)).sum() > 20
+    m = MRMorph(src, tgt)
+    assert m.path == "flow"
+    _simple_whole_path(m, src, tgt, jump=0.02)
+    back = MRMorph(tgt, src)  # and the other way
+    _simple_whole_path(back, tgt, src, jump=0.02)
+
+
+def test_the_flow_path_goes_through_the_flowed_shapes():
+    """source -> flowed source -> (MR) -> flowed target -> target, in that order, continuously."""
+    src, tgt = archive_contour("spring-8"), data_contour("mpeg7/frog-1")
+    m = MRMorph(src, tgt)
+    fl = m.flow
+    assert 0 < fl.t1 < fl.t2 < 1
+    np.testing.assert_allclose(m.frames(fl.t1), fl.fs.end, atol=1e-9)
+    np.testing.assert_allclose(m.frames(fl.t2), fl.ft.end, atol=1e-9)
+    assert convexity_defect(fl.fs.end) <= m.flow_defect < convexity_defect(src)
+    eps = 1e-9
+    for t in (fl.t1, fl.t2):  # continuous where the parts meet
+        np.testing.assert_allclose(m.frames(t - eps), m.frames(t + eps), atol=1e-5 * size(src, tgt))
+
+
+def test_where_the_mr_morph_is_clean_its_frames_are_kept():
+    """On the data pairs the robust morph is the plain one, frame for frame, unless it was re-timed
+    (then it shows the very same frames at other times) or the plain one is not clean (then it
+    takes the flow path)."""
+    kept = 0
+    for a, b in DATA_PAIRS:
+        src, tgt = data_contour(a), data_contour(b)
+        m, plain = MRMorph(src, tgt), MRMorph(src, tgt, robust=False)
+        if m.path == "flow":
+            assert self_intersecting(plain.frames(T101)[1:-1]).any(), (a, b)
+            continue
+        assert m.shift == plain.shift
+        if m._pace is None:
+            np.testing.assert_array_equal(m.frames(T101), plain.frames(T101))
+            kept += 1
+        else:
+            np.testing.assert_allclose(m.frames(T101), plain.frames(np.interp(T101, *m._pace)), atol=1e-12)
+    assert kept >= len(DATA_PAIRS) - 6
+
+
+def test_a_crossing_between_the_preview_frames_is_found():
+    """device6-1 to horse-11: the first hierarchy whose 19 preview frames are simple crosses in two of
+    101 frames; the robust morph previews 39 frames and takes a later one that does not."""
+    src, tgt = archive_contour("device6-1"), archive_contour("horse-11")
+    plain, m = MRMorph(src, tgt, robust=False), MRMorph(src, tgt)
+    assert plain.preview_crossings == 0 and self_intersecting(plain.frames(T101)).sum() > 0
+    assert m.path == "mr" and m.shift != plain.shift and m.tried > plain.tried
+    assert not self_intersecting(m.frames(T101)).any()
+
+
+def test_an_uneven_mr_morph_is_re_timed_to_an_even_pace():
+    """bottle-20 to lizzard-14: the coarse triangle speeds up at the end, and one vertex jumps 2.7% of
+    the size between the last two of 101 frames; re-timed, no vertex jumps more than 2%."""
+    src, tgt = archive_contour("bottle-20"), archive_contour("lizzard-14")
+    plain, m = MRMorph(src, tgt, robust=False), MRMorph(src, tgt)
+    s = size(src, tgt)
+
+    def jump(f):
+        return np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() / s
+
+    assert m.path == "mr" and m._pace is not None
+    assert jump(plain.frames(T101)) > 0.025
+    f = m.frames(T101)
+    assert jump(f) <= 0.02
+    assert_contours_equal(f[0], src, rtol=1e-12)
+    assert_contours_equal(f[-1], tgt, rtol=1e-12)
+
+
+def test_mr_plain_is_the_multiresolution_morph_alone():
+    src, tgt = archive_contour("spring-8"), data_contour("mpeg7/frog-1")
+    np.testing.assert_array_equal(morph(src, tgt, T101, method="mr-plain"), MRMorph(src, tgt, robust=False).frames(T101))
+    assert MRMorph(src, tgt, robust=False).path == "mr"

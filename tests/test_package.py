@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-CORE = ("geometry", "resample", "correspond", "multires", "arap", "morph", "contour", "errors")
+CORE = ("geometry", "resample", "correspond", "multires", "arap", "morph", "flow", "contour", "errors")
 HEAVY = ("tqdm", "cv2", "imageio", "imageio_ffmpeg", "skimage", "shapely", "matplotlib", "PIL", "scipy")
 
 
@@ -16,7 +16,12 @@ def _fresh(code):
 
 
 def test_the_core_imports_with_every_io_library_blocked():
+    """The geometry core imports with none of the heavy libraries, and computes with numpy and
+    shapely alone: shapely's is_simple is the one predicate of the hierarchy search and the reports."""
     blocked = "; ".join(f"sys.modules[{m!r}] = None" for m in HEAVY)
+    out = _fresh(f"import sys; {blocked}\nimport pipeline\nfrom pipeline import {', '.join(CORE)}\nprint('ok')")
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+    blocked = "; ".join(f"sys.modules[{m!r}] = None" for m in HEAVY if m != "shapely")
     code = (
         f"import sys; {blocked}\n"
         "import numpy as np, pipeline\n"
@@ -24,11 +29,12 @@ def test_the_core_imports_with_every_io_library_blocked():
         "t = np.linspace(0, 2 * np.pi, 48, endpoint=False)\n"
         "a = np.c_[np.cos(t), np.sin(t)]\n"
         "b = pipeline.correspond(a, 2 * a, match='elastic')\n"
-        "print(pipeline.morph(a, b, [0.0, 1.0]).shape)\n"
+        "s = a * (1 + 0.6 * np.cos(5 * t))[:, None]\n"
+        "print(pipeline.morph(a, b, [0.0, 1.0]).shape, pipeline.flow.Flow(s).until(0.1).end.shape)\n"
     )
     out = _fresh(code)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "(2, 48, 2)"
+    assert out.stdout.strip() == "(2, 48, 2) (48, 2)"
 
 
 def test_importing_the_package_loads_no_io_library():
