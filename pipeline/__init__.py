@@ -7,9 +7,11 @@ Contour convention, everywhere in the package: ``points : ndarray of shape (N, 2
 (x, y), closed, last vertex not repeated, counterclockwise = positive shoelace area in the
 coordinates given (in image coordinates, y down, that is clockwise on the screen).
 
-The geometry core (``geometry``, ``resample``, ``correspond``, ``multires``, ``arap``, ``morph``)
-is imported with the package and needs nothing but numpy. Everything that reads or writes images,
-measures with GEOS or runs sweeps is loaded on first use: ``pipeline.morph_images``,
+The geometry core (``geometry``, ``resample``, ``correspond``, ``multires``, ``arap``, ``flow``,
+``morph``) is imported with the package and computes with numpy, and with GEOS (shapely, loaded
+when first needed) for its one predicate, whether a frame is simple: the morph's search asks it
+of the same function as the reports (``pipeline.metrics.self_intersecting``). Everything that
+reads or writes images, measures or runs sweeps is loaded on first use: ``pipeline.morph_images``,
 ``pipeline.metrics``, ``pipeline.sweep`` and the like resolve without an explicit import.
 """
 

@@ -66,6 +66,16 @@ def _parsed(parse):
     return convert
 
 
+def _points_or_auto(text):
+    """``--points`` of a sweep: a whole number or ``auto``."""
+    if text == "auto":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number or auto, got {text!r}") from None
+
+
 def _one_line(text):
     """A message on one line, whatever a library put in it."""
     return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
@@ -140,7 +150,8 @@ def _picture_options(m):
     from .render import parse_color, parse_size
 
     g = m.add_argument_group("morph")
-    g.add_argument("--method", choices=METHODS, default="mr", help="mr (default) or a baseline of the paper's comparisons")
+    g.add_argument("--method", choices=METHODS, default="mr", help="mr (default: the MR morph, made crossing-free where it "
+                   "would cross), mr-plain (the MR morph alone), or a baseline of the paper's comparisons")
     g.add_argument("--level", type=int, help="render at this level of detail (default: the finest)")
     g.add_argument("--levels", type=_parsed(parse_levels), metavar="L1,L2,...",
                    help="render these levels side by side (the paper's Figure 5); not with --level")
@@ -181,6 +192,7 @@ def _sweep_parser(sub):
         "Running the same command again skips the rows already written.",
         epilog="examples:\n  mrmorph sweep data/mpeg7/*.png -o results --pairs consecutive\n"
         "  mrmorph sweep mpeg7/ -o results --pairs random:200 --workers 2\n"
+        "  mrmorph sweep mpeg7/ -o results --pairs random:300:7 --methods mr,mr-plain --points auto\n"
         "  mrmorph sweep -o results --pairs pairs.csv --scheduler tcp://scheduler-host:8786",
     )
     s.add_argument("images", nargs="*", metavar="IMAGES", help="image files, folders or glob patterns")
@@ -189,7 +201,8 @@ def _sweep_parser(sub):
                    help="all, consecutive (default), random:K[:SEED] (K distinct pairs), or a CSV file of source,target")
     s.add_argument("--ordered", action="store_true", help="a,b and b,a are two pairs (for all and random:K)")
     s.add_argument("--methods", default=",".join(METHODS), help=f"comma-separated (default: {','.join(METHODS)})")
-    s.add_argument("--points", type=int, default=768, help="points per contour, rounded up to D * 2**n (default: 768)")
+    s.add_argument("--points", type=_points_or_auto, default=768,
+                   help="points per contour, rounded up to D * 2**n (default: 768); auto: as mrmorph morph chooses them")
     s.add_argument("--frames", type=int, default=101, help="frames per morph (default: 101)")
     s.add_argument("--coarse", type=int, default=3, help="coarse vertices (default: 3)")
     s.add_argument("--match", choices=MATCHES, default="minx", help="minx (default), shift or elastic: see mrmorph morph --help")

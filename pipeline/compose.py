@@ -247,7 +247,7 @@ class Plan:
     transition: np.ndarray  # (F,) which transition each output frame shows
     t: np.ndarray  # (F,) at which time
     levels: list  # levels to draw side by side
-    morphers: list  # MRMorph per transition (method "mr"), else empty
+    morphers: list  # MRMorph per transition (methods "mr" and "mr-plain"), else empty
 
     @property
     def top(self):
@@ -293,12 +293,18 @@ def plan_morph(shapes, options, watch, notes):
             raise InputError(f"level {lv} is out of range: {n_points} points give levels 0 to {top}")
     seg, ts = timeline(len(shapes), options.frames, hold=options.hold, pingpong=options.pingpong, ease=options.ease)
     morphers = []
-    if options.method == "mr":
+    if options.method in ("mr", "mr-plain"):
         with watch("morph"):
-            morphers = [MRMorph(a.points, b.points, coarse=options.coarse) for a, b in zip(shapes[:-1], shapes[1:])]
+            morphers = [MRMorph(a.points, b.points, coarse=options.coarse, robust=options.method == "mr")
+                        for a, b in zip(shapes[:-1], shapes[1:])]
         for i, m in enumerate(morphers):
-            if m.shift:
+            if m.path == "flow":
+                notes.append(f"transition {i + 1}: the MR morph would cross itself, so both shapes flow towards convex "
+                             f"first (to convexity defect {m.flow_defect:g}; see pipeline.flow)")
+            elif m.shift:
                 notes.append(f"transition {i + 1}: coarse vertices shifted by {m.shift} (see pipeline.MRMorph)")
+            if m.paced:
+                notes.append(f"transition {i + 1}: re-timed to an even pace (see pipeline.MRMorph)")
     return Plan(shapes, options, seg, ts, levels, morphers)
 
 
@@ -574,7 +580,9 @@ def morph_images(paths, out, **options):
     -------
     dict
         What was written: ``output``, ``frames``, ``size`` (width, height), ``points``,
-        ``method``, ``levels``, ``notes``, for ``mr`` the coarse-vertex ``shifts``, the ``canvas``
+        ``method``, ``levels``, ``notes``, for ``mr`` and ``mr-plain`` the coarse-vertex ``shifts``
+        and the ``paths`` taken (per transition: ``'mr'``, or ``'flow'`` where the MR morph would
+        cross itself; see :class:`~pipeline.MRMorph`), the ``canvas``
         (a :class:`~pipeline.render.Canvas`: ``canvas.to_pixels`` maps the curves to the picture's
         pixels), and ``seconds`` spent per stage (read, contour, resample, correspond, morph, render,
         encode).
@@ -596,7 +604,8 @@ def morph_images(paths, out, **options):
     return {
         "output": str(out), "frames": len(plan.t), "size": (canvas.width * len(plan.levels), canvas.height),
         "points": len(shapes[0].points), "method": o.method, "levels": plan.levels, "notes": notes,
-        "shifts": [m.shift for m in plan.morphers], "canvas": canvas, "seconds": watch.seconds,
+        "shifts": [m.shift for m in plan.morphers], "paths": [m.path for m in plan.morphers], "canvas": canvas,
+        "seconds": watch.seconds,
     }
 
 

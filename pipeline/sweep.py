@@ -41,7 +41,7 @@ OPTIONS = ("points", "frames", "coarse", "match")
 FIGURES = ("self_intersecting_frames", "crossings", "closure_gap", "area_deviation", "max_jump", "extent_ratio", "end_error",
            "travel")
 SECONDS = ("contour_seconds", "morph_seconds", "measure_seconds")
-COLUMNS = ("source", "target", "method") + OPTIONS + ("status",) + SECONDS + FIGURES + ("shift",)
+COLUMNS = ("source", "target", "method") + OPTIONS + ("status",) + SECONDS + FIGURES + ("shift", "path", "vertices")
 IMAGE_SUFFIXES = {".png", ".gif", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"}
 #: Seconds to wait for a Dask scheduler to answer.
 CONNECT_TIMEOUT = 10
@@ -187,7 +187,8 @@ def run_pair(source, target, methods, options, sheet=None):
     t = np.linspace(0, 1, options["frames"])
     try:
         start = time.perf_counter()
-        shapes, _ = prepare_shapes([source, target], points=options["points"], coarse=options["coarse"], match=options["match"])
+        points = None if options["points"] == "auto" else options["points"]
+        shapes, _ = prepare_shapes([source, target], points=points, coarse=options["coarse"], match=options["match"])
         load = round(time.perf_counter() - start, 4)
     except Exception as exc:  # noqa: BLE001 - a bad image fails its own rows only
         return [{**base, "method": m, "status": _one_line(exc)} for m in methods]
@@ -196,17 +197,17 @@ def run_pair(source, target, methods, options, sheet=None):
     for m in methods:
         try:
             start = time.perf_counter()
-            if m == "mr":
-                morpher = MRMorph(src, tgt, coarse=options["coarse"])
-                frames, shift = morpher.frames(t), morpher.shift
+            if m in ("mr", "mr-plain"):
+                morpher = MRMorph(src, tgt, coarse=options["coarse"], robust=m == "mr")
+                frames, shift, path = morpher.frames(t), morpher.shift, morpher.path
             else:
-                frames, shift = morph(src, tgt, t, method=m, coarse=options["coarse"]), ""
+                frames, shift, path = morph(src, tgt, t, method=m, coarse=options["coarse"]), "", ""
             middle = time.perf_counter()
             figures = report(frames, src, tgt, t=t, closed=m != "intrinsic")
             end = time.perf_counter()
             rows.append({**base, "method": m, "status": "ok", "contour_seconds": load,
                          "morph_seconds": round(middle - start, 4), "measure_seconds": round(end - middle, 4),
-                         **{k: figures[k] for k in FIGURES}, "shift": shift})
+                         **{k: figures[k] for k in FIGURES}, "shift": shift, "path": path, "vertices": len(src)})
             per_method.append(frames)
         except Exception as exc:  # noqa: BLE001 - one failing method fails its own row only
             rows.append({**base, "method": m, "status": _one_line(exc)})
@@ -371,8 +372,11 @@ def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=METHOD
     ordered : bool, keyword-only
         ``(a, b)`` and ``(b, a)`` are two pairs (for ``'all'`` and ``'random:K'``).
     methods : sequence of str, keyword-only
-    points, frames, coarse : int, keyword-only
-        Contour points (rounded up to ``coarse * 2**n``), frames per morph, coarse vertices.
+    points : int or 'auto', keyword-only
+        Contour points, rounded up to ``coarse * 2**n``; ``'auto'``: per pair, as ``mrmorph morph``
+        chooses them (the smallest such number not below the longer outline's length in pixels).
+    frames, coarse : int, keyword-only
+        Frames per morph, coarse vertices.
     match : {'minx', 'shift', 'elastic'}, keyword-only
         How the target's contour is matched to the source's (:func:`pipeline.correspond`).
     workers : int, keyword-only
@@ -390,9 +394,11 @@ def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=METHOD
     """
     methods = [check_method(m) for m in methods]
     check_match(match)
-    for name, value, low in (("points", points, coarse), ("frames", frames, 2), ("coarse", coarse, 3)):
+    for name, value, low in (("frames", frames, 2), ("coarse", coarse, 3)):
         if not isinstance(value, (int, np.integer)) or value < low:
             raise InputError(f"{name} must be a whole number of at least {low}, got {value!r}")
+    if points != "auto" and (not isinstance(points, (int, np.integer)) or points < coarse):
+        raise InputError(f"points must be 'auto' or a whole number of at least coarse ({coarse}), got {points!r}")
     if workers is not None and (not isinstance(workers, (int, np.integer)) or workers < 1):
         raise InputError(f"workers must be a positive whole number, got {workers!r}")
     images = find_images(images) if not (isinstance(pairs, str) and pairs.endswith(".csv")) else []
@@ -412,8 +418,9 @@ def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=METHOD
         raise InputError(f"{out_dir}: cannot make the results folder ({describe(exc)})") from None
     lock = _Lock(out_dir)
     try:
-        return _run(pair_list, out_dir, methods, {"points": int(points), "frames": int(frames), "coarse": int(coarse),
-                                                  "match": match}, workers, scheduler, sheets, progress)
+        options = {"points": points if points == "auto" else int(points), "frames": int(frames),
+                   "coarse": int(coarse), "match": match}
+        return _run(pair_list, out_dir, methods, options, workers, scheduler, sheets, progress)
     finally:
         lock.release()
 

@@ -186,3 +186,14 @@ def test_no_frame_is_clipped_and_the_picture_size_depends_on_the_inputs_only(tmp
                 w, h = summary["size"]
                 assert pixels.min() >= -0.5 and pixels[..., 0].max() <= w - 0.5 and pixels[..., 1].max() <= h - 0.5, method
         assert len(sizes) == 1, sizes
+
+
+def test_the_result_says_which_path_each_transition_took(tmp_path):
+    """The drawn spiral to the circle and back to the spiral: the MR morph would cross itself both
+    ways, so both transitions take the flow path, and the result says so; mr-plain does not."""
+    drawn = [DATA / "drawn" / f"{n}.png" for n in ("spiral", "circle", "spiral")]
+    summary = morph_images(drawn, tmp_path / "m.gif", frames=8, points=768)
+    assert summary["paths"] == ["flow", "flow"]
+    assert sum("flow towards convex" in n for n in summary["notes"]) == 2
+    plain = morph_images(drawn[:2], tmp_path / "p.gif", frames=8, points=768, method="mr-plain")
+    assert plain["paths"] == ["mr"] and not any("flow" in n for n in plain["notes"])

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from shapes import DATA
 
@@ -346,3 +347,24 @@ def test_killed_at_random_moments_and_rerun_it_ends_with_the_rows_of_one_run(tmp
     assert cut >= 3  # the kills did land while rows were being written
     assert _comparable(_rows(out / "results.csv")) == expected  # no duplicate, no lost row, no cut line
     assert (out / "results.csv").read_bytes().endswith(b"\n")
+
+
+def test_points_auto_and_the_path_each_pair_took(tmp_path):
+    """``--points auto`` gives each pair the command line's resolution (the smallest D * 2**n not
+    below the longer outline's length); the path column says where the robust morph took the flow
+    path: the drawn spiral to the circle, which crosses itself under mr-plain."""
+    from pipeline.compose import prepare_shapes
+    from pipeline.contour import contour_length
+
+    drawn = [DATA / "drawn" / "spiral.png", DATA / "drawn" / "circle.png"]
+    out = tmp_path / "res"
+    assert main(["sweep", *map(str, drawn), "-o", str(out), "-q", "--workers", "1", "--points", "auto",
+                 "--methods", "mr,mr-plain", "--frames", "41"]) == 0
+    rows = {r["method"]: r for r in _rows(out / "results.csv")}
+    longest = max(contour_length(s.contour) for s in prepare_shapes(drawn, points=96)[0])
+    assert int(rows["mr"]["vertices"]) == 3 * 2 ** int(np.ceil(np.log2(longest / 3))) == 6144
+    assert rows["mr"]["points"] == "auto"
+    assert rows["mr"]["path"] == "flow" and int(rows["mr"]["self_intersecting_frames"]) == 0
+    assert rows["mr-plain"]["path"] == "mr" and int(rows["mr-plain"]["self_intersecting_frames"]) > 10
+    with pytest.raises(InputError, match="points must be 'auto' or a whole number"):
+        sweep(drawn, tmp_path / "x", points="many")
