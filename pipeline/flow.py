@@ -36,7 +36,7 @@ Examples
 
 import numpy as np
 
-from .geometry import extent
+from .geometry import cyclic_next, cyclic_prev, extent
 
 __all__ = ["Flow", "FlowPath", "convexity_defect", "solve_cyclic", "STEP", "CONVEX", "CHECKPOINT", "MAX_STEPS"]
 
@@ -72,8 +72,8 @@ def convexity_defect(points):
     0.0
     """
     p = np.asarray(points, dtype=np.float64)
-    d = np.roll(p, -1, axis=-2) - p
-    d_prev = np.roll(d, 1, axis=-2)
+    d = cyclic_next(p) - p
+    d_prev = cyclic_prev(d)
     turn = np.arctan2(d_prev[..., 0] * d[..., 1] - d_prev[..., 1] * d[..., 0], (d_prev * d).sum(axis=-1))
     return np.abs(turn).sum(axis=-1) / (2 * np.pi) - 1.0
 
@@ -164,11 +164,11 @@ def solve_cyclic(a, b, c, d):
 
 def _dziuk(q, tau):
     """One semi-implicit step of x_t = x_ss, arc-length weights (Dziuk 1991): (M + tau K) x' = M x."""
-    e = np.hypot(*(np.roll(q, -1, axis=0) - q).T)  # e[i]: the edge from vertex i to i + 1
+    e = np.hypot(*(cyclic_next(q) - q).T)  # e[i]: the edge from vertex i to i + 1
     e = np.maximum(e, 1e-9 * e.max())
     w = tau / e
-    w_prev = np.roll(w, 1)
-    mass = (e + np.roll(e, 1)) / 2
+    w_prev = cyclic_prev(w, axis=0)
+    mass = (e + cyclic_prev(e, axis=0)) / 2
     return solve_cyclic(-w_prev, mass + w + w_prev, -w, mass[:, None] * q)
 
 

@@ -14,7 +14,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["signed_area", "orient_ccw", "extent", "check_points", "procrustes_distance", "align_to", "MAX_COORDINATE"]
+__all__ = ["signed_area", "orient_ccw", "extent", "check_points", "cyclic_next", "cyclic_prev", "procrustes_distance",
+           "align_to", "MAX_COORDINATE"]
 
 
 #: Coordinates must be below this in magnitude: the core squares lengths and multiplies
@@ -86,6 +87,29 @@ def check_points(points, *, name="points", min_points=3, allow_frames=True):
     return arr
 
 
+def cyclic_next(p, *, axis=-2):
+    """``p[i + 1]`` for every i along ``axis``, the last followed by the first: ``np.roll(p, -1, axis)``.
+
+    One concatenation: ``np.roll`` costs several times more on the small arrays of the coarse
+    levels, and the core calls this thousands of times per morph.
+
+    >>> cyclic_next(np.arange(4.0), axis=0).tolist()
+    [1.0, 2.0, 3.0, 0.0]
+    """
+    lead = (slice(None),) * (axis % p.ndim)
+    return np.concatenate((p[lead + (slice(1, None),)], p[lead + (slice(0, 1),)]), axis=axis)
+
+
+def cyclic_prev(p, *, axis=-2):
+    """``p[i - 1]`` for every i along ``axis``, the first preceded by the last: ``np.roll(p, 1, axis)``.
+
+    >>> cyclic_prev(np.arange(4.0), axis=0).tolist()
+    [3.0, 0.0, 1.0, 2.0]
+    """
+    lead = (slice(None),) * (axis % p.ndim)
+    return np.concatenate((p[lead + (slice(-1, None),)], p[lead + (slice(None, -1),)]), axis=axis)
+
+
 def _numeric_objects(points):
     try:
         np.array(points, dtype=np.float64)
@@ -119,7 +143,7 @@ def signed_area(points):
     # centre first: the shoelace sum of large coordinates loses digits otherwise
     x = x - x.mean(axis=-1, keepdims=True)
     y = y - y.mean(axis=-1, keepdims=True)
-    return 0.5 * np.sum(x * np.roll(y, -1, axis=-1) - np.roll(x, -1, axis=-1) * y, axis=-1)
+    return 0.5 * np.sum(x * cyclic_next(y, axis=-1) - cyclic_next(x, axis=-1) * y, axis=-1)
 
 
 def orient_ccw(points):

@@ -94,7 +94,7 @@ import numpy as np
 from .arap import RigidPath, _quality, common_triangulation
 from .errors import InputError
 from .flow import Flow
-from .geometry import check_points, extent, require_ccw, signed_area
+from .geometry import check_points, cyclic_next, extent, require_ccw, signed_area
 from .multires import _analyze, check_resolution, from_angle_length, to_angle_length
 
 __all__ = ["MRMorph", "morph", "morph_sequence", "check_method", "METHODS", "MORPH_SINE"]
@@ -232,7 +232,7 @@ def _trailing_zeros(s):
 def _sides(poly):
     """Detail triangles of a level polygon: start A, removed vertex C, |AB|, |AC|, |CB|."""
     a, c = poly[0::2], poly[1::2]
-    b = np.roll(a, -1, axis=0)
+    b = cyclic_next(a)
     return a, c, np.hypot(*(b - a).T), np.hypot(*(c - a).T), np.hypot(*(c - b).T)
 
 
@@ -243,30 +243,41 @@ def _lerp(v0, dv, t):
     return out
 
 
-def _phases(phi0, dphi, t):
+def _even_step(t):
+    """The step of an evenly spaced 1-D ``t`` of more than two times, else None."""
+    if t.ndim == 1 and len(t) > 2:
+        h = np.diff(t)
+        if np.all(np.abs(h - h[0]) <= 1e-12):
+            return float(h[0])
+    return None
+
+
+def _phases(phi0, dphi, t, step=None):
     """``exp(i (phi0 + t * dphi))`` for times ``t`` (...) and angles (m,): shape ``t.shape + (m,)``.
 
-    On an evenly spaced 1-D ``t`` (the usual case) the phases are ``exp(i (phi0 + t0 dphi))``
+    ``step`` is ``_even_step(t)``, found once by the caller. On an evenly spaced 1-D ``t`` (the
+    usual case) the phases are ``exp(i (phi0 + t0 dphi))``
     times the powers of one step ``exp(i h dphi)``, taken by doubling: frames ``n .. 2n-1`` are
     frames ``0 .. n-1`` times the step to the power n. That is one complex multiplication per
     value instead of a cosine and a sine, and each value is a product of at most
     ``log2(T) + 1`` rounded factors, so the rounding stays within a few units in the last place.
     """
-    if t.ndim == 1 and len(t) > 2:
-        h = np.diff(t)
-        if np.all(np.abs(h - h[0]) <= 1e-12):
-            out = np.empty((len(t), len(phi0)), dtype=np.complex128)
-            out[0] = np.exp(1j * (phi0 + t[0] * dphi))
-            step = np.exp(1j * h[0] * dphi)
-            done = 1
-            while done < len(t):
-                k = min(done, len(t) - done)
-                np.multiply(out[:k], step, out=out[done : done + k])
-                step = step * step
-                done += k
-            return out
+    if step is not None:
+        out = np.empty((len(t), len(phi0)), dtype=np.complex128)
+        out[0] = np.exp(1j * (phi0 + t[0] * dphi))
+        power = np.exp(1j * step * dphi)
+        done = 1
+        while done < len(t):
+            k = min(done, len(t) - done)
+            np.multiply(out[:k], power, out=out[done : done + k])
+            power = power * power
+            done += k
+        return out
     angle = phi0 + t[..., None] * dphi
     return np.cos(angle) + 1j * np.sin(angle)
+
+
+_PACE_SAMPLES = {}  # samples -> the times of _even_paced, made once
 
 
 def _even_paced(alpha_s, beta_s, alpha_t, beta_t, *, samples=21, slack=5.0):
@@ -277,7 +288,9 @@ def _even_paced(alpha_s, beta_s, alpha_t, beta_t, *, samples=21, slack=5.0):
     go from the first to the last value, plus 1% of the segment. Triangles close to a needle at one
     end (``alpha + beta`` near +-pi) fail it: there the ratios change fastest in the last frames.
     """
-    t = np.linspace(0, 1, samples)[:, None]
+    t = _PACE_SAMPLES.get(samples)
+    if t is None:
+        t = _PACE_SAMPLES.setdefault(samples, np.linspace(0, 1, samples)[:, None])
     a = (1 - t) * alpha_s + t * alpha_t
     b = (1 - t) * beta_s + t * beta_t
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -324,37 +337,39 @@ class _DetailPath:
         self.doff = as_complex(c_t - a_t)[o] - self.off0
         self.counts = {"formula5": len(self.formula5), "ratio": len(self.ratio), "offset": len(o)}
 
-    def _formula5(self, t, idx=None):
+    def _formula5(self, t, idx=None, step=None):
         """``sin(beta) / sin(alpha + beta) * exp(i alpha)``: formula (3) with the angles of formula (5)."""
         pick = (lambda v: v) if idx is None else (lambda v: v[idx])  # noqa: E731
-        ea = _phases(pick(self.alpha[0]), pick(self.alpha[1]), t)
-        eb = _phases(pick(self.beta[0]), pick(self.beta[1]), t)
+        ea = _phases(pick(self.alpha[0]), pick(self.alpha[1]), t, step)
+        eb = _phases(pick(self.beta[0]), pick(self.beta[1]), t, step)
         with np.errstate(divide="ignore", invalid="ignore"):  # entries of the other rules are overwritten
             scale = eb.imag / (ea * eb).imag
         ea *= scale
         return ea
 
-    def _ratio(self, t, idx=None):
+    def _ratio(self, t, idx=None, step=None):
         """``(rho_a exp(i alpha) - rho_b exp(-i beta) + 1) / 2``: the ratio rule, seen from the midpoint."""
         pick = (lambda v: v) if idx is None else (lambda v: v[idx])  # noqa: E731
-        from_a = _phases(pick(self.alpha[0]), pick(self.alpha[1]), t)
+        from_a = _phases(pick(self.alpha[0]), pick(self.alpha[1]), t, step)
         from_a *= _lerp(pick(self.half_rho_a[0]), pick(self.half_rho_a[1]), t)
-        from_b = _phases(-pick(self.beta[0]), -pick(self.beta[1]), t)
+        from_b = _phases(-pick(self.beta[0]), -pick(self.beta[1]), t, step)
         from_b *= _lerp(pick(self.half_rho_b[0]), pick(self.half_rho_b[1]), t)
         from_a -= from_b
         from_a += 0.5
         return from_a
 
-    def apex(self, a, t, out):
-        """Write the removed vertices (complex) for coarse polygons ``a`` (complex, ``t.shape + (m,)``) into ``out``."""
+    def apex(self, a, t, out, step=None):
+        """Write the removed vertices (complex) for coarse polygons ``a`` (complex, ``t.shape + (m,)``) into ``out``.
+
+        ``step``: ``_even_step(t)``."""
         if self.dense == "formula5":
-            coef = self._formula5(t)
+            coef = self._formula5(t, step=step)
             if len(self.ratio):
-                coef[..., self.ratio] = self._ratio(t, self.ratio)
+                coef[..., self.ratio] = self._ratio(t, self.ratio, step)
         else:
-            coef = self._ratio(t)
+            coef = self._ratio(t, step=step)
             if len(self.formula5):
-                coef[..., self.formula5] = self._formula5(t, self.formula5)
+                coef[..., self.formula5] = self._formula5(t, self.formula5, step)
         o = self.offset
         coef[..., o] = 0
         e = np.empty_like(a)  # the coarse segments B - A
@@ -725,10 +740,11 @@ class MRMorph:
         upto = max(upto, self.rigid_level)
         coarse = self.coarse_path(t)
         p = coarse[..., 0] + 1j * coarse[..., 1]  # complex x + iy from here to the end
+        step = _even_step(t)
         for d in map(self._detail, range(self.rigid_level, upto)):
             fine = np.empty(p.shape[:-1] + (2 * p.shape[-1],), dtype=np.complex128)
             fine[..., 0::2] = p
-            d.apex(p, t, out=fine[..., 1::2])
+            d.apex(p, t, out=fine[..., 1::2], step=step)
             p = fine
         roll = self.shift // 2 ** (self.levels - upto)
         if roll:

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .geometry import check_points, require_ccw
+from .geometry import check_points, cyclic_next, cyclic_prev, require_ccw
 
 __all__ = [
     "Details",
@@ -148,7 +148,7 @@ def analyze_step(points):
     p = np.asarray(points, dtype=np.float64)
     a = p[..., 0::2, :].copy()
     c = p[..., 1::2, :]
-    b = np.roll(a, -1, axis=-2)
+    b = cyclic_next(a)
     e = b - a
     w = c - a  # from the start of the coarse segment to the removed vertex
     w2 = c - b  # from its end
@@ -207,7 +207,7 @@ def synthesize_step(coarse, details):
     True
     """
     a = np.asarray(coarse, dtype=np.float64)
-    b = np.roll(a, -1, axis=-2)
+    b = cyclic_next(a)
     flat = details.flat
     safe_alpha = np.where(flat, 0.0, details.alpha)
     safe_beta = np.where(flat, 1.0, details.beta)  # any value with sin(alpha + beta) != 0
@@ -451,8 +451,8 @@ def to_angle_length(points):
     ([90.0, 90.0, 90.0, 90.0], [1.0, 1.0, 1.0, 1.0])
     """
     p = np.asarray(points, dtype=np.float64)
-    d = np.roll(p, -1, axis=-2) - p
-    d_prev = np.roll(d, 1, axis=-2)
+    d = cyclic_next(p) - p
+    d_prev = cyclic_prev(d)
     turn = np.arctan2(_cross(d_prev, d), _dot(d_prev, d))
     theta = np.mod(np.pi - turn, 2 * np.pi)
     return theta, np.hypot(d[..., 0], d[..., 1])

@@ -1,0 +1,90 @@
+"""Time the morph stage on random MPEG-7 pairs at the command line's default resolution.
+
+    python scripts/bench_morph.py [--pairs 300] [--seed 4242] [--frames 101]
+    PYTHONPATH=/path/to/an/older/checkout python scripts/bench_morph.py   # the same pairs, older code
+
+Draws ``--pairs`` distinct unordered pairs of different shapes from the whole MPEG-7 archive
+(``data/mpeg7/full.tar.gz``, unpacked to a temporary folder), prepares them as ``mrmorph morph``
+does (largest contour, counterclockwise, minimal-x start, resampled to the default number of
+points of the pair), and times, per pair, building the morph and synthesising ``--frames`` frames:
+the robust MR morph (``mr``), the MR morph alone (``mr-plain``, when the installed pipeline has
+it), and plain numpy linear interpolation of the same two contours as the floor. Reading and
+preparing the images is not timed. Prints the median, 90th percentile and largest time per
+method, and the largest per resolution.
+
+The pairs depend on the seed and the archive only, so the same command with an older checkout
+first on ``PYTHONPATH`` times the same pairs with the older code in the same session.
+"""
+
+import argparse
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import pipeline
+from pipeline import MRMorph
+from pipeline.compose import prepare_shapes
+
+ARCHIVE = Path(__file__).resolve().parent.parent / "data" / "mpeg7" / "full.tar.gz"
+
+
+def draw_pairs(files, count, seed):
+    """``count`` distinct unordered pairs of different files, in a seeded random order."""
+    rng = np.random.default_rng(seed)
+    seen, pairs = set(), []
+    while len(pairs) < count:
+        i, j = rng.choice(len(files), size=2, replace=False)
+        key = (min(i, j), max(i, j))
+        if key not in seen:
+            seen.add(key)
+            pairs.append((files[i], files[j]))
+    return pairs
+
+
+def timed(fn):
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--pairs", type=int, default=300)
+    ap.add_argument("--seed", type=int, default=4242)
+    ap.add_argument("--frames", type=int, default=101)
+    args = ap.parse_args()
+    times = np.linspace(0.0, 1.0, args.frames)
+    methods = {
+        "mr": lambda a, b: MRMorph(a, b).frames(times),
+        "mr-plain": lambda a, b: MRMorph(a, b, robust=False).frames(times),
+        "linear (numpy)": lambda a, b: (1.0 - times)[:, None, None] * a + times[:, None, None] * b,
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        with tarfile.open(ARCHIVE) as tar:
+            tar.extractall(tmp, filter="data")
+        files = sorted(str(p) for p in Path(tmp).rglob("*.gif"))
+        pairs = draw_pairs(files, args.pairs, args.seed)
+        shapes = [prepare_shapes(list(pair))[0] for pair in pairs]
+    try:
+        MRMorph(shapes[0][0].points, shapes[0][1].points, robust=False)
+    except TypeError:  # an older pipeline: its MR morph is the plain one
+        del methods["mr-plain"]
+    MRMorph(shapes[0][0].points, shapes[0][1].points).frames(times)  # warm up (imports, caches)
+    sizes = np.array([len(a.points) for a, _ in shapes])
+    print(f"pipeline: {Path(pipeline.__file__).parent}; {len(pairs)} pairs, seed {args.seed}, "
+          f"{args.frames} frames; points per pair: " + ", ".join(
+              f"{n} x{int((sizes == n).sum())}" for n in np.unique(sizes)))
+    print("| method | median s | 90th percentile s | largest s | " + " | ".join(
+        f"largest at {n} s" for n in np.unique(sizes)) + " |")
+    print("|---|---:|---:|---:|" + "---:|" * len(np.unique(sizes)))
+    for name, fn in methods.items():
+        s = np.array([timed(lambda: fn(a.points, b.points)) for a, b in shapes])
+        per_n = " | ".join(f"{s[sizes == n].max():.3f}" for n in np.unique(sizes))
+        print(f"| {name} | {np.median(s):.4f} | {np.percentile(s, 90):.3f} | {s.max():.3f} | {per_n} |")
+
+
+if __name__ == "__main__":
+    main()
