@@ -300,7 +300,7 @@ def plan_morph(shapes, options, watch, notes):
         for i, m in enumerate(morphers):
             if m.path == "flow":
                 notes.append(f"transition {i + 1}: the MR morph would cross itself, so both shapes flow towards convex "
-                             f"first (to convexity defect {m.flow_defect:g}; see pipeline.flow)")
+                             f"first (to convexity defects {m.flow_defect[0]:g} and {m.flow_defect[1]:g}; see pipeline.flow)")
             elif m.shift:
                 notes.append(f"transition {i + 1}: coarse vertices shifted by {m.shift} (see pipeline.MRMorph)")
             if m.paced:

@@ -61,8 +61,9 @@ The MR morph of springs, spirals and thin legs can cross itself whatever the coa
 coarse path cannot unwind a coil without one part passing through another. ``method="mr"``
 keeps the MR morph wherever it is simple and takes another path where it is not:
 
-* the search above previews 39 frames instead of 19 (CHECK_TIMES; the 19 among them), so that a
-  crossing between two of the 19 is found too;
+* the search above previews 39 frames instead of 19 (CHECK_TIMES; the 19 among them), at full
+  resolution, so that a crossing between two of the 19, or one finer than PREVIEW_POINTS, is
+  found too;
 * a clean MR morph whose vertices would move unevenly (one jumping more than PACE_ABOVE of the
   size between two of 101 frames) is re-timed: the same frames, at times that even out its
   largest vertex motion (``paced``);
@@ -71,7 +72,11 @@ keeps the MR morph wherever it is simple and takes another path where it is not:
   the first convexity defect of FLOW_RUNGS at which the MR morph of the two flowed shapes is
   clean; the morph runs source -> flowed source -> (MR) -> flowed target -> target, time shared
   by each part's largest vertex motion. The whole path is checked on 99 frames at full
-  resolution; the least flow that passes is taken (``flow_defect``). Every frame is still a
+  resolution; the least flow that passes is taken (``flow_defect``). Where that path is long
+  (its largest vertex motion above LONG_PATH sizes, so that a vertex would jump more than 2% of
+  the size between two of 101 frames), the two shapes may flow to different rungs: up to
+  SHORTEN_TRIES pairs of rungs are tried, least flow first, and the shortest clean path is
+  kept. Every frame is still a
   frame at every level (coarser levels subsample the finest frame from vertex 0), both ends are
   the inputs exactly, and vertex k is vertex k all the way.
 
@@ -119,8 +124,9 @@ MIN_COARSE_QUALITY = 1e-3
 #: at 10,000 points and more (crossings mostly start at the coarser levels).
 PREVIEW_TIMES = np.linspace(0, 1, 21)[1:-1]
 PREVIEW_POINTS = 1024
-#: The robust morph previews its chosen hierarchy on these (PREVIEW_TIMES among them, and the
-#: ends): a crossing between two of the 19 is found too, and the pace is measured.
+#: The robust morph previews a hierarchy whose quick frames are clean on these, at full
+#: resolution (PREVIEW_TIMES among them, and the ends): a crossing between two of the 19 is found
+#: too, and the pace is measured.
 CHECK_TIMES = np.linspace(0, 1, 41)
 #: The preview frames tested first: a candidate that crosses in one of them is rejected at once.
 QUICK = slice(2, None, 4)
@@ -134,6 +140,14 @@ SEARCH, INNER_SEARCH = 64, 8
 #: the MR morph crosses itself, and the frames the whole path is checked on.
 FLOW_RUNGS = (6.0, 3.0, 1.5, 0.8, 0.4, 0.2, 0.1, 0.05, 0.02)
 ROBUST_TIMES = np.linspace(0, 1, 101)
+#: A flow path whose largest vertex motion exceeds this many sizes of the inputs is shortened by
+#: letting the two shapes flow to different rungs (at most SHORTEN_TRIES pairs of rungs, among the
+#: rungs up to two past the one found, one shape flowing at least as far as to it): 1.95 leaves
+#: each of 100 evenly paced steps under 2%.
+LONG_PATH, SHORTEN_TRIES = 1.95, 12
+#: Choices of coarse vertices previewed for each pair of rungs tried when shortening (a pair whose
+#: flowed shapes need more is not worth its time: most tried pairs cross in all of them).
+SHORTEN_SEARCH = 2
 #: The inner MR morph of the flow path is paced by its largest vertex motion over this many frames.
 PACE_FRAMES = 41
 #: An MR morph in which a vertex would move more than this fraction of the shapes' size between
@@ -395,7 +409,8 @@ class _FlowMorph:
         self.inner_length = float(np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max(axis=1).sum())
         self._pace = _pacing(f, tk)
         lengths = np.array([fs.length, self.inner_length, ft.length])
-        total = lengths.sum() if lengths.sum() > 0 else 1.0
+        self.length = float(lengths.sum())  # the largest vertex motion along the whole path
+        total = self.length if self.length > 0 else 1.0
         self.t1, self.t2 = lengths[0] / total, 1 - lengths[2] / total
 
     def frames(self, t):
@@ -441,8 +456,8 @@ class MRMorph:
     path : {'mr', 'flow'}
         ``'mr'``: the frames are those of the MR morph of source and target; ``'flow'``: the flow
         path was taken.
-    flow_defect : float or None
-        On the flow path, the convexity defect both shapes flowed to.
+    flow_defect : tuple of two floats, or None
+        On the flow path, the convexity defects the source and the target flowed to.
     paced : bool
         Whether the MR morph was re-timed to an even pace (its frames shown at other times).
     tried : int
@@ -526,7 +541,7 @@ class MRMorph:
                 self.flow = None
         if self.flow is not None:
             self.path = "flow"
-            log.info("the MR morph crosses itself: both shapes flow to convexity defect %g first%s", self.flow_defect,
+            log.info("the MR morph crosses itself: the shapes flow to convexity defects %g and %g first%s", *self.flow_defect,
                      "" if flow_crossing == 0 else f" ({flow_crossing} crossing frames of {len(ROBUST_TIMES) - 2} remain)")
         elif self._pace is not None:
             log.info("the MR morph is re-timed: a vertex would jump more than %g of the size between frames", PACE_ABOVE)
@@ -573,24 +588,52 @@ class MRMorph:
         """
         flows = Flow(src), Flow(tgt)
         best, last = None, None
-        for rung in FLOW_RUNGS:
+        for i, rung in enumerate(FLOW_RUNGS):
             fs, ft = flows[0].until(rung), flows[1].until(rung)
             if last is not None and (len(fs.motion), len(ft.motion)) == last:
                 continue  # both flows stopped short of this rung: the same path again
             last = (len(fs.motion), len(ft.motion))
-            inner = MRMorph(fs.end, ft.end, coarse=self.coarse, search=INNER_SEARCH, robust=False)
-            if inner.preview_crossings:
+            path = self._flow_path(fs, ft)
+            if path is None:
                 continue
-            path = _FlowMorph(fs, inner, ft)
             crossing = int(_crossing(path.frames(ROBUST_TIMES[1:-1])).sum())
             if best is None or crossing < best[0]:
-                best = (crossing, path, rung)
+                best = (crossing, path, (rung, rung))
             if crossing == 0:
+                size = extent(np.concatenate([src, tgt]))
+                if path.length > LONG_PATH * size:
+                    best = self._shorten(flows, FLOW_RUNGS[: i + 3], rung, best, LONG_PATH * size)
                 break
         if best is None:
             return -1
         self.flow, self.flow_defect = best[1], best[2]
         return best[0]
+
+    def _flow_path(self, fs, ft, search=INNER_SEARCH):
+        """The flow path through flows ``fs`` and ``ft``, or None if the MR morph between their ends previews crossing."""
+        inner = MRMorph(fs.end, ft.end, coarse=self.coarse, search=search, robust=False)
+        return None if inner.preview_crossings else _FlowMorph(fs, inner, ft)
+
+    def _shorten(self, flows, rungs, found, best, enough):
+        """A shorter clean flow path than ``best``'s, the two shapes flowing to different ``rungs``.
+
+        One shape flows at least as far as to ``found`` (the rung of ``best``: with less flow on
+        both sides the MR morph between them crossed). Pairs of rungs are tried in the order of
+        their flows' length, at most SHORTEN_TRIES of them, none whose flows alone are as long as
+        the best path; the first clean path shorter than ``enough`` ends the search. Returns the
+        new best (0, path, (source rung, target rung)).
+        """
+        pairs = sorted((flows[0].until(a).length + flows[1].until(b).length, a, b)
+                       for a in rungs for b in rungs if a != b and min(a, b) <= found)
+        for _, a, b in [p for p in pairs if p[0] < best[1].length][:SHORTEN_TRIES]:
+            if best[1].length <= enough:
+                break
+            path = self._flow_path(flows[0].until(a), flows[1].until(b), SHORTEN_SEARCH)
+            if path is None or path.length >= best[1].length:
+                continue
+            if not _crossing(path.frames(ROBUST_TIMES[1:-1])).any():
+                best = (0, path, (a, b))
+        return best
 
     def _preview(self, src, tgt, n, choice, level, times=PREVIEW_TIMES):
         """The frames at ``times``, at ``level``, of the hierarchy ``choice`` = (shift, rigid, linear).

@@ -324,7 +324,7 @@ def test_a_hand_drawn_spiral_morphs_without_crossing_itself(pair):
     plain = MRMorph(src, tgt, robust=False)
     assert self_intersecting(plain.frames(T101)).sum() > 20
     m = MRMorph(src, tgt)
-    assert m.path == "flow" and m.flow_defect > 0
+    assert m.path == "flow" and min(m.flow_defect) > 0
     _simple_whole_path(m, src, tgt)
 
 
@@ -347,7 +347,8 @@ def test_the_flow_path_goes_through_the_flowed_shapes():
     assert 0 < fl.t1 < fl.t2 < 1
     np.testing.assert_allclose(m.frames(fl.t1), fl.fs.end, atol=1e-9)
     np.testing.assert_allclose(m.frames(fl.t2), fl.ft.end, atol=1e-9)
-    assert convexity_defect(fl.fs.end) <= m.flow_defect < convexity_defect(src)
+    assert convexity_defect(fl.fs.end) <= m.flow_defect[0] < convexity_defect(src)
+    assert convexity_defect(fl.ft.end) <= m.flow_defect[1] < convexity_defect(tgt)
     eps = 1e-9
     for t in (fl.t1, fl.t2):  # continuous where the parts meet
         np.testing.assert_allclose(m.frames(t - eps), m.frames(t + eps), atol=1e-5 * size(src, tgt))
