@@ -17,7 +17,7 @@ from .errors import InputError
 
 __all__ = ["main"]
 
-SUBCOMMANDS = ("morph", "sweep", "compare", "regress")
+SUBCOMMANDS = ("morph", "sweep", "report", "compare", "regress")
 
 EXAMPLES = """\
 examples:
@@ -29,6 +29,7 @@ examples:
   mrmorph morph a.png b.png --match elastic    features meet features (nose to nose)
   mrmorph morph a.png b.png --anchors "10,40 200,35 120,300" --anchors "5,60 180,20 90,250"
   mrmorph sweep data/mpeg7 -o results --pairs random:40 --methods mr,linear
+  mrmorph report results                      rebuild results/report.html (open it in a browser)
   mrmorph compare a.gif b.gif --tolerance 0.99 --diff diff.png
   mrmorph regress tests/cases.toml --reference tests/reference
 """
@@ -98,7 +99,7 @@ def build_parser():
     )
     top.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = top.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-    for add in (_morph_parser, _sweep_parser, _compare_parser, _regress_parser):
+    for add in (_morph_parser, _sweep_parser, _report_parser, _compare_parser, _regress_parser):
         add(sub)
     return top
 
@@ -188,7 +189,8 @@ def _sweep_parser(sub):
         "sweep",
         help="morph many pairs by several methods and tabulate the quality figures",
         description="Morph pairs of images by every method asked for and write RESULTS_DIR/results.csv "
-        "(one row per pair and method: the figures of pipeline.metrics, seconds, status) and summary.json. "
+        "(one row per pair and method: the figures of pipeline.metrics, seconds, status), summary.json and "
+        "report.html (open it in a browser: summary, plots, worst pairs, every row). "
         "Running the same command again skips the rows already written.",
         epilog="examples:\n  mrmorph sweep data/mpeg7/*.png -o results --pairs consecutive\n"
         "  mrmorph sweep mpeg7/ -o results --pairs random:200 --workers 2\n"
@@ -212,6 +214,27 @@ def _sweep_parser(sub):
     s.add_argument("--sheets", action="store_true", help="also write a contact sheet per pair, one row per method")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table")
 
+
+
+def _report_parser(sub):
+    """``mrmorph report``."""
+    from .report import FIGURES
+
+    r = _command(
+        sub,
+        "report",
+        help="rebuild the page of a sweep's results (RESULTS_DIR/report.html)",
+        description="Write RESULTS_DIR/report.html from RESULTS_DIR/results.csv: the summary per method, the "
+        "distributions of the figures, the worst pairs with their sheets, and every row in a table to sort and filter. "
+        "mrmorph sweep writes it too; this rebuilds it, for example after several resumed runs. Open it in any browser: "
+        "it needs no network.",
+        epilog="examples:\n  mrmorph report results\n  mrmorph report results --figure self_intersecting_frames\n"
+        "  xdg-open results/report.html",
+    )
+    r.add_argument("folder", metavar="RESULTS_DIR", help="a folder written by mrmorph sweep")
+    r.add_argument("--figure", choices=FIGURES, default="area_deviation",
+                   help="the figure the method-against-method scatter compares (default: area_deviation)")
+    r.add_argument("-q", "--quiet", action="store_true", help="print nothing")
 
 
 def _compare_parser(sub):
@@ -294,6 +317,17 @@ def _run_sweep(args):
         failed = sum(r["status"] != "ok" for r in result["rows"])
         print(f"{result['pairs']} pairs: {len(result['rows'])} rows written ({failed} failed), {result['skipped']} already done")
         print(format_summary(result["summary"]))
+        print(f"report: {result['report']} (open it in a browser; mrmorph report {args.output} rebuilds it)")
+    return 0
+
+
+def _run_report(args):
+    from .report import build_report
+
+    result = build_report(args.folder, figure=args.figure)
+    if not args.quiet:
+        note = f", {result['skipped']} line(s) of results.csv skipped (cut short or malformed)" if result["skipped"] else ""
+        print(f"wrote {result['path']}: {result['rows']} rows, methods {', '.join(result['methods'])}{note}")
     return 0
 
 
@@ -326,7 +360,8 @@ def main(argv=None):
     if not argv or (argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version")):
         argv.insert(0, "morph")
     args = build_parser().parse_args(argv)
-    run = {"morph": _run_morph, "sweep": _run_sweep, "compare": _run_compare, "regress": _run_regress}[args.command]
+    run = {"morph": _run_morph, "sweep": _run_sweep, "report": _run_report, "compare": _run_compare,
+           "regress": _run_regress}[args.command]
     previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
         with warnings.catch_warnings(record=True) as caught:

@@ -37,7 +37,7 @@ from .errors import InputError
 from .io import MAX_PIXELS, frame_writer, palette, read_mask, stage_video, write_png_to
 from .morph import MRMorph, morph
 from .options import MorphOptions, timeline
-from .render import Canvas, contact_sheet, panels, rasterize
+from .render import Canvas, contact_sheet, label, panels, rasterize
 from .resample import resample
 
 __all__ = ["load_contour", "morph_images", "prepare_shapes", "choose_points", "choose_canvas", "DEFAULT_PAIR",
@@ -460,10 +460,15 @@ def _ahead(items, depth=4):
 
 
 class SheetSink:
-    """The contact sheet: ``count`` evenly spaced frames, one row per level, at most 240 pixels high."""
+    """The contact sheet: ``count`` evenly spaced frames, one row per level, at most 240 pixels high.
 
-    def __init__(self, staged, canvas, count, total, colours):
-        self.staged, self.colours = staged, colours
+    Each cell is labelled with the method, its level and its time t (and the transition, for
+    sequences of more than two keys).
+    """
+
+    def __init__(self, staged, canvas, count, colours, *, plan):
+        self.staged, self.colours, self.plan = staged, colours, plan
+        total = len(plan.t)
         self.canvas = canvas.resized((max(8, int(canvas.width * min(1.0, 240 / canvas.height))), min(240, canvas.height)))
         self.picks = set(np.linspace(0, total - 1, min(count, total)).round().astype(int).tolist())
         self.cells = {}
@@ -472,9 +477,17 @@ class SheetSink:
         if index in self.picks:
             self.cells[index] = [rasterize(f, self.canvas, **style) for f in per_level]
 
+    def caption(self, index, level):
+        """The label of frame ``index`` at ``level``: 'mr level 8 t=0.25', '2: ...' for the second transition."""
+        p = self.plan
+        prefix = f"{int(p.transition[index]) + 1}: " if len(p.shapes) > 2 else ""
+        return f"{prefix}{p.options.method} level {level} t={p.t[index]:.2f}"
+
     def write(self):
-        rows = [[self.cells[k][r] for k in sorted(self.cells)] for r in range(len(next(iter(self.cells.values()))))]
-        write_png_to(self.staged, self.colours[contact_sheet(rows)])
+        picked = sorted(self.cells)
+        rows = [[self.cells[k][r] for k in picked] for r in range(len(self.plan.levels))]
+        labels = [[self.caption(k, lv) for k in picked] for lv in self.plan.levels]
+        write_png_to(self.staged, self.colours[contact_sheet(rows, labels=labels)])
 
 
 def write_curves_streamed(staged, store, plan, record):
@@ -509,11 +522,18 @@ def write_curves_streamed(staged, store, plan, record):
         raise InputError(f"{staged.target}: cannot write it ({describe(exc)})") from None
 
 
+def _level_names(levels, canvas):
+    """'level L' for each panel of ``--levels``, sized to the canvas's bottom margin (fit_canvas leaves 5%)."""
+    height = max(10, min(40, int(0.04 * canvas.height)))
+    return [label(f"level {lv}", min(canvas.width, 6 * height), height=height) for lv in levels]
+
+
 def _draw(store, plan, canvas, style, sheet, watch, inside=None):
     """Every output frame as one coverage image (its levels side by side); fills the sheet on the way.
 
     With ``inside`` = (lower, upper), a chunk of frames that leaves that box raises LeavesPicture.
     """
+    names = _level_names(plan.levels, canvas) if len(plan.levels) > 1 else None
     for start, frames in store:
         if inside is not None and (np.any(frames.min(axis=(0, 1)) < inside[0]) or np.any(frames.max(axis=(0, 1)) > inside[1])):
             raise LeavesPicture()
@@ -521,7 +541,12 @@ def _draw(store, plan, canvas, style, sheet, watch, inside=None):
         for k in range(len(frames)):
             with watch("render"):
                 per_level = [v[k] for v in views]
-                image = panels([rasterize(f, canvas, **style) for f in per_level])
+                drawn = [rasterize(f, canvas, **style) for f in per_level]
+                if names is not None:
+                    for panel, name in zip(drawn, names):
+                        corner = panel[-name.shape[0]:, : name.shape[1]]
+                        np.maximum(corner, name, out=corner)
+                image = panels(drawn)
                 if sheet is not None:
                     sheet.add(start + k, per_level, style)
             yield image
@@ -664,7 +689,7 @@ class Sinks:
 
         o = self.options
         style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
-        sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, len(plan.t), self.colours)
+        sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, self.colours, plan=plan)
         with tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False) as bar:
             for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, inside)):
                 with watch("encode"):

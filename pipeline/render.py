@@ -14,7 +14,10 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["Canvas", "fit_canvas", "rasterize", "panels", "contact_sheet", "parse_color", "parse_size"]
+__all__ = ["Canvas", "fit_canvas", "rasterize", "panels", "contact_sheet", "label", "parse_color", "parse_size"]
+
+#: Height in pixels of a label strip under a contact sheet's image (:func:`label`).
+LABEL_HEIGHT = 18
 
 
 _NAMED = {
@@ -212,9 +215,51 @@ def panels(images, *, gap=0):
     return np.concatenate(images, axis=1)
 
 
-def contact_sheet(rows, *, gap=4):
-    """A grid of coverage images (a list of rows of equal-size images), ``gap`` pixels apart."""
+def label(text, width, *, height=LABEL_HEIGHT):
+    """A coverage strip ``height`` x ``width`` with ``text`` written in it (left, vertically centred).
+
+    The font is OpenCV's Hershey simplex (it ships with OpenCV: nothing is fetched), as large as
+    fits: at most 70% of the height, shrunk until the text fits the width; text that would be
+    smaller than 7 pixels is cut at the end instead, with an ellipsis.
+
+    >>> strip = label("mr level 8 t=0.50", 200)
+    >>> strip.shape, strip.dtype.name, bool(strip.max() == 255), bool(strip[:, 150:].max() == 0)
+    ((18, 200), 'uint8', True, True)
+    """
+    import cv2
+
+    strip = np.zeros((height, width), dtype=np.uint8)
+    font, pad = cv2.FONT_HERSHEY_SIMPLEX, 3
+    unit_w, unit_h = cv2.getTextSize(text, font, 1.0, 1)[0]
+    scale = min(0.7 * height / unit_h, (width - 2 * pad) / max(unit_w, 1))
+    while scale * unit_h < 7 and len(text) > 1:  # too long to be legible whole: cut it
+        text = text[: max(1, len(text) * 3 // 4)] + "..."
+        unit_w, unit_h = cv2.getTextSize(text, font, 1.0, 1)[0]
+        scale = min(0.7 * height / unit_h, (width - 2 * pad) / max(unit_w, 1))
+    base = int(round((height + scale * unit_h) / 2))
+    cv2.putText(strip, text, (pad, base), font, scale, 255, 1, cv2.LINE_AA)
+    return strip
+
+
+def contact_sheet(rows, *, gap=4, labels=None, title=None):
+    """A grid of coverage images (a list of rows of equal-size images), ``gap`` pixels apart.
+
+    ``labels``: the same rows of strings, each written under its image; ``title``: a line over
+    the whole sheet (:func:`label`).
+
+    Two 20 x 30 cells: the title (18 rows), a gap (4), the cells (20) over their labels (18);
+    two cells and a gap wide.
+
+    >>> cell = np.zeros((20, 30), dtype=np.uint8)
+    >>> contact_sheet([[cell, cell]], labels=[["a", "b"]], title="pair").shape
+    (60, 64)
+    """
+    if labels is not None:
+        rows = [[np.concatenate([im, label(text, im.shape[1])]) for im, text in zip(r, names)]
+                for r, names in zip(rows, labels)]
     lines = [panels(r, gap=gap) for r in rows]
+    if title is not None:
+        lines.insert(0, label(title, max(line.shape[1] for line in lines)))
     width = max(line.shape[1] for line in lines)
     spacer = np.zeros((gap, width), dtype=np.uint8)
     out = []

@@ -13,7 +13,8 @@ each as one whole line followed by a flush and an fsync, so an interrupted sweep
 SIGTERM, SIGKILL, a power cut) keeps every row it wrote; a line cut short is dropped when the
 sweep is run again, and rows already present (same pair, method and options) are skipped. A
 lock file refuses a second sweep on the same folder while one runs. The summary is taken over
-the pairs of this run only.
+the pairs of this run only; ``report.html`` (:mod:`pipeline.report`), written at the end of each
+run, shows every row of the folder.
 
 Tasks run in worker processes on this machine (``workers``; started by ``spawn``, so the same on
 every platform; each ends with the main process), or on an existing Dask distributed cluster
@@ -35,7 +36,7 @@ from .correspond import check_match
 from .errors import InputError
 from .morph import METHODS, check_method
 
-__all__ = ["find_images", "make_pairs", "run_pair", "sweep", "summarize", "format_summary", "COLUMNS"]
+__all__ = ["find_images", "make_pairs", "run_pair", "sweep", "summarize", "format_summary", "sheet_name", "COLUMNS"]
 
 OPTIONS = ("points", "frames", "coarse", "match")
 FIGURES = ("self_intersecting_frames", "crossings", "closure_gap", "area_deviation", "max_jump", "extent_ratio", "end_error",
@@ -213,7 +214,8 @@ def run_pair(source, target, methods, options, sheet=None):
             rows.append({**base, "method": m, "status": _one_line(exc)})
     if sheet is not None and per_method:
         try:
-            _write_sheet(sheet, per_method, len(src))
+            done = [r["method"] for r in rows if r["status"] == "ok"]
+            _write_sheet(sheet, per_method, len(src), methods=done, t=t, title=f"{Path(source).stem} -> {Path(target).stem}")
         except Exception as exc:  # noqa: BLE001 - the measurements stand, but the row says the sheet failed
             for row in rows:
                 if row["status"] == "ok":
@@ -221,7 +223,8 @@ def run_pair(source, target, methods, options, sheet=None):
     return rows
 
 
-def _write_sheet(path, per_method, n, k=6):
+def _write_sheet(path, per_method, n, *, methods, t, title, k=6):
+    """The pair's contact sheet: ``title`` over it, one row per method, each cell labelled with its method and t."""
     from .io import palette, write_png
     from .render import contact_sheet, fit_canvas, rasterize
 
@@ -231,7 +234,13 @@ def _write_sheet(path, per_method, n, k=6):
     canvas = canvas.resized((max(8, int(160 * canvas.width / canvas.height)), 160))
     pick = np.linspace(0, len(per_method[0]) - 1, k).round().astype(int)
     rows = [[rasterize(f[i, :n], canvas) for i in pick] for f in per_method]
-    write_png(path, palette()[contact_sheet(rows)])
+    labels = [[f"{m} t={t[i]:.2f}" for i in pick] for m in methods]
+    write_png(path, palette()[contact_sheet(rows, labels=labels, title=title)])
+
+
+def sheet_name(source, target):
+    """The file name of a pair's contact sheet in ``sheets/``."""
+    return f"{Path(source).stem}__{Path(target).stem}.png"
 
 
 def _key(row):
@@ -359,7 +368,7 @@ def format_summary(summary):
 
 def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=METHODS, points=768, frames=101, coarse=3,
           match="minx", workers=None, scheduler=None, sheets=False, progress=False):
-    """Run a sweep and write ``results.csv``, ``summary.json`` (and ``sheets/``) in ``out_dir``.
+    """Run a sweep and write ``results.csv``, ``summary.json``, ``report.html`` (and ``sheets/``) in ``out_dir``.
 
     Parameters
     ----------
@@ -390,7 +399,7 @@ def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=METHOD
     -------
     dict
         ``summary`` (per method, over this run's pairs), ``rows`` written now, ``skipped`` rows
-        already done, ``pairs`` in this run.
+        already done, ``pairs`` in this run, ``report``: the path of report.html.
     """
     methods = [check_method(m) for m in methods]
     check_match(match)
@@ -434,7 +443,7 @@ def _run(pair_list, out_dir, methods, options, workers, scheduler, sheets, progr
     for a, b in pair_list:
         todo = [m for m in methods if _key({"source": a, "target": b, "method": m, **options}) not in done_keys]
         if todo:
-            sheet = out_dir / "sheets" / f"{Path(a).stem}__{Path(b).stem}.png" if sheets else None
+            sheet = out_dir / "sheets" / sheet_name(a, b) if sheets else None
             tasks.append((str(a), str(b), todo, options, sheet))
     skipped = len(methods) * len(pair_list) - sum(len(t[2]) for t in tasks)
     bar = tqdm(total=len(tasks), desc="pairs", unit="pair", disable=not progress)
@@ -459,7 +468,10 @@ def _run(pair_list, out_dir, methods, options, workers, scheduler, sheets, progr
     with Transaction() as outputs:
         staged = outputs.stage(out_dir / "summary.json")
         staged.path.write_text(json.dumps({"options": options, "pairs": len(pair_list), "methods": summary}, indent=2))
-    return {"summary": summary, "rows": written, "skipped": skipped, "pairs": len(pair_list)}
+    from .report import build_report
+
+    report = build_report(out_dir)["path"]  # over every row of the folder, as `mrmorph report` would
+    return {"summary": summary, "rows": written, "skipped": skipped, "pairs": len(pair_list), "report": report}
 
 
 def _task(args):

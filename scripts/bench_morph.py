@@ -44,9 +44,9 @@ def draw_pairs(files, count, seed):
     return pairs
 
 
-def timed(fn):
+def timed(fn, *args):
     start = time.perf_counter()
-    fn()
+    fn(*args)
     return time.perf_counter() - start
 
 
@@ -81,7 +81,7 @@ def main():
         f"largest at {n} s" for n in np.unique(sizes)) + " |")
     print("|---|---:|---:|---:|" + "---:|" * len(np.unique(sizes)))
     for name, fn in methods.items():
-        s = np.array([timed(lambda: fn(a.points, b.points)) for a, b in shapes])
+        s = np.array([timed(fn, a.points, b.points) for a, b in shapes])
         per_n = " | ".join(f"{s[sizes == n].max():.3f}" for n in np.unique(sizes))
         print(f"| {name} | {np.median(s):.4f} | {np.percentile(s, 90):.3f} | {s.max():.3f} | {per_n} |")
 

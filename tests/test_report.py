@@ -1,0 +1,221 @@
+"""The sweep report (pipeline.report) and the labels of every picture the tool makes."""
+
+import csv
+import os
+import shutil
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+from shapes import DATA
+
+from pipeline import InputError
+from pipeline.cli import main
+from pipeline.render import LABEL_HEIGHT
+from pipeline.report import build_report, read_results
+from pipeline.sweep import sweep
+
+IMAGES = [DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1")]
+FAST = {"points": 96, "frames": 9}
+CHROMEDRIVER = shutil.which("chromedriver")
+#: .ci/run sets this: there a missing browser is a failure, not a skip.
+REQUIRE_BROWSER = os.environ.get("MRMORPH_REQUIRE_BROWSER") == "1"
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """A small sweep with sheets: two good pairs and one whose target is not an image."""
+    folder = tmp_path_factory.mktemp("sweep")
+    bad = folder / "broken.png"
+    bad.write_text("not an image")
+    out = folder / "res"
+    sweep(IMAGES + [bad], out, methods=["mr", "linear"], workers=1, sheets=True, **FAST)
+    with open(out / "results.csv", newline="") as fp:
+        rows = list(csv.DictReader(fp))
+    return out, rows
+
+
+class _Page(HTMLParser):
+    """The rows of the table #rows and the sources of the images of a page."""
+
+    def __init__(self):
+        super().__init__()
+        self.rows, self.images, self.refs, self._in = [], [], [], False
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "table":
+            self._in = a.get("id") == "rows"
+        if tag == "tr" and self._in and "data-method" in a:
+            self.rows.append(a)
+        if tag == "img":
+            self.images.append(a["src"])
+        for key in ("src", "href"):
+            if key in a:
+                self.refs.append(a[key])
+
+
+def test_the_sweep_writes_a_report_whose_table_has_every_row(swept):
+    out, rows = swept
+    page = _Page()
+    page.feed((out / "report.html").read_text())
+    assert len(page.rows) == len(rows) == 6
+    assert sum(r["data-status"] == "failed" for r in page.rows) == 2
+    for src in page.images:  # every image is a file beside the page
+        assert (out / src).is_file() and not src.startswith(("http:", "https:", "//", "/"))
+    assert {"report/distributions.png", "report/scatter.png"} <= set(page.images)
+    assert any(src.startswith("sheets/") for src in page.images)  # the worst pairs show their sheets
+    assert not [r for r in page.refs if "://" in r]
+
+
+def test_report_of_a_folder_without_results_is_one_line_exit_2(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no results.csv" in err[0] and str(tmp_path) in err[0]
+    assert not (tmp_path / "report.html").exists()
+    assert main(["report", str(tmp_path / "missing")]) == 2
+
+
+def test_report_of_a_cut_results_file_keeps_the_whole_rows_and_says_what_it_skipped(swept, tmp_path, capsys):
+    out, rows = swept
+    folder = tmp_path / "cut"
+    folder.mkdir()
+    data = (out / "results.csv").read_bytes()
+    cut = data + data.splitlines(keepends=True)[1][:40]  # a crash in the middle of writing a row
+    (folder / "results.csv").write_bytes(cut)
+    assert main(["report", str(folder)]) == 0
+    said = capsys.readouterr().out
+    assert f"{len(rows)} rows" in said and "1 line(s) of results.csv skipped" in said
+    page = _Page()
+    page.feed((folder / "report.html").read_text())
+    assert len(page.rows) == len(rows)
+    assert (folder / "results.csv").read_bytes() == cut  # the report only reads
+    whole, skipped = read_results(folder)
+    assert len(whole) == len(rows) and skipped == 1
+
+
+def test_bad_figure_and_foreign_csv_are_clear_errors(swept, tmp_path):
+    out, _ = swept
+    with pytest.raises(InputError, match="figure must be one of"):
+        build_report(out, figure="colour")
+    (tmp_path / "results.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(InputError, match="not a results file"):
+        build_report(tmp_path)
+
+
+def _driver():
+    if CHROMEDRIVER is None:
+        if REQUIRE_BROWSER:
+            pytest.fail("chromedriver is missing (apt-get install chromium chromium-driver)")
+        pytest.skip("no chromedriver: apt-get install chromium chromium-driver")
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1200,900"):
+        options.add_argument(arg)
+    options.set_capability("goog:loggingPrefs", {"performance": "ALL"})
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser:
+        options.binary_location = browser
+    return webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)
+
+
+def test_the_report_in_a_real_browser(swept):
+    """Headless Chromium: images load, one table row per result row, sorting, the failure's message, no network."""
+    import json
+
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    out, rows = swept
+    driver = _driver()
+    try:
+        driver.get((out / "report.html").as_uri())
+        widths = driver.execute_script(
+            "return Array.from(document.images).map(i => i.complete ? i.naturalWidth : 0)")
+        assert len(widths) >= 3 and min(widths) > 0
+        body = driver.find_elements(By.CSS_SELECTOR, "#rows tbody tr")
+        assert len(body) == len(rows)
+        heads = driver.find_elements(By.CSS_SELECTOR, "#rows thead th")
+        col = [h.text.strip().lower() for h in heads].index("area deviation")
+
+        def column():
+            cells = driver.execute_script(
+                f"return Array.from(document.querySelectorAll('#rows tbody tr')).map(r => r.cells[{col}].textContent)")
+            return [float(c) for c in cells if c]
+
+        before = column()
+        heads[col].click()
+        up = column()
+        assert up == sorted(up) and sorted(up) == sorted(before)
+        heads[col].click()
+        assert column() == sorted(up, reverse=True)
+        failed = driver.find_elements(By.CSS_SELECTOR, "#rows tbody tr[data-status='failed']")
+        messages = {r["status"] for r in rows if r["status"] != "ok"}
+        assert len(failed) == 2 and all(any(m in f.text for m in messages) for f in failed)
+        assert all("cannot read it as an image" in m for m in messages)
+        Select(driver.find_element(By.ID, "method")).select_by_visible_text("linear")
+        shown = [r for r in driver.find_elements(By.CSS_SELECTOR, "#rows tbody tr") if r.is_displayed()]
+        assert len(shown) == sum(r["method"] == "linear" for r in rows)
+        Select(driver.find_element(By.ID, "status")).select_by_value("failed")
+        shown = [r for r in driver.find_elements(By.CSS_SELECTOR, "#rows tbody tr") if r.is_displayed()]
+        assert len(shown) == 1 and "linear" in shown[0].text
+        requested = [json.loads(e["message"])["message"] for e in driver.get_log("performance")]
+        urls = [m["params"]["request"]["url"] for m in requested if m["method"] == "Network.requestWillBeSent"]
+        assert urls and all(u.startswith(("file://", "data:")) for u in urls), urls
+    finally:
+        driver.quit()
+
+
+def _grey(path):
+    """A picture as grey levels (0 background), whatever its colour channels."""
+    import imageio.v3 as iio
+
+    image = np.asarray(iio.imread(path), dtype=np.float64)
+    return image[..., :3].mean(axis=-1) if image.ndim == 3 else image
+
+
+def _label_rows(sheet, cells):
+    """The label strips under each row of a contact sheet whose rows are ``cells`` high (plus label and gap)."""
+    step = cells + LABEL_HEIGHT + 4
+    count = (sheet.shape[0] + 4) // step
+    return [sheet[r * step + cells : r * step + cells + LABEL_HEIGHT] for r in range(count)]
+
+
+def test_sweep_sheets_name_the_pair_and_each_row_its_method(swept):
+    out, _ = swept
+    sheet = _grey(out / "sheets" / "bat-1__bird-1.png")
+    title, body = sheet[:LABEL_HEIGHT], sheet[LABEL_HEIGHT + 4 :]
+    assert title.any()  # the pair
+    strips = _label_rows(body, 160)
+    assert len(strips) == 2  # mr, linear
+    assert all(s.any() for s in strips) and not np.array_equal(strips[0], strips[1])
+
+
+def test_morph_sheets_and_level_panels_are_labelled(tmp_path):
+    out = tmp_path / "frames"
+    sheet = tmp_path / "sheet.png"
+    bat, bird = (str(DATA / "mpeg7" / f"{n}.png") for n in ("bat-1", "bird-1"))
+    assert main(["morph", bat, bird, "-o", str(out) + "/", "--points", "192", "--frames", "5", "--levels", "5,3",
+                 "--sheet", str(sheet), "-q"]) == 0
+    picture = _grey(sheet)
+    cells = (picture.shape[0] - 4) // 2 - LABEL_HEIGHT  # two rows (levels), each a cell over its label
+    strips = _label_rows(picture, cells)
+    assert len(strips) == 2 and all(s.any() for s in strips)
+    assert not np.array_equal(strips[0], strips[1])  # "level 5 ..." and "level 3 ..."
+    frame = _grey(sorted(out.iterdir())[0])
+    half = frame.shape[1] // 2
+    corners = [frame[-12:, :60], frame[-12:, half : half + 60]]  # each panel names its level
+    assert all(c.any() for c in corners) and not np.array_equal(*corners)
+
+
+def test_labels_are_readable_text_not_noise():
+    """Distinct strings give distinct strips, the text sits left, a long text still fits the strip."""
+    from pipeline.render import label
+
+    a, b = label("mr t=0.00", 160), label("linear t=0.00", 160)
+    assert a.shape == (LABEL_HEIGHT, 160) and not np.array_equal(a, b)
+    assert a[:, :80].sum() > 0 and a[:, 120:].sum() == 0
+    long = label("x" * 200, 100)
+    assert long.shape == (LABEL_HEIGHT, 100) and long.any()
