@@ -140,6 +140,9 @@ SEARCH, INNER_SEARCH = 64, 8
 #: the MR morph crosses itself, and the frames the whole path is checked on.
 FLOW_RUNGS = (6.0, 3.0, 1.5, 0.8, 0.4, 0.2, 0.1, 0.05, 0.02)
 ROBUST_TIMES = np.linspace(0, 1, 101)
+#: A morph whose frames grow beyond this times the extent of source and target together runs wild:
+#: a hierarchy or a flow path that does is not clean.
+WILD_GROW = 1.3
 #: A flow path whose largest vertex motion exceeds this many sizes of the inputs is shortened by
 #: letting the two shapes flow to different rungs (at most SHORTEN_TRIES pairs of rungs, among the
 #: rungs up to two past the one found, one shape flowing at least as far as to it): 1.95 leaves
@@ -235,8 +238,15 @@ def _preview_score(preview, size, times=PREVIEW_TIMES):
         steps = np.diff(preview, axis=0)
     grow = float(extent(preview).max()) / size
     jump = float(np.hypot(steps[..., 0], steps[..., 1]).max()) / size
-    wild = grow > 1.3 or jump > 0.15
+    wild = grow > WILD_GROW or jump > 0.15
     return (crossing + (len(preview) if wild else 0), grow)
+
+
+def _path_faults(path, size):
+    """(crossing frames of a flow path on ROBUST_TIMES, ends excluded; whether it grows beyond
+    WILD_GROW times ``size``, the extent of source and target together): (0, False) is clean."""
+    f = path.frames(ROBUST_TIMES[1:-1])
+    return int(_crossing(f).sum()), bool(float(extent(f).max()) > WILD_GROW * size)
 
 
 def _trailing_zeros(s):
@@ -583,11 +593,12 @@ class MRMorph:
         Both shapes flow towards convex (:mod:`pipeline.flow`; the flow never crosses itself), and
         the least flow is taken, from the ladder FLOW_RUNGS of convexity defects, for which the MR
         morph of the flowed shapes previews clean and the whole path checks clean on ROBUST_TIMES
-        frames at full resolution (the two ends are the inputs and not checked). Returns the number
-        of crossing frames of the path taken (-1 when none could be built).
+        frames at full resolution (the two ends are the inputs and not checked) and does not grow
+        beyond WILD_GROW. Returns the number of crossing frames of the path taken (-1 when none
+        could be built).
         """
         flows = Flow(src), Flow(tgt)
-        best, last = None, None
+        best, last, size = None, None, extent(np.concatenate([src, tgt]))
         for i, rung in enumerate(FLOW_RUNGS):
             fs, ft = flows[0].until(rung), flows[1].until(rung)
             if last is not None and (len(fs.motion), len(ft.motion)) == last:
@@ -596,43 +607,42 @@ class MRMorph:
             path = self._flow_path(fs, ft)
             if path is None:
                 continue
-            crossing = int(_crossing(path.frames(ROBUST_TIMES[1:-1])).sum())
-            if best is None or crossing < best[0]:
-                best = (crossing, path, (rung, rung))
-            if crossing == 0:
-                size = extent(np.concatenate([src, tgt]))
+            faults = _path_faults(path, size)
+            if best is None or faults < best[0]:
+                best = (faults, path, (rung, rung))
+            if faults == (0, False):
                 if path.length > LONG_PATH * size:
-                    best = self._shorten(flows, FLOW_RUNGS[: i + 3], rung, best, LONG_PATH * size)
+                    best = self._shorten(flows, FLOW_RUNGS[: i + 3], rung, best, size)
                 break
         if best is None:
             return -1
         self.flow, self.flow_defect = best[1], best[2]
-        return best[0]
+        return best[0][0]
 
     def _flow_path(self, fs, ft, search=INNER_SEARCH):
         """The flow path through flows ``fs`` and ``ft``, or None if the MR morph between their ends previews crossing."""
         inner = MRMorph(fs.end, ft.end, coarse=self.coarse, search=search, robust=False)
         return None if inner.preview_crossings else _FlowMorph(fs, inner, ft)
 
-    def _shorten(self, flows, rungs, found, best, enough):
+    def _shorten(self, flows, rungs, found, best, size):
         """A shorter clean flow path than ``best``'s, the two shapes flowing to different ``rungs``.
 
         One shape flows at least as far as to ``found`` (the rung of ``best``: with less flow on
         both sides the MR morph between them crossed). Pairs of rungs are tried in the order of
         their flows' length, at most SHORTEN_TRIES of them, none whose flows alone are as long as
-        the best path; the first clean path shorter than ``enough`` ends the search. Returns the
-        new best (0, path, (source rung, target rung)).
+        the best path; the first clean path shorter than LONG_PATH times ``size`` ends the search.
+        Returns the new best ((0, False), path, (source rung, target rung)).
         """
         pairs = sorted((flows[0].until(a).length + flows[1].until(b).length, a, b)
                        for a in rungs for b in rungs if a != b and min(a, b) <= found)
         for _, a, b in [p for p in pairs if p[0] < best[1].length][:SHORTEN_TRIES]:
-            if best[1].length <= enough:
+            if best[1].length <= LONG_PATH * size:
                 break
             path = self._flow_path(flows[0].until(a), flows[1].until(b), SHORTEN_SEARCH)
             if path is None or path.length >= best[1].length:
                 continue
-            if not _crossing(path.frames(ROBUST_TIMES[1:-1])).any():
-                best = (0, path, (a, b))
+            if _path_faults(path, size) == (0, False):
+                best = ((0, False), path, (a, b))
         return best
 
     def _preview(self, src, tgt, n, choice, level, times=PREVIEW_TIMES):

@@ -251,13 +251,15 @@ _SCRIPT = """
       var col = +this.getAttribute('data-col'), up = !this.classList.contains('up');
       for (var j = 0; j < heads.length; j++) heads[j].classList.remove('up', 'down');
       this.classList.add(up ? 'up' : 'down');
-      var rows = Array.prototype.slice.call(body.rows);
+      var rows = Array.prototype.map.call(body.rows, function (r) { return [key(r, col), r]; });
       rows.sort(function (a, b) {
-        var x = key(a, col), y = key(b, col);
+        var x = a[0], y = b[0];
         if (typeof x !== typeof y) { x = String(x); y = String(y); }
         return (x < y ? -1 : x > y ? 1 : 0) * (up ? 1 : -1);
       });
-      rows.forEach(function (r) { body.appendChild(r); });
+      var sorted = document.createDocumentFragment();  // one re-layout, not one per row
+      rows.forEach(function (p) { sorted.appendChild(p[1]); });
+      body.appendChild(sorted);
     });
   }
   var method = document.getElementById('method'), status = document.getElementById('status');

@@ -50,10 +50,14 @@ def main():
         driver = open_browser()
         try:
             driver.get(result["path"].as_uri())
-            timing = driver.execute_script("var t = performance.timing; return [t.navigationStart, "
-                                           "t.domInteractive, t.loadEventEnd];")
-            interactive.append((timing[1] - timing[0]) / 1000)
-            loaded.append((timing[2] - timing[0]) / 1000)
+            for _ in range(100):  # the load event may still be running when get() returns
+                timing = driver.execute_script("var t = performance.getEntriesByType('navigation')[0];"
+                                               "return [t.domInteractive, t.loadEventEnd];")
+                if timing[1] > 0:
+                    break
+                time.sleep(0.05)
+            interactive.append(timing[0] / 1000)
+            loaded.append(timing[1] / 1000)
             sorting.append(driver.execute_script(
                 "var heads = document.querySelectorAll('#rows thead th'), h = null;"
                 "heads.forEach(function (x) { if (x.textContent.trim() === 'area deviation') h = x; });"

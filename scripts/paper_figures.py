@@ -25,7 +25,7 @@ import numpy as np
 import pipeline
 from pipeline.io import write_png
 from pipeline.metrics import self_intersecting
-from pipeline.render import contact_sheet, fit_canvas, rasterize
+from pipeline.render import LABEL_HEIGHT, contact_sheet, fit_canvas, rasterize
 from pipeline.sweep import format_summary, sweep
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,12 +40,13 @@ def _canvas(frames, height):
     return c.resized((max(8, int(height * c.width / c.height)), height))
 
 
-def _colour_rows(rows, colours):
-    """Coverage rows -> one RGB sheet; colours[r][k] is the colour of cell k of row r."""
+def _colour_rows(rows, colours, labels):
+    """Coverage rows -> one RGB sheet; colours[r][k] is the colour of cell k of row r (and its label's)."""
     gap = 6
-    sheet = contact_sheet(rows, gap=gap).astype(np.float64) / 255
+    sheet = contact_sheet(rows, gap=gap, labels=labels).astype(np.float64) / 255
     rgb = np.zeros(sheet.shape + (3,), np.float64)
     h, w = rows[0][0].shape
+    h += LABEL_HEIGHT
     for r, row in enumerate(rows):
         for k in range(len(row)):
             y, x = r * (h + gap), k * (w + gap)
@@ -60,7 +61,8 @@ def figure4(k=11, height=200):
     pick = np.linspace(0, len(frames) - 1, k).round().astype(int)
     canvas = _canvas(frames[pick], height)
     row = [rasterize(frames[i], canvas) for i in pick]
-    write_png(OUT / "figure4_sequence.png", _colour_rows([row], [[WHITE] * k]))
+    t = np.linspace(0, 1, len(frames))
+    write_png(OUT / "figure4_sequence.png", _colour_rows([row], [[WHITE] * k], [[f"mr t={t[i]:.2f}" for i in pick]]))
     return "figure4_sequence.png"
 
 
@@ -73,7 +75,8 @@ def figure5(k=6, height=170):
     rows_frames = [m.frames(t, level=lv) for lv in levels]
     canvas = _canvas(rows_frames[0], height)
     rows = [[rasterize(f, canvas, outline=True, thickness=1.5) for f in frames] for frames in rows_frames]
-    write_png(OUT / "figure5_levels.png", _colour_rows(rows, [[WHITE] * k] * len(rows)))
+    labels = [[f"mr level {lv} t={x:.2f}" for x in t] for lv in levels]
+    write_png(OUT / "figure5_levels.png", _colour_rows(rows, [[WHITE] * k] * len(rows), labels))
     return "figure5_levels.png"
 
 
@@ -91,7 +94,7 @@ def figure6_9(pair, name, k=8, height=170, points=768):
         counts[m] = int(bad.sum())
         rows.append([rasterize(f, canvas, outline=True, thickness=1.5, closed=closed) for f in per[m]])
         colours.append([RED if b else WHITE for b in bad])
-    write_png(OUT / name, _colour_rows(rows, colours))
+    write_png(OUT / name, _colour_rows(rows, colours, [[f"{m} t={x:.2f}" for x in t] for m in methods]))
     return name, counts
 
 
@@ -113,7 +116,9 @@ def figure_matching(k=6, height=150):
                 per_match.append(pipeline.morph(shapes[0].points, shapes[1].points, np.linspace(0, 1, k)))
             canvas = _canvas(per_match, height)
             rows += [[rasterize(f, canvas, outline=True, thickness=1.5) for f in frames] for frames in per_match]
-    write_png(OUT / "matching.png", _colour_rows(rows, [[WHITE] * k] * len(rows)))
+    t = np.linspace(0, 1, k)
+    labels = [[f"{name} {match} t={x:.2f}" for x in t] for name in ("turned", "horse-2") for match in pipeline.MATCHES]
+    write_png(OUT / "matching.png", _colour_rows(rows, [[WHITE] * k] * len(rows), labels))
     return "matching.png"
 
 

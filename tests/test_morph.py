@@ -406,3 +406,20 @@ def test_mr_plain_is_the_multiresolution_morph_alone():
     src, tgt = archive_contour("spring-8"), data_contour("mpeg7/frog-1")
     np.testing.assert_array_equal(morph(src, tgt, T101, method="mr-plain"), MRMorph(src, tgt, robust=False).frames(T101))
     assert MRMorph(src, tgt, robust=False).path == "mr"
+
+
+def test_a_flow_path_that_grows_beyond_the_wild_extent_is_not_taken(monkeypatch):
+    """spring-16 -> spring-17: the first clean flow path grows to 1.31 times the inputs' extent; the
+    robust morph takes the next rung instead, which stays within 1.3 and is simple."""
+    import sys
+
+    robust = sys.modules["pipeline.morph"]
+    src, tgt = archive_contour("spring-16"), archive_contour("spring-17")
+    size = extent(np.concatenate([src, tgt]))
+    m = MRMorph(src, tgt)
+    f = m.frames(T101)
+    assert m.path == "flow" and extent(f).max() <= robust.WILD_GROW * size
+    assert not self_intersecting(f[1:-1]).any()
+    monkeypatch.setattr(robust, "WILD_GROW", 10.0)  # no extent check: the wide path is taken
+    wide = MRMorph(src, tgt).frames(T101)
+    assert extent(wide).max() > 1.3 * size
