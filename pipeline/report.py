@@ -64,6 +64,8 @@ def read_results(folder):
     from .sweep import COLUMNS
 
     path = Path(folder) / "results.csv"
+    if Path(folder).exists() and not Path(folder).is_dir():
+        raise InputError(f"{folder}: not a folder; give the results folder of mrmorph sweep (its -o)")
     if not path.is_file():
         raise InputError(f"{folder}: no results.csv there; run mrmorph sweep IMAGES -o {folder} first")
     try:

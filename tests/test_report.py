@@ -74,6 +74,9 @@ def test_report_of_a_folder_without_results_is_one_line_exit_2(tmp_path, capsys)
     assert len(err) == 1 and "no results.csv" in err[0] and str(tmp_path) in err[0]
     assert not (tmp_path / "report.html").exists()
     assert main(["report", str(tmp_path / "missing")]) == 2
+    (tmp_path / "results.txt").write_text("x")
+    assert main(["report", str(tmp_path / "results.txt")]) == 2
+    assert "not a folder" in capsys.readouterr().err
 
 
 def test_report_of_a_cut_results_file_keeps_the_whole_rows_and_says_what_it_skipped(swept, tmp_path, capsys):
