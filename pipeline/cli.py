@@ -317,7 +317,8 @@ def _run_sweep(args):
         failed = sum(r["status"] != "ok" for r in result["rows"])
         print(f"{result['pairs']} pairs: {len(result['rows'])} rows written ({failed} failed), {result['skipped']} already done")
         print(format_summary(result["summary"]))
-        print(f"report: {result['report']} (open it in a browser; mrmorph report {args.output} rebuilds it)")
+        if result["report"] is not None:
+            print(f"report: {result['report']} (open it in a browser; mrmorph report {args.output} rebuilds it)")
     return 0
 
 

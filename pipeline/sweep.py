@@ -28,6 +28,7 @@ import io
 import json
 import os
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -399,7 +400,8 @@ def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=METHOD
     -------
     dict
         ``summary`` (per method, over this run's pairs), ``rows`` written now, ``skipped`` rows
-        already done, ``pairs`` in this run, ``report``: the path of report.html.
+        already done, ``pairs`` in this run, ``report``: the path of report.html (None, with a
+        warning, if it could not be written).
     """
     methods = [check_method(m) for m in methods]
     check_match(match)
@@ -470,7 +472,12 @@ def _run(pair_list, out_dir, methods, options, workers, scheduler, sheets, progr
         staged.path.write_text(json.dumps({"options": options, "pairs": len(pair_list), "methods": summary}, indent=2))
     from .report import build_report
 
-    report = build_report(out_dir)["path"]  # over every row of the folder, as `mrmorph report` would
+    try:  # over every row of the folder, as `mrmorph report` would
+        report = build_report(out_dir)["path"]
+    except InputError as exc:  # the rows are written and stand: a missing page is a warning, not a failed sweep
+        warnings.warn(f"the report was not written ({exc}); the results are complete: run mrmorph report {out_dir}",
+                      stacklevel=2)
+        report = None
     return {"summary": summary, "rows": written, "skipped": skipped, "pairs": len(pair_list), "report": report}
 
 

@@ -222,3 +222,19 @@ def test_labels_are_readable_text_not_noise():
     assert a[:, :80].sum() > 0 and a[:, 120:].sum() == 0
     long = label("x" * 200, 100)
     assert long.shape == (LABEL_HEIGHT, 100) and long.any()
+
+
+def test_a_report_that_cannot_be_written_leaves_the_sweep_done(tmp_path, monkeypatch, capsys):
+    import pipeline.report as report
+
+    def full_disk(folder, **kwargs):
+        raise InputError(f"{folder}/report.html: cannot write it (no space left on the device)")
+
+    monkeypatch.setattr(report, "build_report", full_disk)
+    out = tmp_path / "res"
+    code = main(["sweep", *map(str, IMAGES[:2]), "-o", str(out), "--methods", "linear", "--points", "96",
+                 "--frames", "9", "--workers", "1"])
+    captured = capsys.readouterr()
+    assert code == 0 and "report was not written" in captured.err and "mrmorph report" in captured.err
+    rows, skipped = read_results(out)
+    assert len(rows) == 1 and skipped == 0 and not (out / "report.html").exists()
