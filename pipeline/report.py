@@ -176,6 +176,12 @@ def _summary_table(summary):
     return f"<table class='summary'><tr>{''.join(f'<th>{h}</th>' for h in heads)}</tr>{body}</table>"
 
 
+def _short(value):
+    """A figure of results.csv as shown: 4 significant digits, whole numbers and messages as they are."""
+    num = _num(value)
+    return value if num is None or value.lstrip("-").isdigit() else f"{num:.4g}"
+
+
 def _pair_label(row):
     return f"{Path(row['source']).stem} → {Path(row['target']).stem}"
 
@@ -201,8 +207,9 @@ def _worst(rows, methods, folder):
         for r in chosen:
             sheet = _sheet_of(r, folder)
             img = f"<br><img src='{html.escape(sheet)}' alt='sheet of {html.escape(_pair_label(r))}'>" if sheet else ""
+            value = f"{what.replace('_', ' ')}: {_short(r[what])}"
             items.append(f"<li><b>{html.escape(_pair_label(r))}</b> ({html.escape(r['method'])}): "
-                         f"<span class='value'>{html.escape(what.replace('_', ' '))}: {html.escape(r[what])}</span>{img}</li>")
+                         f"<span class='value'>{html.escape(value)}</span>{img}</li>")
         parts.append(f"<h3>{title}</h3>" + (f"<ul class='worst'>{''.join(items)}</ul>" if items else "<p>none</p>"))
     return "".join(parts)
 
@@ -222,7 +229,7 @@ def _rows_table(rows, folder):
             else:
                 num = _num(value)
                 sort = f" data-v='{num!r}'" if num is not None else ""
-                cells.append(f"<td{sort}>{html.escape(value)}</td>")
+                cells.append(f"<td{sort}>{html.escape(_short(value))}</td>")
         status = "ok" if r["status"] == "ok" else "failed"
         lines.append(f"<tr data-method='{html.escape(r['method'])}' data-status='{status}'>{''.join(cells)}</tr>")
     return f"<table id='rows'><thead><tr>{head}</tr></thead><tbody>{''.join(lines)}</tbody></table>"
