@@ -37,6 +37,7 @@ Examples
 import numpy as np
 
 from .geometry import cyclic_next, cyclic_prev, extent
+from .multires import to_angle_length
 
 __all__ = ["Flow", "FlowPath", "convexity_defect", "solve_cyclic", "STEP", "CONVEX", "CHECKPOINT", "MAX_STEPS"]
 
@@ -71,11 +72,8 @@ def convexity_defect(points):
     >>> float(convexity_defect(np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])))
     0.0
     """
-    p = np.asarray(points, dtype=np.float64)
-    d = cyclic_next(p) - p
-    d_prev = cyclic_prev(d)
-    turn = np.arctan2(d_prev[..., 0] * d[..., 1] - d_prev[..., 1] * d[..., 0], (d_prev * d).sum(axis=-1))
-    return np.abs(turn).sum(axis=-1) / (2 * np.pi) - 1.0
+    theta, _ = to_angle_length(points)  # the turn at a vertex is pi - theta
+    return np.abs(np.pi - theta).sum(axis=-1) / (2 * np.pi) - 1.0
 
 
 class FlowPath:
@@ -198,10 +196,11 @@ class Flow:
 
     def __init__(self, points):
         p = np.array(points, dtype=np.float64)
-        self.n, self.size, self.centre = len(p), float(extent(p)), _centroid(p)
+        self.size, self.centre = float(extent(p)), _centroid(p)
         self.steps = 0
         self._q, self._moved = p, 0.0
         self._kept, self._motion, self._defects = [p], [0.0], [float(convexity_defect(p))]
+        self._paths = {}  # k -> the FlowPath to checkpoint k (checkpoints never change once kept)
 
     def _step(self):
         """One step of the flow of STEP of the size; the extent and centroid kept."""
@@ -245,4 +244,6 @@ class Flow:
                     self._keep(float(convexity_defect(self._q)))
             d = np.asarray(self._defects)
         k = int(np.argmax(d <= defect)) if np.any(d <= defect) else len(d) - 1
-        return FlowPath(np.stack(self._kept[: k + 1]), np.asarray(self._motion[: k + 1]), d[: k + 1])
+        if k not in self._paths:
+            self._paths[k] = FlowPath(np.stack(self._kept[: k + 1]), np.asarray(self._motion[: k + 1]), d[: k + 1])
+        return self._paths[k]

@@ -211,13 +211,18 @@ def _crossing(frames):
     return self_intersecting(frames)
 
 
-def _pacing(frames, times, *, above=0.0):
+def _largest_moves(frames):
+    """The largest move of a vertex between each two consecutive frames (T, N, 2): shape (T - 1,)."""
+    return np.hypot(*np.diff(frames, axis=0).transpose(2, 0, 1)).max(axis=1)
+
+
+def _pacing(moved, times, *, above=0.0):
     """How to re-time a morph so that its largest vertex motion is even: (motion fractions, times).
 
-    ``frames`` (T, N, 2) at increasing ``times`` from 0 to 1; None when no vertex moves more than
-    ``above`` between two of them. Re-timed, ``t`` shows the frame at ``np.interp(t, *pacing)``.
+    ``moved``: :func:`_largest_moves` of the frames at increasing ``times`` from 0 to 1; None when
+    no vertex moves more than ``above`` between two of them. Re-timed, ``t`` shows the frame at
+    ``np.interp(t, *pacing)``.
     """
-    moved = np.hypot(*np.diff(frames, axis=0).transpose(2, 0, 1)).max(axis=1)
     if len(moved) == 0 or moved.max() <= above or moved.sum() == 0:
         return None
     cum = np.concatenate([[0.0], np.cumsum(moved + 1e-9 * moved.mean())])  # strictly increasing
@@ -415,9 +420,9 @@ class _FlowMorph:
     def __init__(self, fs, inner, ft):
         self.fs, self.inner, self.ft = fs, inner, ft
         tk = np.linspace(0, 1, PACE_FRAMES)
-        f = inner.frames(tk)
-        self.inner_length = float(np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max(axis=1).sum())
-        self._pace = _pacing(f, tk)
+        moved = _largest_moves(inner.frames(tk))
+        self.inner_length = float(moved.sum())
+        self._pace = _pacing(moved, tk)
         lengths = np.array([fs.length, self.inner_length, ft.length])
         self.length = float(lengths.sum())  # the largest vertex motion along the whole path
         total = self.length if self.length > 0 else 1.0
@@ -529,7 +534,7 @@ class MRMorph:
         best, rejected = self._search(src, tgt, n, search, level, size, times, whole=n if robust else level)
         clean = best is not None and best[0] is not None and best[0][0] == 0
         if robust and clean:
-            self._pace = _pacing(best[2], CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
+            self._pace = _pacing(_largest_moves(best[2]), CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
         flow_crossing = self._robust(src, tgt) if robust and search > 1 and not clean else -1
         if not clean and flow_crossing != 0:  # nothing clean: the best of all, by whole previews
             for choice in rejected:

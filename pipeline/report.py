@@ -28,9 +28,7 @@ Traceback (most recent call last):
 pipeline.errors.InputError: ...: no results.csv there; run mrmorph sweep IMAGES -o ... first
 """
 
-import csv
 import html
-import io
 import json
 from pathlib import Path
 
@@ -61,7 +59,7 @@ def read_results(folder):
     rows : list of dict
     skipped : int
     """
-    from .sweep import COLUMNS
+    from .sweep import parse_results
 
     path = Path(folder) / "results.csv"
     if Path(folder).exists() and not Path(folder).is_dir():
@@ -69,22 +67,12 @@ def read_results(folder):
     if not path.is_file():
         raise InputError(f"{folder}: no results.csv there; run mrmorph sweep IMAGES -o {folder} first")
     try:
-        text = path.read_bytes().decode()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read it as a results file of mrmorph sweep ({exc})") from None
-    skipped = 0
-    if text and not text.endswith("\n"):
-        text, skipped = text[: text.rfind("\n") + 1], 1
-    try:
-        reader = csv.DictReader(io.StringIO(text))
-        header = reader.fieldnames
-        raw = list(reader)
-    except csv.Error as exc:
-        raise InputError(f"{path}: not a results file of mrmorph sweep ({exc})") from None
-    if header is None or list(header) != list(COLUMNS):
-        raise InputError(f"{path}: not a results file of this version of mrmorph sweep (its columns differ)")
-    rows = [r for r in raw if None not in r and None not in r.values()]
-    skipped += len(raw) - len(rows)
+        data = path.read_bytes()
+    except OSError as exc:
+        from .atomic import describe
+
+        raise InputError(f"{path}: cannot read it ({describe(exc)})") from None
+    rows, skipped = parse_results(data, path)
     if not rows:
         raise InputError(f"{path}: no whole result rows in it ({skipped} lines skipped)")
     return rows, skipped

@@ -37,7 +37,8 @@ from .correspond import check_match
 from .errors import InputError
 from .morph import METHODS, check_method
 
-__all__ = ["find_images", "make_pairs", "run_pair", "sweep", "summarize", "format_summary", "sheet_name", "COLUMNS"]
+__all__ = ["find_images", "make_pairs", "run_pair", "sweep", "summarize", "format_summary", "sheet_name", "parse_results",
+           "COLUMNS"]
 
 OPTIONS = ("points", "frames", "coarse", "match")
 FIGURES = ("self_intersecting_frames", "crossings", "closure_gap", "area_deviation", "max_jump", "extent_ratio", "end_error",
@@ -195,7 +196,7 @@ def run_pair(source, target, methods, options, sheet=None):
     except Exception as exc:  # noqa: BLE001 - a bad image fails its own rows only
         return [{**base, "method": m, "status": _one_line(exc)} for m in methods]
     src, tgt = shapes[0].points, shapes[1].points
-    rows, per_method = [], []
+    rows, drawn = [], []  # drawn: (method, frames) of the methods that worked
     for m in methods:
         try:
             start = time.perf_counter()
@@ -210,13 +211,12 @@ def run_pair(source, target, methods, options, sheet=None):
             rows.append({**base, "method": m, "status": "ok", "contour_seconds": load,
                          "morph_seconds": round(middle - start, 4), "measure_seconds": round(end - middle, 4),
                          **{k: figures[k] for k in FIGURES}, "shift": shift, "path": path, "vertices": len(src)})
-            per_method.append(frames)
+            drawn.append((m, frames))
         except Exception as exc:  # noqa: BLE001 - one failing method fails its own row only
             rows.append({**base, "method": m, "status": _one_line(exc)})
-    if sheet is not None and per_method:
+    if sheet is not None and drawn:
         try:
-            done = [r["method"] for r in rows if r["status"] == "ok"]
-            _write_sheet(sheet, per_method, len(src), methods=done, t=t, title=f"{Path(source).stem} -> {Path(target).stem}")
+            _write_sheet(sheet, drawn, len(src), t=t, title=f"{Path(source).stem} -> {Path(target).stem}")
         except Exception as exc:  # noqa: BLE001 - the measurements stand, but the row says the sheet failed
             for row in rows:
                 if row["status"] == "ok":
@@ -224,18 +224,18 @@ def run_pair(source, target, methods, options, sheet=None):
     return rows
 
 
-def _write_sheet(path, per_method, n, *, methods, t, title, k=6):
+def _write_sheet(path, drawn, n, *, t, title, k=6):
     """The pair's contact sheet: ``title`` over it, one row per method, each cell labelled with its method and t."""
     from .io import palette, write_png
     from .render import contact_sheet, fit_canvas, rasterize
 
-    allp = np.concatenate([f[:, :n].reshape(-1, 2) for f in per_method])
+    allp = np.concatenate([f[:, :n].reshape(-1, 2) for _, f in drawn])
     lo, hi = np.percentile(allp, 0.5, axis=0), np.percentile(allp, 99.5, axis=0)
     canvas = fit_canvas(lo, hi)
     canvas = canvas.resized((max(8, int(160 * canvas.width / canvas.height)), 160))
-    pick = np.linspace(0, len(per_method[0]) - 1, k).round().astype(int)
-    rows = [[rasterize(f[i, :n], canvas) for i in pick] for f in per_method]
-    labels = [[f"{m} t={t[i]:.2f}" for i in pick] for m in methods]
+    pick = np.linspace(0, len(t) - 1, k).round().astype(int)
+    rows = [[rasterize(f[i, :n], canvas) for i in pick] for _, f in drawn]
+    labels = [[f"{m} t={t[i]:.2f}" for i in pick] for m, _ in drawn]
     write_png(path, palette()[contact_sheet(rows, labels=labels, title=title)])
 
 
@@ -253,20 +253,34 @@ def _read_done(path):
     if not path.exists():
         return []
     data = path.read_bytes()
+    rows, _ = parse_results(data, path)  # refuses a foreign file before anything is cut
     if data and not data.endswith(b"\n"):
         with open(path, "r+b") as fp:
             fp.truncate(data.rfind(b"\n") + 1)
             fp.flush()
             os.fsync(fp.fileno())
-        data = path.read_bytes()
+    return rows
+
+
+def parse_results(data, path):
+    """The whole rows in the bytes ``data`` of results.csv ``path``, and how many lines were skipped.
+
+    A last line cut short by a crash and rows of the wrong number of fields are skipped (and
+    counted); a file that is not a results file of this version raises :class:`InputError`.
+    """
+    skipped = 0
+    if data and not data.endswith(b"\n"):
+        data, skipped = data[: data.rfind(b"\n") + 1], 1
     try:
-        rows = list(csv.DictReader(io.StringIO(data.decode())))
+        reader = csv.DictReader(io.StringIO(data.decode()))
+        raw = list(reader)
     except (UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"{path}: not a results file of mrmorph sweep ({_one_line(exc)})") from None
-    if rows and list(rows[0].keys()) != list(COLUMNS):
+    if reader.fieldnames is not None and list(reader.fieldnames) != list(COLUMNS):
         raise InputError(f"{path}: not a results file of this version of mrmorph sweep (its columns differ); "
                          "give another folder")
-    return rows
+    rows = [r for r in raw if None not in r and None not in r.values()]
+    return rows, skipped + len(raw) - len(rows)
 
 
 class _Results:

@@ -238,3 +238,13 @@ def test_a_report_that_cannot_be_written_leaves_the_sweep_done(tmp_path, monkeyp
     assert code == 0 and "report was not written" in captured.err and "mrmorph report" in captured.err
     rows, skipped = read_results(out)
     assert len(rows) == 1 and skipped == 0 and not (out / "report.html").exists()
+
+
+def test_rows_of_the_wrong_number_of_fields_are_skipped_and_counted(swept, tmp_path):
+    from pipeline.sweep import parse_results
+
+    out, rows = swept
+    lines = (out / "results.csv").read_bytes().splitlines(keepends=True)
+    bad = lines[:2] + [b"/x/a.png,/x/b.png,mr\n", b"/x/a.png,/x/b.png,mr" + b",1" * 40 + b"\n"] + lines[2:]
+    whole, skipped = parse_results(b"".join(bad), tmp_path / "results.csv")
+    assert skipped == 2 and whole == rows
