@@ -196,12 +196,15 @@ def test_dask_cluster_gives_the_same_rows_and_a_dead_worker_is_a_row(tmp_path):
         "        return sw._real_run_pair(source, target, *args, **kwargs)\n"
         "    sw.run_pair = run_pair\n"
     )
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):  # no retries: a death is final
         with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
                                       processes=True, silence_logs=50) as cluster:
             sweep(IMAGES, tmp_path / "dask", methods=["mr", "linear"], scheduler=cluster.scheduler_address, **FAST)
-        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
-                                      processes=True, silence_logs=50, preload=[str(preload)]) as cluster:
+        # one worker per pair: Dask hands a few tasks to each worker at once, and with two workers a
+        # second pair could be waiting on the dying one and die with it (1 run in 15)
+        with distributed.LocalCluster(n_workers=len(IMAGES) - 1, threads_per_worker=1, host="127.0.0.1",
+                                      dashboard_address=None, processes=True, silence_logs=50,
+                                      preload=[str(preload)]) as cluster:
             result = sweep(IMAGES, tmp_path / "dying", methods=["linear"], scheduler=cluster.scheduler_address, **FAST)
     assert _comparable(_rows(tmp_path / "local" / "results.csv")) == _comparable(_rows(tmp_path / "dask" / "results.csv"))
     status = {Path(r["source"]).stem: r["status"] for r in result["rows"]}
