@@ -34,6 +34,7 @@ from .atomic import Transaction
 from .contour import contour_length, snap_anchors, trace
 from .correspond import correspond
 from .errors import InputError
+from .geometry import bounds
 from .io import MAX_PIXELS, frame_writer, palette, read_mask, stage_video, write_png_to
 from .morph import MRMorph, morph
 from .options import MorphOptions, timeline
@@ -54,6 +55,8 @@ DEFAULT_POINTS_CAP = 2**15
 MAX_POINTS = 2**20
 #: Frames computed together by the core; rendering and writing go one frame at a time.
 CHUNK = 32
+#: The first chunk is shorter, so that the encoder gets its first frame sooner.
+FIRST_CHUNK = 4
 #: Without ``size``, a picture larger than this on a side is scaled down to fit (and says so).
 MAX_SIDE = 2048
 
@@ -103,12 +106,14 @@ class Stopwatch:
 
     def __init__(self):
         self.seconds = {}
+        self._lock = threading.Lock()
 
     def __call__(self, stage):
         return _Lap(self, stage)
 
     def add(self, stage, seconds):
-        self.seconds[stage] = self.seconds.get(stage, 0.0) + seconds
+        with self._lock:  # stages run in threads too (the images are read two at a time)
+            self.seconds[stage] = self.seconds.get(stage, 0.0) + seconds
 
 
 class _Lap:
@@ -134,7 +139,8 @@ class Shape:
     anchors: np.ndarray = None  # vertex indices of the anchors in ``contour``
 
 
-def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, notes):
+def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch):
+    """One image read and traced: (Shape, the note of what its contour ignores or None)."""
     path = Path(path)
     with watch("read"):
         mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
@@ -146,10 +152,21 @@ def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, notes):
         raise InputError(
             f"{path}: the foreground is too small: its outline has {len(outline.points)} points, at least {max(coarse, 8)} needed"
         )
-    ignored = outline.ignored(path)
-    if ignored:
-        notes.append(ignored)
-    return Shape(path, mask.shape, outline.points)
+    return Shape(path, mask.shape, outline.points), outline.ignored(path)
+
+
+def _read_shapes(paths, **options):
+    """Every image read and traced, two at a time (decoding, labelling and OpenCV's work release the
+    GIL, so the second core takes half the images); the first failure in the order of ``paths`` is raised."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def read(path):
+        return _read_shape(path, **options)
+
+    if len(paths) == 1:
+        return [read(paths[0])]
+    with ThreadPoolExecutor(max_workers=2, thread_name_prefix="pipeline-read") as pool:
+        return list(pool.map(read, paths))
 
 
 def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0, foreground="auto", match="minx",
@@ -171,9 +188,9 @@ def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0,
                                  foreground=foreground, match=match, max_pixels=max_pixels)
     coarse, anchors = options.coarse, options.anchors
     watch = watch or Stopwatch()
-    notes = []
-    shapes = [_read_shape(p, smooth=options.smooth, foreground=foreground, coarse=coarse, max_pixels=options.max_pixels,
-                          watch=watch, notes=notes) for p in paths]
+    read = _read_shapes(paths, smooth=options.smooth, foreground=foreground, coarse=coarse,
+                        max_pixels=options.max_pixels, watch=watch)
+    shapes, notes = [s for s, _ in read], [note for _, note in read if note]
     n, note = choose_points(max(contour_length(s.contour) for s in shapes), coarse, points)
     notes[:0] = [note] if note else []
     for i, s in enumerate(shapes):
@@ -273,11 +290,12 @@ class Plan:
         return [frames[:, :: 2 ** (top - lv)] for lv in self.levels]
 
     def chunks(self):
-        """Runs of at most CHUNK consecutive output frames of one transition: (start, stop, transition)."""
+        """Runs of at most CHUNK consecutive output frames of one transition (FIRST_CHUNK for the very
+        first run): (start, stop, transition)."""
         seg, start = self.transition, 0
         while start < len(seg):
-            stop = start + 1
-            while stop < len(seg) and stop - start < CHUNK and seg[stop] == seg[start]:
+            stop, most = start + 1, FIRST_CHUNK if start == 0 else CHUNK
+            while stop < len(seg) and stop - start < most and seg[stop] == seg[start]:
                 stop += 1
             yield start, stop, int(seg[start])
             start = stop
@@ -331,8 +349,8 @@ class FrameStore:
         start, stop, i = self._todo.pop(0)
         with self.watch("morph"):
             f = np.ascontiguousarray(self.plan.frames(i, self.plan.t[start:stop]), dtype=np.float64)
-        self.lower = np.minimum(self.lower, f.min(axis=(0, 1)))
-        self.upper = np.maximum(self.upper, f.max(axis=(0, 1)))
+        lower, upper = bounds(f)
+        self.lower, self.upper = np.minimum(self.lower, lower), np.maximum(self.upper, upper)
         self._file.seek(0, 2)
         self._chunks.append((start, self._file.tell(), f.shape))
         self._file.write(memoryview(f).cast("B"))
@@ -535,8 +553,10 @@ def _draw(store, plan, canvas, style, sheet, watch, inside=None):
     """
     names = _level_names(plan.levels, canvas) if len(plan.levels) > 1 else None
     for start, frames in store:
-        if inside is not None and (np.any(frames.min(axis=(0, 1)) < inside[0]) or np.any(frames.max(axis=(0, 1)) > inside[1])):
-            raise LeavesPicture()
+        if inside is not None:
+            lower, upper = bounds(frames)
+            if np.any(lower < inside[0]) or np.any(upper > inside[1]):
+                raise LeavesPicture()
         views = plan.level_views(frames)
         for k in range(len(frames)):
             with watch("render"):
@@ -620,9 +640,11 @@ def morph_images(paths, out, **options):
         try:
             shapes, notes = prepare_shapes(paths, points=o.points, coarse=o.coarse, anchors=o.anchors, smooth=o.smooth,
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
+            canvas = _first_canvas(shapes, o)
+            sinks.begin(canvas, o)  # the picture's size is the inputs': the encoder can start before the morph
             plan = plan_morph(shapes, o, watch, notes)
             with FrameStore(plan, watch) as store:
-                canvas = _stream(store, plan, sinks, shapes, watch, notes)
+                canvas = _stream(store, plan, sinks, shapes, canvas, watch, notes)
         except BaseException:
             sinks.abort()
             raise
@@ -634,19 +656,23 @@ def morph_images(paths, out, **options):
     }
 
 
-def _stream(store, plan, sinks, shapes, watch, notes):
-    """Draw the frames as they are computed, in the inputs' own view; if one leaves it (rare: the
-    view is chosen before all frames are known), compute the rest, choose the view again and draw
-    everything again from the frames kept. Returns the canvas drawn on."""
+def _first_canvas(shapes, options):
+    """The canvas of the inputs' own view (:func:`choose_canvas` before any frame is known)."""
+    return choose_canvas([s.image_shape for s in shapes], np.full(2, np.inf), np.full(2, -np.inf), size=options.size)[0]
+
+
+def _stream(store, plan, sinks, shapes, canvas, watch, notes):
+    """Draw the frames as they are computed, in the inputs' own view ``canvas``; if one leaves it
+    (rare: the view is chosen before all frames are known), compute the rest, choose the view
+    again and draw everything again from the frames kept. Returns the canvas drawn on."""
     images, size = [s.image_shape for s in shapes], plan.options.size
-    canvas, _ = choose_canvas(images, np.full(2, np.inf), np.full(2, -np.inf), size=size)
     inside = canvas.view()
     try:
         sinks.write(store, plan, canvas, watch, inside=inside)
     except LeavesPicture:
         store.complete()
         canvas, _ = choose_canvas(images, store.lower, store.upper, size=size)
-        sinks.restart()
+        sinks.restart(canvas, plan.options)
         sinks.write(store, plan, canvas, watch)
     note = choose_canvas(images, store.lower, store.upper, size=size)[1]
     notes += [note] if note else []
@@ -672,13 +698,19 @@ class Sinks:
         mp4 = {k: v for k, v in (("crf", o.crf), ("preset", o.preset)) if v is not None}
         return frame_writer(self.kind, self.video, self.colours, fps=o.fps, **mp4)
 
-    def restart(self):
+    def begin(self, canvas, options):
+        """Start the encoder for frames of this canvas (its levels side by side)."""
+        count = len(options.levels) if options.levels is not None else 1
+        self.writer.begin((canvas.height, canvas.width * count))
+
+    def restart(self, canvas, options):
         """Begin the video again (the frames drawn so far were in a view that is too small)."""
         self.writer.abort()
         if self.video.folder:
             for frame in self.video.path.iterdir():
                 frame.unlink()
         self.writer = self._writer()
+        self.begin(canvas, options)
 
     def write(self, store, plan, canvas, watch, *, inside=None):
         """Draw every frame into the video (the sheet's frames on the way), then the sheet and the curves.

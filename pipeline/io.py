@@ -302,11 +302,27 @@ class FrameWriter:
         self.count = 0
         self.size = None
 
+    def begin(self, shape):
+        """Say the frames' shape (H, W) before the first one comes, so that the encoder can start now
+        (optional: the first frame says it otherwise)."""
+        shape = tuple(int(v) for v in shape)
+        if self.size is not None and shape != self.size:
+            raise ValueError(f"frames of shape {shape} were announced after frames of shape {self.size}")
+        if self.size is None:
+            self.size = shape
+            try:
+                self._begin(shape)
+            except OSError as exc:
+                raise InputError(f"{self.name}: cannot write it ({describe(exc)})") from None
+
+    def _begin(self, shape):
+        pass
+
     def append(self, coverage):
         """Write one frame: a coverage image (H, W) uint8, every frame the same size."""
         coverage = np.asarray(coverage, dtype=np.uint8)
         if self.size is None:
-            self.size = coverage.shape
+            self.begin(coverage.shape)
         elif coverage.shape != self.size:
             raise ValueError(f"frame {self.count} has shape {coverage.shape}, the first had {self.size}")
         try:
@@ -501,17 +517,29 @@ MP4_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium",
 class Mp4Writer(FrameWriter):
     """H.264 MP4 (yuv420p) by the ffmpeg of imageio-ffmpeg, fed raw frames on a pipe.
 
-    Gray colours go to x264 as one gray plane per frame; others are coloured by a lookup table
-    (OpenCV). Odd sizes are padded by one background pixel. ffmpeg's messages are kept in a file
-    and its exit status is checked on close, so a full disk is an error, not a broken video.
+    Gray colours go to x264 in its own format, yuv420p: the luma plane by a lookup table from the
+    coverage (the studio range ffmpeg's own gray conversion gives, ``round(16 + 219 g / 255)``,
+    so the video is the same bit for bit) and constant chroma planes, so that ffmpeg converts
+    nothing; other colours go as RGB by a lookup table (OpenCV). Odd sizes are padded by one
+    background pixel. ffmpeg's messages are kept in a file and its exit status is checked on
+    close, so a full disk is an error, not a broken video.
     """
 
     def __init__(self, path, colours, *, fps, name=None, crf=MP4_CRF, preset=MP4_PRESET):
         super().__init__(path, colours, name=name)
         self.fps, self.crf, self.preset = fps, crf, preset
         self.gray = bool(np.all(self.colours == self.colours[:, :1]))
+        if self.gray:  # full-range gray to studio-range luma, as ffmpeg's swscale does it
+            self._lut = np.round(16 + self.colours[:, 0] * (219 / 255)).astype(np.uint8)
+        else:
+            self._lut = self.colours[:, None, :]
+        self._chroma = None
         self._proc = None
         self._log = None
+
+    def _begin(self, shape):
+        h, w = shape
+        self._start(h + h % 2, w + w % 2)
 
     def _start(self, h, w):
         import subprocess
@@ -520,13 +548,15 @@ class Mp4Writer(FrameWriter):
 
         cmd = [
             imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "gray" if self.gray else "rgb24", "-s", f"{w}x{h}", "-framerate", f"{self.fps}",
+            "-f", "rawvideo", "-pix_fmt", "yuv420p" if self.gray else "rgb24", "-s", f"{w}x{h}", "-framerate", f"{self.fps}",
             "-i", "-", "-an", "-c:v", "libx264", "-preset", self.preset, "-crf", str(self.crf), "-pix_fmt", "yuv420p",
             "-f", "mp4", str(self.path),
         ]
         self._log = tempfile.TemporaryFile()  # noqa: SIM115 - closed in _finish
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self._log)
         _widen_pipe(self._proc.stdin)
+        if self.gray:  # both chroma planes of every frame: neutral
+            self._chroma = memoryview(np.full(2 * (h // 2) * (w // 2), 128, dtype=np.uint8)).cast("B")
 
     def _append(self, coverage):
         import cv2
@@ -535,14 +565,14 @@ class Mp4Writer(FrameWriter):
         ph, pw = h + h % 2, w + w % 2
         if (ph, pw) != (h, w):
             coverage = cv2.copyMakeBorder(coverage, 0, ph - h, 0, pw - w, cv2.BORDER_CONSTANT, value=0)
-        if self._proc is None:
-            self._start(ph, pw)
         if self.gray:
-            frame = cv2.LUT(coverage, self.colours[:, 0])
+            frame = cv2.LUT(coverage, self._lut)
         else:
-            frame = cv2.LUT(cv2.merge([coverage] * 3), self.colours[:, None, :])
+            frame = cv2.LUT(cv2.merge([coverage] * 3), self._lut)
         try:
             self._proc.stdin.write(memoryview(np.ascontiguousarray(frame)).cast("B"))
+            if self._chroma is not None:
+                self._proc.stdin.write(self._chroma)
         except BrokenPipeError:
             self._proc.wait()
             raise InputError(f"{self.name}: ffmpeg stopped ({self._reason()})") from None

@@ -9,7 +9,7 @@ from PIL import Image
 from shapes import DATA
 
 from pipeline import InputError, NotBinaryWarning, open_writer, read_mask
-from pipeline.io import palette, write_curves, write_png
+from pipeline.io import palette, read_frames, write_curves, write_png
 
 MASK = iio.imread(DATA / "mpeg7" / "bird-1.png") > 127  # white shape on black
 
@@ -110,6 +110,27 @@ def test_mp4_read_back_by_ffmpeg(tmp_path):
     assert "46x32" in info  # odd sizes padded to even for yuv420p
     assert "30 fps" in info
     assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 9
+
+
+@pytest.mark.parametrize("colours", [((255, 255, 255), (0, 0, 0)), ((255, 128, 0), (0, 0, 40))], ids=["gray", "colour"])
+def test_mp4_frames_read_back_as_written(tmp_path, colours):
+    # flat areas of several levels: x264 keeps them to a level or two, while luma in the wrong range
+    # (full-range gray sent as studio-range Y) is 8 to 14 levels off at 64 and 200
+    frame = np.zeros((48, 64), np.uint8)
+    frame[:, 16:32], frame[:, 32:48], frame[:, 48:] = 64, 200, 255
+    frames = [np.roll(frame, k, axis=0) for k in range(4)]
+    out = tmp_path / "levels.mp4"
+    with open_writer(out, fps=30, foreground=colours[0], background=colours[1]) as w:
+        for f in frames:
+            w.append(f)
+    expected = palette(*colours)
+    luma = expected.astype(float) @ [0.299, 0.587, 0.114]  # what ffmpeg's gray decoding approximates
+    back = read_frames(out)
+    assert len(back) == len(frames)
+    for f, b in zip(frames, back):
+        inner = (slice(4, -4), [c for c in range(64) if c % 16 not in (15, 0, 1)])  # off the edges between levels
+        err = np.abs(b.astype(float)[..., :64][inner] - luma[f][inner])
+        assert err.max() <= (2 if colours[1] == (0, 0, 0) else 4), err.max()
 
 
 def _ffmpeg_stream_info(path):
