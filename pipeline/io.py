@@ -416,18 +416,23 @@ class GifWriter(FrameWriter):
 
     def __init__(self, path, colours, *, fps, name=None, workers=None):
         import os
-        import subprocess
-        import sys
 
         super().__init__(path, colours, name=name)
         self.fps = fps
         self._ends = 0  # the running sum of delays, so that any number of frames keeps fps
         self._previous = None
         self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in _finish
-        count = workers or max(1, min(2, os.cpu_count() or 1))
-        self._children = [subprocess.Popen([sys.executable, "-c", _GIF_CHILD], stdin=subprocess.PIPE,
-                                           stdout=subprocess.PIPE) for _ in range(count)]
-        for child in self._children:
+        self._workers = workers or max(1, min(2, os.cpu_count() or 1))
+        self._children = []
+
+    def _begin(self, shape):
+        """Start the encoder processes (they take a few tens of milliseconds to import Pillow)."""
+        import subprocess
+        import sys
+
+        for _ in range(self._workers):
+            child = subprocess.Popen([sys.executable, "-c", _GIF_CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+            self._children.append(child)
             _widen_pipe(child.stdin)
             self._send(child, self.colours.tobytes())
 

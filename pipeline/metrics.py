@@ -61,6 +61,40 @@ def _closes(chain):
     return bool(np.hypot(*(chain[-1] - chain[0])) <= 1e-9 * max(float(extent(chain)), 1e-300))
 
 
+#: Frames of at least this many vertices in all are tested in two threads (GEOS releases the GIL):
+#: 39 frames of 8192 vertices take 18 ms instead of 32 on two cores.
+THREADED_VERTICES = 100_000
+
+
+def _is_simple(f, *, closed=True):
+    """``shapely.is_simple`` of every frame (T, M, 2): rings, or chains with ``closed=False``."""
+
+    def simple(part):
+        if closed:
+            return shapely.is_simple(shapely.linearrings(np.concatenate([part, part[:, :1]], axis=1)))
+        return shapely.is_simple(shapely.linestrings(part))
+
+    if len(f) < 2 or f.shape[0] * f.shape[1] < THREADED_VERTICES:
+        return simple(f)
+    import threading
+
+    half, second = len(f) // 2, {}
+
+    def run():
+        try:
+            second["out"] = simple(f[half:])
+        except BaseException as exc:  # noqa: BLE001 - raised in the caller's thread below
+            second["error"] = exc
+
+    worker = threading.Thread(target=run, name="pipeline-geos", daemon=True)
+    worker.start()
+    first = simple(f[:half])
+    worker.join()
+    if "error" in second:
+        raise second["error"]
+    return np.concatenate([first, second["out"]])
+
+
 def self_intersecting(frames, *, closed=True):
     """Which frames are not simple curves.
 
@@ -76,8 +110,8 @@ def self_intersecting(frames, *, closed=True):
     """
     f = np.asarray(frames, dtype=np.float64)
     if closed:
-        return ~shapely.is_simple(shapely.linearrings(np.concatenate([f, f[:, :1]], axis=1)))
-    out = ~shapely.is_simple(shapely.linestrings(f))
+        return ~_is_simple(f)
+    out = ~_is_simple(f, closed=False)
     for k in np.flatnonzero(out):
         if _closes(f[k]):
             out[k] = not shapely.is_simple(shapely.LinearRing(f[k, :-1]))

@@ -47,6 +47,7 @@ def _warm():
     from tqdm import tqdm  # noqa: F401
 
     import pipeline.compose  # noqa: F401
+    import pipeline.metrics  # noqa: F401 - shapely, for the robust morph's check
 
 
 def child(kind, fmt, frames, out):

@@ -84,3 +84,20 @@ def test_report_takes_frames_at_a_coarse_level():
     assert report(chains, src, tgt, t=t, closed=False)["end_error"] < 1e-9
     with pytest.raises(ValueError, match="no level"):
         report(m.frames(t)[:, :100], src, tgt)
+
+
+@pytest.mark.parametrize("closed", [True, False])
+@pytest.mark.parametrize("count", [2, 7])
+def test_many_frames_are_tested_in_two_threads_with_the_answers_in_order(monkeypatch, closed, count):
+    import pipeline.metrics
+
+    monkeypatch.setattr(pipeline.metrics, "THREADED_VERTICES", 1)  # every batch goes to two threads
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    ring = np.c_[np.cos(t), np.sin(t)]
+    frames = np.stack([ring * (1 + 0.1 * k) for k in range(count)])
+    bent = [0, count - 1] if count == 2 else [1, 4, 6]  # in both halves
+    for k in bent:
+        frames[k, 10] = frames[k, 30]  # a vertex on the far side: the curve crosses itself
+    expected = [not shapely.is_simple((shapely.LinearRing if closed else shapely.LineString)(f)) for f in frames]
+    assert self_intersecting(frames, closed=closed).tolist() == expected
+    assert sum(expected) == len(bent)
