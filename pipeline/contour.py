@@ -86,10 +86,13 @@ def start_at_min_x(points):
 def largest_contour(mask, *, smooth=0.0):
     """Outer boundary of the largest component, sub-pixel, counterclockwise, starting at minimal x.
 
-    Marching squares (scikit-image ``find_contours`` at level 0.5, 8-connected like the
-    component) on the largest component with its holes filled, padded so that shapes touching
-    the image border still give a closed contour. Holes and other components are ignored
-    (:func:`trace` says how many).
+    Marching squares at level 0.5 (8-connected like the component) on the largest component with
+    its holes filled, padded so that shapes touching the image border still give a closed
+    contour: every vertex is the midpoint of a pixel edge between the shape and the background.
+    A binary mask is traced by :func:`_binary_outline` (the very vertices of scikit-image's
+    ``find_contours(..., 0.5, fully_connected="high")``, in three times less time); a blurred one
+    (``smooth``) by scikit-image. Holes and other components are ignored (:func:`trace` says how
+    many).
 
     Parameters
     ----------
@@ -139,26 +142,89 @@ def trace(mask, *, smooth=0.0):
     -------
     Outline
     """
-    from skimage import measure
-
     comp, others = _component(mask)
     rows, cols = np.flatnonzero(comp.any(axis=1)), np.flatnonzero(comp.any(axis=0))
     r0, c0 = rows[0], cols[0]  # work on the component's bounding box only
     comp, holes = _fill_holes(comp[r0 : rows[-1] + 1, c0 : cols[-1] + 1])
     pad = 2 + int(np.ceil(3 * smooth))
-    field = np.pad(comp.astype(np.float64), pad)
-    if smooth > 0:  # skimage.filters takes a fifth of a second to import: only when asked for
-        from skimage.filters import gaussian
+    rc = _binary_outline(np.pad(comp, pad)) if smooth == 0 else None
+    if rc is None:
+        from skimage import measure
 
-        field = gaussian(field, sigma=smooth, preserve_range=True)
-    contours = measure.find_contours(field, 0.5, fully_connected="high")
-    if not contours:
-        raise InputError("the mask gives no contour")
-    # the outer boundary encloses the largest area (a blur may leave other, smaller ones)
-    areas = [abs(signed_area(c)) for c in contours]  # (row, col) only flips the sign
-    rc = contours[int(np.argmax(areas))][:-1]  # closed: the first point is repeated at the end
+        field = np.pad(comp.astype(np.float64), pad)
+        if smooth > 0:  # skimage.filters takes a fifth of a second to import: only when asked for
+            from skimage.filters import gaussian
+
+            field = gaussian(field, sigma=smooth, preserve_range=True)
+        contours = measure.find_contours(field, 0.5, fully_connected="high")
+        if not contours:
+            raise InputError("the mask gives no contour")
+        # the outer boundary encloses the largest area (a blur may leave other, smaller ones)
+        areas = [abs(signed_area(c)) for c in contours]  # (row, col) only flips the sign
+        rc = contours[int(np.argmax(areas))][:-1]  # closed: the first point is repeated at the end
     xy = np.stack([rc[:, 1] - pad + c0, rc[:, 0] - pad + r0], axis=-1)
     return Outline(start_at_min_x(orient_ccw(xy)), others, holes)
+
+
+# Marching squares on a binary field. A cell is the square between four pixel centres; its case
+# has bit 1 for the upper left pixel, 2 upper right, 4 lower right, 8 lower left (rows down). The
+# iso-line crosses a cell's edges T(op), R(ight), B(ottom), L(eft) where the two pixels differ, at
+# the edge's midpoint, and runs from edge to edge with the shape on the same side throughout. In
+# the two saddle cases (5 and 10) the shape's diagonal stays connected (8-connected shapes, as
+# scikit-image's fully_connected="high"): each background corner is cut off by its own segment.
+_CELL_EDGES = "TRBL"
+_CELL_SEGMENTS = {1: ["TL"], 2: ["RT"], 3: ["RL"], 4: ["BR"], 5: ["TR", "BL"], 6: ["BT"], 7: ["BL"], 8: ["LB"],
+                  9: ["TB"], 10: ["LT", "RB"], 11: ["RB"], 12: ["LR"], 13: ["TR"], 14: ["LT"]}
+_SEGMENT_TABLE = np.full((16, 2, 2), -1, dtype=np.int64)  # case -> up to two (from edge, to edge)
+for _case, _segments in _CELL_SEGMENTS.items():
+    for _k, _seg in enumerate(_segments):
+        _SEGMENT_TABLE[_case, _k] = [_CELL_EDGES.index(e) for e in _seg]
+
+
+def _binary_outline(field):
+    """The iso-line of a binary ``field`` (H, W) bool as (row, col) vertices in order, not closed, or None.
+
+    The field must be background on its border. None when the iso-line is not one closed curve
+    (the component's holes must be filled first). Vertex ids: the horizontal pixel edge between
+    (r, c) and (r, c + 1) is ``r (W - 1) + c``, the vertical one between (r, c) and (r + 1, c) is
+    ``H (W - 1) + r W + c``; each crossed edge is left by exactly one segment, so following the
+    segments from edge to edge visits the curve in order.
+    """
+    f = np.ascontiguousarray(field, dtype=bool).view(np.uint8)
+    h, w = f.shape
+    case = f[:-1, :-1] | (f[:-1, 1:] << 1) | (f[1:, 1:] << 2) | (f[1:, :-1] << 3)
+    cells = np.flatnonzero((case != 0) & (case != 15))
+    if len(cells) == 0:
+        return None
+    i, j = np.divmod(cells, w - 1)
+    across = h * (w - 1)  # the first vertical edge's id
+    edges = np.stack([i * (w - 1) + j, across + i * w + j + 1, (i + 1) * (w - 1) + j, across + i * w + j], axis=1)
+    segments = _SEGMENT_TABLE[case.ravel()[cells]]  # (cells, 2, 2)
+    start, end = [], []
+    for k in (0, 1):
+        used = np.flatnonzero(segments[:, k, 0] >= 0)
+        start.append(edges[used, segments[used, k, 0]])
+        end.append(edges[used, segments[used, k, 1]])
+    start, end = np.concatenate(start), np.concatenate(end)
+    by_start = np.argsort(start)
+    found = np.minimum(np.searchsorted(start[by_start], end), len(start) - 1)
+    if not np.array_equal(start[by_start][found], end):
+        return None
+    following = by_start[found].tolist()  # the segment that starts where each one ends
+    walk, s = [0] * len(start), 0
+    for k in range(len(start)):
+        walk[k] = s
+        s = following[s]
+    if 0 in walk[1:]:  # back at the first segment too early: more than one curve
+        return None
+    e = start[walk]
+    out = np.empty((len(e), 2))
+    flat = e < across
+    out[flat, 0], out[flat, 1] = np.divmod(e[flat], w - 1)
+    out[flat, 1] += 0.5
+    out[~flat, 0], out[~flat, 1] = np.divmod(e[~flat] - across, w)
+    out[~flat, 0] += 0.5
+    return out
 
 
 def contour_length(points):

@@ -8,6 +8,7 @@ from shapes import DATA, SQUARE
 
 from pipeline import InputError, largest_contour, signed_area, start_at_min_x
 from pipeline.contour import contour_length, largest_component, snap_anchors
+from pipeline.io import read_mask
 
 
 def _mask(name):
@@ -80,3 +81,55 @@ def test_snap_anchors_checks_distance_and_order():
         snap_anchors(p, np.r_[pick[:2], [[p[:, 0].mean(), p[:, 1].mean()]]], name="turtle.png")
     with pytest.raises(InputError, match="same point"):
         snap_anchors(p, p[[10, 10, 200]])
+
+
+def _skimage_outline(mask):
+    """The contour as scikit-image traces it, independently of the package's own marching squares:
+    the largest component with its holes filled (by scipy here), find_contours at 0.5 with the
+    shape 8-connected, as (x, y), counterclockwise, from the vertex of minimal x."""
+    from scipy import ndimage
+    from skimage import measure
+
+    labels, count = ndimage.label(mask, structure=np.ones((3, 3)))
+    sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, count + 1))
+    comp = ndimage.binary_fill_holes(labels == 1 + int(np.argmax(sizes)))  # holes: 4-connected background
+    field = np.pad(comp.astype(float), 2)
+    (rc,) = measure.find_contours(field, 0.5, fully_connected="high")
+    xy = np.stack([rc[:-1, 1] - 2, rc[:-1, 0] - 2], axis=-1)
+    if signed_area(xy) < 0:
+        xy = xy[::-1]
+    return start_at_min_x(xy)
+
+
+def _masks():
+    rng = np.random.default_rng(7)
+    for k in range(40):  # noise: every cell case, saddles of both kinds, holes, many components
+        yield f"noise-{k}", rng.random((30, 44)) < rng.uniform(0.35, 0.7)
+    yield "pixel", np.pad(np.ones((1, 1), bool), 3)
+    yield "diagonal", np.eye(9, dtype=bool) | np.eye(9, k=2, dtype=bool)  # saddles only
+    yield "border", np.ones((12, 9), bool)  # touches every side
+    for path in sorted(DATA.glob("mpeg7/*.png"))[:12] + sorted(DATA.glob("maps/*.png"))[:2]:
+        yield path.name, read_mask(path)
+
+
+@pytest.mark.parametrize("name, mask", list(_masks()), ids=[n for n, _ in _masks()])
+def test_binary_masks_are_traced_with_the_vertices_of_scikit_image(monkeypatch, name, mask):
+    import skimage.measure
+
+    with monkeypatch.context() as m:  # the package's own tracer, not a fallback to scikit-image
+        m.setattr(skimage.measure, "find_contours", lambda *a, **k: pytest.fail("traced by scikit-image"))
+        ours = largest_contour(mask)
+    assert ours.shape == _skimage_outline(mask).shape
+    np.testing.assert_array_equal(ours, _skimage_outline(mask))
+
+
+def test_the_binary_tracer_declines_a_field_of_more_than_one_curve():
+    from pipeline.contour import _binary_outline
+
+    two = np.zeros((8, 12), bool)
+    two[2:5, 2:4] = two[2:5, 7:10] = True
+    assert _binary_outline(two) is None
+    ring = np.zeros((9, 9), bool)
+    ring[2:7, 2:7], ring[4, 4] = True, False  # a hole: two curves
+    assert _binary_outline(ring) is None
+    assert len(_binary_outline(ring | (np.arange(9) == 4)[:, None] & (np.arange(9) == 4))) == 20
