@@ -433,12 +433,35 @@ class _Failure:
         self.exc = exc
 
 
-def _ahead(items, depth=4):
+#: The drawing thread's niceness above the rest of the process (Linux only). The encoder is the
+#: pipeline's longest stage, and any moment it waits for a core is lost for good, while the
+#: drawing is up to a few frames ahead and can fill the moments the encoder leaves; so where both
+#: want the two cores, the encoder goes first (France to Germany, 120 frames to MP4: 1.41-1.44 s
+#: instead of 1.49-1.51 s). Only this thread is lowered, and it ends with the run.
+DRAWING_NICE = 10
+
+
+def _lower_priority(nice):
+    """Raise the calling thread's niceness by ``nice`` (Linux: a thread is a task of its own there;
+    elsewhere the call would name a process, so nothing is done)."""
+    import os
+    import sys
+
+    if nice and sys.platform.startswith("linux"):
+        try:
+            tid = threading.get_native_id()
+            os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + nice))
+        except OSError:
+            pass
+
+
+def _ahead(items, depth=4, *, nice=0):
     """Iterate over ``items``, produced in a background thread at most ``depth`` items ahead.
 
     OpenCV and the encoders release the GIL, so rendering the next frames overlaps with writing
     this one; memory stays bounded by ``depth`` frames. An exception in the producer is raised
-    here; stopping early (an exception in the consumer) stops the producer.
+    here; stopping early (an exception in the consumer) stops the producer. ``nice``: the
+    producer thread's niceness above the caller's (see :data:`DRAWING_NICE`).
     """
     box = queue.Queue(maxsize=depth)
     stop = threading.Event()
@@ -454,6 +477,7 @@ def _ahead(items, depth=4):
         return False
 
     def work():
+        _lower_priority(nice)
         try:
             for item in items:
                 if not put(item):
@@ -723,7 +747,7 @@ class Sinks:
         style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
         sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, self.colours, plan=plan)
         with tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False) as bar:
-            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, inside)):
+            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, inside), nice=DRAWING_NICE):
                 with watch("encode"):
                     self.writer.append(image)
                 bar.update(1)

@@ -1,4 +1,5 @@
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -197,3 +198,27 @@ def test_the_result_says_which_path_each_transition_took(tmp_path):
     assert sum("flow towards convex" in n for n in summary["notes"]) == 2
     plain = morph_images(drawn[:2], tmp_path / "p.gif", frames=8, points=768, method="mr-plain")
     assert plain["paths"] == ["mr"] and not any("flow" in n for n in plain["notes"])
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="threads have their own niceness on Linux only")
+def test_frames_are_drawn_in_a_thread_that_gives_way_to_the_encoder(tmp_path, monkeypatch):
+    import os
+    import threading
+
+    import pipeline.compose
+
+    seen = []
+    draw = pipeline.compose._draw
+
+    def recording(*args, **kwargs):
+        for image in draw(*args, **kwargs):
+            seen.append((threading.get_native_id(), os.getpriority(os.PRIO_PROCESS, threading.get_native_id())))
+            yield image
+
+    monkeypatch.setattr(pipeline.compose, "_draw", recording)
+    caller = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+    pipeline.compose.morph_images([BAT, BIRD], tmp_path / "a.gif", frames=4, points=96)
+    assert len(seen) == 5 and {tid for tid, _ in seen} != {threading.get_native_id()}
+    assert caller < 19 and pipeline.compose.DRAWING_NICE > 0
+    assert {nice for _, nice in seen} == {min(19, caller + pipeline.compose.DRAWING_NICE)}  # lower than the caller
+    assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == caller  # the caller keeps its own
