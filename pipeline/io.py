@@ -459,7 +459,8 @@ class GifWriter(FrameWriter):
             from PIL import GifImagePlugin, Image
 
             im = Image.frombytes("P", (w, h), bytes(w * h))
-            header, _ = GifImagePlugin.getheader(im, self.colours.tobytes(), {"loop": 0})
+            im.putpalette(self.colours.tobytes())  # given to getheader instead, it takes 40 ms to remap
+            header, _ = GifImagePlugin.getheader(im, None, {"loop": 0})
             self._fp.writelines(header)
             box = (0, 0, w, h)
         else:  # only the rectangle that changed is drawn again
