@@ -660,7 +660,7 @@ def morph_images(paths, out, **options):
     o = MorphOptions.check(paths, out, **options)
     watch = Stopwatch()
     with Transaction() as outputs:  # every output appears when all are written, or none does
-        sinks = Sinks(outputs, Path(out), o)  # the encoder starts now, beside the work below
+        sinks = Sinks(outputs, Path(out), o)
         try:
             shapes, notes = prepare_shapes(paths, points=o.points, coarse=o.coarse, anchors=o.anchors, smooth=o.smooth,
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)

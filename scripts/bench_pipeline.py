@@ -7,10 +7,12 @@ France to Germany at 8192 points with 4 coarse vertices (``--points 8192 --coars
 frames at 1024 x 1024, to MP4 (x264 at the default preset and crf) and to GIF. Each measurement
 runs in a fresh Python process, best of ``--repeat``:
 
-* ``pipeline``: ``pipeline.morph_images`` in a warm process (the libraries it uses imported first,
-  as the encoder's are): reading, contours, morph, rendering, encoding, writing; and its seconds
-  per stage (the encoder runs in its own process beside the rendering, so stages overlap);
-* ``command``: the whole ``mrmorph`` command, interpreter start and imports included;
+* ``pipeline``: the ``mrmorph`` command's own code, ``pipeline.cli.main`` with the command's
+  arguments, in a process whose libraries are imported first, as the encoder's are: reading,
+  contours, morph, rendering, encoding, writing; and its seconds per stage (the encoders run in
+  their own processes beside the rendering, so stages overlap);
+* ``command``: the whole ``mrmorph`` command in a fresh interpreter, its start and imports
+  included (a fixed cost, whatever the number of frames);
 * ``encoder alone``: the very same frames, decoded beforehand from the pipeline's own PNG frames
   into memory, encoded the way a user would without this project, with the same settings: raw
   ``imageio_ffmpeg.write_frames`` (gray frames, libx264 with the same preset and crf, yuv420p) for
@@ -34,7 +36,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 PAIR = [str(ROOT / "data" / "maps" / "france.png"), str(ROOT / "data" / "maps" / "germany.png")]
-OPTIONS = {"points": 8192, "coarse": 4}
+ARGS = ["--points", "8192", "--coarse", "4"]
 
 
 def _warm():
@@ -55,11 +57,22 @@ def child(kind, fmt, frames, out):
 
     import pipeline
 
-    if kind == "pipeline":
+    if kind == "pipeline":  # the command's own code, pipeline.cli.main, with the command's arguments
         _warm()
+        import pipeline.cli
+        import pipeline.compose
+
+        kept, morph_images = {}, pipeline.compose.morph_images
+
+        def keeping(*args, **kwargs):  # morph_images as the command calls it, its result kept for the stages
+            kept.update(morph_images(*args, **kwargs))
+            return kept
+
+        pipeline.compose.morph_images = keeping
         start = time.perf_counter()
-        r = pipeline.morph_images(PAIR, out, frames=frames - 1, **OPTIONS)
-        result = {"wall": time.perf_counter() - start, "seconds": r["seconds"], "frames": r["frames"]}
+        code = pipeline.cli.main([*PAIR, "-q", "-o", out, "--frames", str(frames - 1), *ARGS])
+        result = {"wall": time.perf_counter() - start, "seconds": kept["seconds"], "frames": kept["frames"]}
+        assert code == 0, code
     else:  # the encoder alone on the frames of the pipeline's own PNG output, decoded into memory first
         import imageio.v3 as iio
 
@@ -117,7 +130,7 @@ def presets(frames, settings=(("ultrafast", 18), ("superfast", 18), ("superfast"
 
     with tempfile.TemporaryDirectory() as folder:
         subprocess.run([sys.executable, "-m", "pipeline", *PAIR, "-q", "-o", f"{folder}/frames", "--frames", str(frames - 1),
-                        "--points", "8192", "--coarse", "4"], check=True)
+                        *ARGS], check=True)
         images = np.stack([iio.imread(p)[..., 0] for p in sorted(Path(folder, "frames").glob("*.png"))])
         h, w = images.shape[1:]
         exe = imageio_ffmpeg.get_ffmpeg_exe()
@@ -178,12 +191,12 @@ def main():
     with tempfile.TemporaryDirectory() as folder:
         frames_dir = Path(folder) / "frames"
         subprocess.run([sys.executable, "-m", "pipeline", *PAIR, "-q", "-o", str(frames_dir), "--frames", str(args.frames - 1),
-                        "--points", "8192", "--coarse", "4"], check=True)
+                        *ARGS], check=True)
         for fmt in ("mp4", "gif"):
             full = best([run("pipeline", fmt, args.frames, folder) for _ in range(args.repeat)])
             alone = best([run(str(frames_dir), fmt, args.frames, folder) for _ in range(args.repeat)])
-            cmd = min(command([*PAIR, "-o", f"c.{fmt}", "--frames", str(args.frames - 1), "--points", "8192", "--coarse", "4"],
-                              folder) for _ in range(args.repeat))
+            cmd = min(command([*PAIR, "-o", f"c.{fmt}", "--frames", str(args.frames - 1), *ARGS], folder)
+                      for _ in range(args.repeat))
             sec = " | ".join(f"{full['seconds'].get(s, 0):.2f}" for s in stages)
             print(f"| {fmt} | {sec} | {full['wall']:.2f} | {alone['wall']:.2f} | {full['wall'] / alone['wall']:.2f} | {cmd:.2f} "
                   f"| {full['rss_mb']:.0f} | {full['children_rss_mb']:.0f} |")
