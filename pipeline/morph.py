@@ -212,8 +212,13 @@ def _crossing(frames):
 
 
 def _largest_moves(frames):
-    """The largest move of a vertex between each two consecutive frames (T, N, 2): shape (T - 1,)."""
-    return np.hypot(*np.diff(frames, axis=0).transpose(2, 0, 1)).max(axis=1)
+    """The largest move of a vertex between each two consecutive frames (T, N, 2): shape (T - 1,).
+
+    The root of the largest squared move (a quarter of the time of ``np.hypot`` on every move; the
+    moves here are far from overflow, and the root is taken of the largest only)."""
+    d = np.diff(frames, axis=0)
+    d *= d
+    return np.sqrt((d[..., 0] + d[..., 1]).max(axis=1))
 
 
 def _pacing(moved, times, *, above=0.0):
@@ -237,12 +242,12 @@ def _preview_score(preview, size, times=PREVIEW_TIMES):
     ends, the inputs themselves, are not counted)."""
     if len(times) == len(CHECK_TIMES):
         crossing = int(_crossing(preview[1:-1]).sum())
-        steps = np.diff(preview[2:-1:2], axis=0)  # the frames of PREVIEW_TIMES
+        shown = preview[2:-1:2]  # the frames of PREVIEW_TIMES
     else:
         crossing = int(_crossing(preview).sum())
-        steps = np.diff(preview, axis=0)
+        shown = preview
     grow = float(extent(preview).max()) / size
-    jump = float(np.hypot(steps[..., 0], steps[..., 1]).max()) / size
+    jump = float(_largest_moves(shown).max()) / size
     wild = grow > WILD_GROW or jump > 0.15
     return (crossing + (len(preview) if wild else 0), grow)
 
@@ -324,7 +329,8 @@ def _even_paced(alpha_s, beta_s, alpha_t, beta_t, *, samples=21, slack=5.0):
     b = (1 - t) * beta_s + t * beta_t
     with np.errstate(divide="ignore", invalid="ignore"):
         ok = np.ones(alpha_s.shape, dtype=bool)
-        for ratio in (np.sin(b) / np.sin(a + b), np.sin(a) / np.sin(a + b)):
+        sab = np.sin(a + b)
+        for ratio in (np.sin(b) / sab, np.sin(a) / sab):
             steps = np.abs(np.diff(ratio, axis=0))
             mean = np.abs(ratio[-1] - ratio[0]) / (samples - 1)
             ok &= np.all(steps <= slack * mean + 0.01, axis=0)
