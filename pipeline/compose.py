@@ -57,6 +57,10 @@ MAX_POINTS = 2**20
 CHUNK = 32
 #: The first chunk is shorter, so that the encoder gets its first frame sooner.
 FIRST_CHUNK = 4
+#: The robust morph's check at full resolution runs beside the drawing of the first frames
+#: instead of before them (:class:`Settler`): France to Germany at 8192 points starts drawing
+#: 0.05 s sooner. The frames written are those of the settled morph either way.
+SETTLE_BESIDE = True
 #: Without ``size``, a picture larger than this on a side is scaled down to fit (and says so).
 MAX_SIDE = 2048
 
@@ -301,8 +305,12 @@ class Plan:
             start = stop
 
 
-def plan_morph(shapes, options, watch, notes):
-    """The :class:`Plan` of a run: levels checked against N, timeline, one morph per transition."""
+def plan_morph(shapes, options, watch, notes, *, settle=True):
+    """The :class:`Plan` of a run: levels checked against N, timeline, one morph per transition.
+
+    ``settle=False``: the robust morphs are left to be checked whole by :class:`Settler` while the
+    first frames are drawn (see :meth:`pipeline.MRMorph.settle`); the notes on them are then added
+    by :func:`morph_notes` once they are final."""
     n_points = len(shapes[0].points)
     top = (n_points // options.coarse).bit_length() - 1
     levels = list(options.levels) if options.levels is not None else [top if options.level is None else options.level]
@@ -312,18 +320,82 @@ def plan_morph(shapes, options, watch, notes):
     seg, ts = timeline(len(shapes), options.frames, hold=options.hold, pingpong=options.pingpong, ease=options.ease)
     morphers = []
     if options.method in ("mr", "mr-plain"):
+        robust = options.method == "mr"
         with watch("morph"):
-            morphers = [MRMorph(a.points, b.points, coarse=options.coarse, robust=options.method == "mr")
+            morphers = [MRMorph(a.points, b.points, coarse=options.coarse, robust=robust, settle=settle or not robust)
                         for a, b in zip(shapes[:-1], shapes[1:])]
-        for i, m in enumerate(morphers):
-            if m.path == "flow":
-                notes.append(f"transition {i + 1}: the MR morph would cross itself, so both shapes flow towards convex "
-                             f"first (to convexity defects {m.flow_defect[0]:g} and {m.flow_defect[1]:g}; see pipeline.flow)")
-            elif m.shift:
-                notes.append(f"transition {i + 1}: coarse vertices shifted by {m.shift} (see pipeline.MRMorph)")
-            if m.paced:
-                notes.append(f"transition {i + 1}: re-timed to an even pace (see pipeline.MRMorph)")
-    return Plan(shapes, options, seg, ts, levels, morphers)
+    plan = Plan(shapes, options, seg, ts, levels, morphers)
+    if settle:
+        notes += morph_notes(plan)
+    return plan
+
+
+def morph_notes(plan):
+    """What the user should know of the plan's (final) morphs: flow paths, shifted coarse vertices, re-timing."""
+    notes = []
+    for i, m in enumerate(plan.morphers):
+        if m.path == "flow":
+            notes.append(f"transition {i + 1}: the MR morph would cross itself, so both shapes flow towards convex "
+                         f"first (to convexity defects {m.flow_defect[0]:g} and {m.flow_defect[1]:g}; see pipeline.flow)")
+        elif m.shift:
+            notes.append(f"transition {i + 1}: coarse vertices shifted by {m.shift} (see pipeline.MRMorph)")
+        if m.paced:
+            notes.append(f"transition {i + 1}: re-timed to an even pace (see pipeline.MRMorph)")
+    return notes
+
+
+class MorphChanged(Exception):
+    """A morph settled into another than the one drawn so far: compute and draw again."""
+
+
+class Settler:
+    """Settles a plan's unsettled morphs (:meth:`pipeline.MRMorph.settle`) in a thread of its own.
+
+    The morphs drawn meanwhile are never changed; :meth:`changed` says whether any settled into
+    another one (rare: 5 of 100 random MPEG-7 pairs, re-timed or checked unclean), and
+    :meth:`adopt` puts the settled ones into the plan, once nothing is being drawn from it.
+    """
+
+    def __init__(self, plan):
+        self.plan = plan
+        self._todo = [i for i, m in enumerate(plan.morphers) if not m.settled]
+        self._settled, self._error = {}, None
+        self._done, self._started = threading.Event(), False
+        if not self._todo:
+            self._done.set()
+
+    def start(self):
+        """Begin settling (the drawing calls it once its first frames are out: until then they go first)."""
+        if not self._started and self._todo:
+            self._started = True
+            threading.Thread(target=self._run, name="pipeline-settle", daemon=True).start()
+
+    def _run(self):
+        try:
+            for i in self._todo:
+                self._settled[i] = self.plan.morphers[i].settle()
+        except BaseException as exc:  # noqa: BLE001 - raised where the result is asked for
+            self._error = exc
+        finally:
+            self._done.set()
+
+    def changed(self, *, wait=False):
+        """Whether a settled morph differs from the one in the plan (False while still settling, unless ``wait``)."""
+        if wait:
+            self.start()
+            self._done.wait()
+        if not self._done.is_set():
+            return False
+        if self._error is not None:
+            raise self._error
+        return any(m is not self.plan.morphers[i] for i, m in self._settled.items())
+
+    def adopt(self):
+        """Wait for the morphs to settle and put them into the plan; returns whether any changed."""
+        changed = self.changed(wait=True)
+        for i, m in self._settled.items():
+            self.plan.morphers[i] = m
+        return changed
 
 
 # ---- 4. frames, computed once, and the canvas -----------------------------------------------------
@@ -355,6 +427,13 @@ class FrameStore:
         self._chunks.append((start, self._file.tell(), f.shape))
         self._file.write(memoryview(f).cast("B"))
         return start, f
+
+    def reset(self):
+        """Forget every frame (the plan's morphs changed): the next pass computes them all again."""
+        self._file.seek(0)
+        self._file.truncate()
+        self._chunks, self._todo = [], list(self.plan.chunks())
+        self.lower, self.upper = np.full(2, np.inf), np.full(2, -np.inf)
 
     def complete(self):
         """Compute the frames not computed yet."""
@@ -570,13 +649,17 @@ def _level_names(levels, canvas):
     return [label(f"level {lv}", min(canvas.width, 6 * height), height=height) for lv in levels]
 
 
-def _draw(store, plan, canvas, style, sheet, watch, inside=None):
+def _draw(store, plan, canvas, style, sheet, watch, inside=None, settler=None):
     """Every output frame as one coverage image (its levels side by side); fills the sheet on the way.
 
     With ``inside`` = (lower, upper), a chunk of frames that leaves that box raises LeavesPicture.
+    With a :class:`Settler`, a morph that settled into another raises MorphChanged (the last frame
+    is not handed over before the morphs have settled).
     """
     names = _level_names(plan.levels, canvas) if len(plan.levels) > 1 else None
     for start, frames in store:
+        if settler is not None and settler.changed():
+            raise MorphChanged()
         if inside is not None:
             lower, upper = bounds(frames)
             if np.any(lower < inside[0]) or np.any(upper > inside[1]):
@@ -593,7 +676,11 @@ def _draw(store, plan, canvas, style, sheet, watch, inside=None):
                 image = panels(drawn)
                 if sheet is not None:
                     sheet.add(start + k, per_level, style)
+            if settler is not None and start + k == len(plan.t) - 1 and settler.changed(wait=True):
+                raise MorphChanged()
             yield image
+        if settler is not None:
+            settler.start()
 
 
 def morph_images(paths, out, **options):
@@ -666,9 +753,11 @@ def morph_images(paths, out, **options):
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
             canvas = _first_canvas(shapes, o)
             sinks.begin(canvas, o)  # the picture's size is the inputs': the encoder can start before the morph
-            plan = plan_morph(shapes, o, watch, notes)
+            plan = plan_morph(shapes, o, watch, notes, settle=not SETTLE_BESIDE)
             with FrameStore(plan, watch) as store:
                 canvas = _stream(store, plan, sinks, shapes, canvas, watch, notes)
+            if SETTLE_BESIDE:
+                notes += morph_notes(plan)
         except BaseException:
             sinks.abort()
             raise
@@ -686,18 +775,28 @@ def _first_canvas(shapes, options):
 
 
 def _stream(store, plan, sinks, shapes, canvas, watch, notes):
-    """Draw the frames as they are computed, in the inputs' own view ``canvas``; if one leaves it
-    (rare: the view is chosen before all frames are known), compute the rest, choose the view
-    again and draw everything again from the frames kept. Returns the canvas drawn on."""
+    """Draw the frames as they are computed, in the inputs' own view ``canvas``, while the morphs
+    settle beside (:class:`Settler`). Two things, both rare, make it draw again from the start: a
+    morph that settles into another (its frames are computed again), and a frame that leaves the
+    view (chosen before all frames are known: the rest are computed, the view chosen again, and
+    the frames kept are drawn again). Returns the canvas drawn on."""
     images, size = [s.image_shape for s in shapes], plan.options.size
-    inside = canvas.view()
-    try:
-        sinks.write(store, plan, canvas, watch, inside=inside)
-    except LeavesPicture:
-        store.complete()
-        canvas, _ = choose_canvas(images, store.lower, store.upper, size=size)
-        sinks.restart(canvas, plan.options)
-        sinks.write(store, plan, canvas, watch)
+    settler, inside = Settler(plan), canvas.view()
+    while True:
+        try:
+            sinks.write(store, plan, canvas, watch, inside=inside, settler=settler)
+            break
+        except MorphChanged:
+            settler.adopt()
+            store.reset()
+            sinks.restart(canvas, plan.options)
+        except LeavesPicture:
+            if settler.adopt():
+                store.reset()
+            store.complete()
+            canvas, _ = choose_canvas(images, store.lower, store.upper, size=size)
+            sinks.restart(canvas, plan.options)
+            inside = None
     note = choose_canvas(images, store.lower, store.upper, size=size)[1]
     notes += [note] if note else []
     return canvas
@@ -736,10 +835,11 @@ class Sinks:
         self.writer = self._writer()
         self.begin(canvas, options)
 
-    def write(self, store, plan, canvas, watch, *, inside=None):
+    def write(self, store, plan, canvas, watch, *, inside=None, settler=None):
         """Draw every frame into the video (the sheet's frames on the way), then the sheet and the curves.
 
-        ``inside``: the box (lower, upper) the frames must stay in, else :class:`LeavesPicture`.
+        ``inside``: the box (lower, upper) the frames must stay in, else :class:`LeavesPicture`;
+        ``settler``: the :class:`Settler` of the plan's morphs (a changed morph: :class:`MorphChanged`).
         """
         from tqdm import tqdm
 
@@ -747,7 +847,7 @@ class Sinks:
         style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
         sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, self.colours, plan=plan)
         with tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False) as bar:
-            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, inside), nice=DRAWING_NICE):
+            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, inside, settler), nice=DRAWING_NICE):
                 with watch("encode"):
                     self.writer.append(image)
                 bar.update(1)

@@ -92,6 +92,7 @@ the chain. ``"intrinsic-tweak"``: Sederberg's edge tweaking, the smallest weight
 edge lengths that closes the polygon (closed form, two Lagrange multipliers).
 """
 
+import copy
 import logging
 
 import numpy as np
@@ -471,6 +472,11 @@ class MRMorph:
         True (default, ``method="mr"``): where no choice of coarse vertices gives a morph whose
         preview is simple, take the flow path (see "The robust morph" in the module docstring), and
         re-time a morph that moves unevenly. False (``method="mr-plain"``): the MR morph alone.
+    settle : bool, keyword-only
+        True (default): the robust morph is checked whole before it is returned. False: it is
+        returned as soon as a choice of coarse vertices previews clean on the few quick frames
+        (the expensive check at full resolution is left for :meth:`settle`, which a caller can
+        run beside drawing the first frames). Only with ``robust``, without ``shift``.
 
     Attributes
     ----------
@@ -519,12 +525,13 @@ class MRMorph:
     True
     """
 
-    def __init__(self, source, target, *, coarse=3, shift=None, search=SEARCH, robust=True):
+    def __init__(self, source, target, *, coarse=3, shift=None, search=SEARCH, robust=True, settle=True):
         src, tgt = _check_pair(source, target)
         n = check_resolution(len(src), coarse, name="source")
         self.coarse = coarse
         self.preview_crossings, self.tried = -1, 1
         self.path, self.flow, self.flow_defect, self._pace = "mr", None, None, None
+        self._unsettled = None
         if shift is not None:
             if not isinstance(shift, (int, np.integer)):
                 raise InputError(f"shift must be an integer, got {shift!r}")
@@ -537,7 +544,12 @@ class MRMorph:
         # the robust morph previews the 39 frames between the ends of CHECK_TIMES (those of
         # PREVIEW_TIMES among them): crossings that fall between the 19 are found too, and the pace
         times = CHECK_TIMES if robust else PREVIEW_TIMES
-        best, rejected = self._search(src, tgt, n, search, level, size, times, whole=n if robust else level)
+        later = robust and not settle and search > 1
+        best, rejected = self._search(src, tgt, n, search, level, size, times, whole=n if robust else level, later=later)
+        if later and best is not None and best[0] is None:  # a choice previews clean quickly: checked by settle()
+            self._adopt(self._small_morph(src, tgt, n, best[1], n)[0], best[1])
+            self.preview_crossings, self._unsettled = 0, (src, tgt, search, size)
+            return
         clean = best is not None and best[0] is not None and best[0][0] == 0
         if robust and clean:
             self._pace = _pacing(_largest_moves(best[2]), CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
@@ -551,8 +563,7 @@ class MRMorph:
             best = (_preview_score(self._preview(src, tgt, n, rejected[0], level, times), size, times), rejected[0], None)
         small, self._small = getattr(self, "_small", None), None
         if small is not None and small[0] == (best[1], n):  # the last preview showed every vertex: it is the morph
-            self.__dict__.update({k: v for k, v in vars(small[1]).items() if k not in ("path", "flow", "_pace")})
-            self.shift, self.rigid_level, self.linear_coarse = best[1]
+            self._adopt(small[1], best[1])
         else:
             self._build(src, tgt, *best[1])
         if best[0] is not None:
@@ -562,6 +573,49 @@ class MRMorph:
                 self.flow = None
         if self.flow is not None:
             self.path = "flow"
+        self._say(flow_crossing)
+
+    def _adopt(self, small, choice):
+        """Become the morph that a preview at full resolution of ``choice`` built (on the shifted shapes)."""
+        self.__dict__.update({k: v for k, v in vars(small).items() if k not in ("path", "flow", "_pace", "_unsettled")})
+        self.shift, self.rigid_level, self.linear_coarse = choice
+        self._small = None
+
+    @property
+    def settled(self):
+        """Whether the morph is final (False only for ``settle=False`` before :meth:`settle`)."""
+        return self._unsettled is None
+
+    def settle(self):
+        """The final morph: this one when its check at full resolution is clean and it moves evenly.
+
+        For a morph made with ``settle=False``: its choice of coarse vertices is checked on the
+        CHECK_TIMES frames at full resolution, as the constructor would have. Clean and evenly
+        paced, the morph is final as it is and is returned itself; clean but uneven, a copy is
+        returned, re-timed; not clean, the whole construction is run again (the search goes on,
+        and the flow path may be taken). Either way the result equals ``MRMorph(source, target,
+        coarse=coarse)``. The morph itself is never changed, so that frames may be drawn from it
+        meanwhile. A settled morph returns itself.
+        """
+        if self._unsettled is None:
+            return self
+        src, tgt, search, size = self._unsettled
+        frames = self._mr_frames(CHECK_TIMES, self.levels)  # what the constructor's check would have computed
+        if _preview_score(frames, size, CHECK_TIMES)[0] != 0:
+            return MRMorph(src, tgt, coarse=self.coarse, search=search)
+        pace = _pacing(_largest_moves(frames), CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
+        if pace is None:  # final as it is (only the mark changes: the frames do not)
+            self._unsettled = None
+            self._say()
+            return self
+        final = copy.copy(self)
+        final._unsettled, final._pace = None, pace
+        final._say()
+        return final
+
+    def _say(self, flow_crossing=0):
+        """Log what the morph chose, once it is final."""
+        if self.flow is not None:
             log.info("the MR morph crosses itself: the shapes flow to convexity defects %g and %g first%s", *self.flow_defect,
                      "" if flow_crossing == 0 else f" ({flow_crossing} crossing frames of {len(ROBUST_TIMES) - 2} remain)")
         elif self._pace is not None:
@@ -570,13 +624,15 @@ class MRMorph:
             log.info("coarse vertices shifted by %d, rigid level %d%s (preview crossings: %d)", self.shift,
                      self.rigid_level, ", linear coarse path" if self.linear_coarse else "", self.preview_crossings)
 
-    def _search(self, src, tgt, n, search, level, size, times=PREVIEW_TIMES, whole=None):
+    def _search(self, src, tgt, n, search, level, size, times=PREVIEW_TIMES, whole=None, later=False):
         """Preview up to ``search`` choices of coarse vertices; stop at the first clean one.
 
         Each choice is previewed on the QUICK frames of PREVIEW_TIMES at ``level`` first, and only
         if those are simple on all of ``times``, at level ``whole`` (default: ``level``). Returns
         ``(best, rejected)``: best = (preview score, choice, frames) of those previewed whole, or
-        None; rejected: the choices that crossed in the quick frames. Sets ``self.tried``.
+        None; rejected: the choices that crossed in the quick frames. Sets ``self.tried``. With
+        ``later``, the first choice whose quick frames are simple ends the search unchecked:
+        best = (None, choice, None).
         """
         best, rejected, whole = None, [], level if whole is None else whole
         for tried, choice in enumerate(self._choices(src, tgt, n), start=1):
@@ -587,6 +643,8 @@ class MRMorph:
             # only a candidate that passes is previewed whole (the choice is the same either way)
             if _crossing(self._preview(src, tgt, n, choice, level, PREVIEW_TIMES[QUICK])).any():
                 rejected.append(choice)
+            elif later:
+                return (None, choice, None), rejected
             else:
                 frames = self._preview(src, tgt, n, choice, whole, times)
                 score = _preview_score(frames, size, times)
@@ -665,20 +723,27 @@ class MRMorph:
         points it shows, not the whole contour. The small morph of the last choice is kept, so
         that previewing it again at other times costs only those frames.
         """
+        small, upto, level = self._small_morph(src, tgt, n, choice, level)
+        stride = 2 ** (n - upto)
+        f = small.frames(times)  # its finest level is level `upto` of the full morph
+        return np.roll(f, choice[0] // stride, axis=-2)[..., :: 2 ** (upto - level), :]
+
+    def _small_morph(self, src, tgt, n, choice, level):
+        """The morph of :meth:`_preview` for ``choice`` at ``level`` (kept for the next call):
+        (morph, the level of the full morph that is its finest, the level shown)."""
         shift, rigid, linear = choice
         level = max(level, rigid)
         upto = max(level, n - _trailing_zeros(shift)) if shift else level
         stride = 2 ** (n - upto)  # the shift is a multiple of it
         cached = getattr(self, "_small", None)
         if cached is not None and cached[0] == (choice, level):
-            small = cached[1]
-        else:
-            small = MRMorph.__new__(MRMorph)
-            small.coarse, small.preview_crossings, small.path, small.flow, small._pace = self.coarse, -1, "mr", None, None
-            small._build(np.roll(src, -shift, axis=0)[::stride], np.roll(tgt, -shift, axis=0)[::stride], 0, rigid, linear)
-            self._small = ((choice, level), small)
-        f = small.frames(times)  # its finest level is level `upto` of the full morph
-        return np.roll(f, shift // stride, axis=-2)[..., :: 2 ** (upto - level), :]
+            return cached[1], upto, level
+        small = MRMorph.__new__(MRMorph)
+        small.coarse, small.preview_crossings, small.path, small.flow, small._pace = self.coarse, -1, "mr", None, None
+        small._unsettled = None
+        small._build(np.roll(src, -shift, axis=0)[::stride], np.roll(tgt, -shift, axis=0)[::stride], 0, rigid, linear)
+        self._small = ((choice, level), small)
+        return small, upto, level
 
     def _choices(self, src, tgt, n):
         """(shift, rigid level, linear) choices to try, best first.

@@ -222,3 +222,32 @@ def test_frames_are_drawn_in_a_thread_that_gives_way_to_the_encoder(tmp_path, mo
     assert caller < 19 and pipeline.compose.DRAWING_NICE > 0
     assert {nice for _, nice in seen} == {min(19, caller + pipeline.compose.DRAWING_NICE)}  # lower than the caller
     assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == caller  # the caller keeps its own
+
+
+@pytest.mark.parametrize("pair, restarts, slow", [(("bat-1", "bat-2"), 0, False), (("bat-1", "octopus-1"), 1, False),
+                                                   (("bat-1", "octopus-1"), 1, True)], ids=["as-it-is", "re-timed", "late"])
+def test_settling_beside_the_drawing_writes_what_settling_first_writes(tmp_path, monkeypatch, pair, restarts, slow):
+    import time
+
+    import pipeline.compose
+    from pipeline import MRMorph
+
+    if slow:  # the morph settles only after every frame is drawn: the last one must wait for it
+        settle = MRMorph.settle
+        monkeypatch.setattr(MRMorph, "settle", lambda self: (time.sleep(0.5), settle(self))[1])
+    paths = [DATA / "mpeg7" / f"{name}.png" for name in pair]
+    written, reset, resets = {}, pipeline.compose.FrameStore.reset, []
+    monkeypatch.setattr(pipeline.compose.FrameStore, "reset", lambda self: (resets.append(1), reset(self))[1])
+    for beside in (False, True):
+        monkeypatch.setattr(pipeline.compose, "SETTLE_BESIDE", beside)
+        resets.clear()
+        out = tmp_path / f"beside-{beside}"
+        out.mkdir()
+        r = morph_images(paths, out / "frames", points=384, frames=12, curves=out / "c.npz", sheet=out / "s.png")
+        written[beside] = ({p.name: p.read_bytes() for p in sorted((out / "frames").iterdir())}, (out / "s.png").read_bytes(),
+                           np.load(out / "c.npz")["points"], r["notes"], r["paths"], r["shifts"])
+        assert len(resets) == (restarts if beside else 0)
+    (frames, sheet, points, notes, paths_taken, shifts), first = written[True], written[False]
+    assert frames == first[0] and sheet == first[1] and notes == first[3] and paths_taken == first[4] and shifts == first[5]
+    np.testing.assert_array_equal(points, first[2])
+    assert any("re-timed" in n for n in notes) == bool(restarts)

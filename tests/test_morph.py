@@ -423,3 +423,31 @@ def test_a_flow_path_that_grows_beyond_the_wild_extent_is_not_taken(monkeypatch)
     monkeypatch.setattr(robust, "WILD_GROW", 10.0)  # no extent check: the wide path is taken
     wide = MRMorph(src, tgt).frames(T101)
     assert extent(wide).max() > 1.3 * size
+
+
+# one pair for each way a morph made with settle=False settles (found among the data's pairs at 384 points)
+SETTLING = {
+    "as it is": ("mpeg7/bat-1", "mpeg7/bat-2"),
+    "re-timed": ("mpeg7/bat-1", "mpeg7/octopus-1"),
+    "searched again": ("mpeg7/beetle-1", "mpeg7/butterfly-1"),
+    "at once": ("mpeg7/bat-1", "drawn/spiral"),  # no choice previews clean on the quick frames
+}
+
+
+@pytest.mark.parametrize("way", SETTLING)
+def test_a_morph_settled_later_is_the_morph_settled_at_once(way):
+    a, b = (data_contour(name, 384) for name in SETTLING[way])
+    now = MRMorph(a, b)
+    later = MRMorph(a, b, settle=False)
+    t = np.linspace(0, 1, 23)
+    drawn = later.frames(t)  # frames may be drawn from it while it settles
+    assert later.settled == (way == "at once")
+    final = later.settle()
+    kind = {"as it is": final is later and not final.paced, "re-timed": final is not later and final.source_mr is later.source_mr,
+            "searched again": final.source_mr is not later.source_mr, "at once": final is later}
+    assert kind[way] and final.settled and final.settle() is final
+    for name in ("shift", "rigid_level", "linear_coarse", "path", "flow_defect", "paced", "preview_crossings"):
+        assert getattr(final, name) == getattr(now, name), name
+    np.testing.assert_array_equal(final.frames(t), now.frames(t))
+    np.testing.assert_array_equal(later.frames(t), drawn)  # settling never changes the morph it settles
+    assert final.paced or way != "re-timed"
