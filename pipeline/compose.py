@@ -7,8 +7,10 @@
 all, as five steps that each do one thing:
 
 1. :meth:`~pipeline.options.MorphOptions.check`: every option checked once, outputs included;
-2. :func:`prepare_shapes`: read, trace, resample and match each image's contour to the one before;
-3. :func:`plan_morph`: the morph of every transition, the timeline and the levels to draw;
+2. :func:`prepare_shapes`: read, trace, resample and match each image's contour to the one before
+   (two images at a time); the picture's size is now known, and the encoder starts;
+3. :func:`plan_morph`: the morph of every transition, the timeline and the levels to draw (the
+   robust morph's last check runs beside the first frames: :class:`Settler`);
 4. :class:`FrameStore`: every frame computed once, kept on disk (memory stays flat in the number of
    frames) with the bounds of them all, from which :func:`choose_canvas` frames the picture;
 5. the sinks: the video, the contact sheet and the curves, written inside one

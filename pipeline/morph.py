@@ -83,6 +83,11 @@ keeps the MR morph wherever it is simple and takes another path where it is not:
 If even the flow path cannot be made clean (an input that crosses itself), the path of the two
 with fewer crossing frames is kept.
 
+The check at full resolution of the first choice whose quick frames are clean can be left for
+later: ``MRMorph(..., settle=False)`` returns that choice's morph at once, and ``settle()`` gives
+the final one (the same morph, a re-timed copy, or the construction run again), which is always
+what ``MRMorph(...)`` gives. :func:`pipeline.morph_images` settles beside drawing the first frames.
+
 Baselines (Figures 6 and 9)
 ---------------------------
 ``"linear"``: vertex positions. ``"intrinsic"``: Sederberg et al. 1993, angles and lengths of the
