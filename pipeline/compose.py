@@ -307,12 +307,12 @@ class Plan:
             start = stop
 
 
-def plan_morph(shapes, options, watch, notes, *, settle=True):
+def plan_morph(shapes, options, watch, *, settle=True):
     """The :class:`Plan` of a run: levels checked against N, timeline, one morph per transition.
 
     ``settle=False``: the robust morphs are left to be checked whole by :class:`Settler` while the
-    first frames are drawn (see :meth:`pipeline.MRMorph.settle`); the notes on them are then added
-    by :func:`morph_notes` once they are final."""
+    first frames are drawn (see :meth:`pipeline.MRMorph.settle`). What the user should know of the
+    final morphs is :func:`morph_notes`."""
     n_points = len(shapes[0].points)
     top = (n_points // options.coarse).bit_length() - 1
     levels = list(options.levels) if options.levels is not None else [top if options.level is None else options.level]
@@ -326,10 +326,7 @@ def plan_morph(shapes, options, watch, notes, *, settle=True):
         with watch("morph"):
             morphers = [MRMorph(a.points, b.points, coarse=options.coarse, robust=robust, settle=settle or not robust)
                         for a, b in zip(shapes[:-1], shapes[1:])]
-    plan = Plan(shapes, options, seg, ts, levels, morphers)
-    if settle:
-        notes += morph_notes(plan)
-    return plan
+    return Plan(shapes, options, seg, ts, levels, morphers)
 
 
 def morph_notes(plan):
@@ -651,16 +648,16 @@ def _level_names(levels, canvas):
     return [label(f"level {lv}", min(canvas.width, 6 * height), height=height) for lv in levels]
 
 
-def _draw(store, plan, canvas, style, sheet, watch, inside=None, settler=None):
+def _draw(store, plan, canvas, style, sheet, watch, settler, inside=None):
     """Every output frame as one coverage image (its levels side by side); fills the sheet on the way.
 
-    With ``inside`` = (lower, upper), a chunk of frames that leaves that box raises LeavesPicture.
-    With a :class:`Settler`, a morph that settled into another raises MorphChanged (the last frame
-    is not handed over before the morphs have settled).
+    A morph that ``settler`` settled into another raises MorphChanged (the last frame is not
+    handed over before the morphs have settled). With ``inside`` = (lower, upper), a chunk of
+    frames that leaves that box raises LeavesPicture.
     """
     names = _level_names(plan.levels, canvas) if len(plan.levels) > 1 else None
     for start, frames in store:
-        if settler is not None and settler.changed():
+        if settler.changed():
             raise MorphChanged()
         if inside is not None:
             lower, upper = bounds(frames)
@@ -678,11 +675,10 @@ def _draw(store, plan, canvas, style, sheet, watch, inside=None, settler=None):
                 image = panels(drawn)
                 if sheet is not None:
                     sheet.add(start + k, per_level, style)
-            if settler is not None and start + k == len(plan.t) - 1 and settler.changed(wait=True):
+            if start + k == len(plan.t) - 1 and settler.changed(wait=True):
                 raise MorphChanged()
             yield image
-        if settler is not None:
-            settler.start()
+        settler.start()  # once the first frames are out
 
 
 def morph_images(paths, out, **options):
@@ -755,11 +751,10 @@ def morph_images(paths, out, **options):
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
             canvas = _first_canvas(shapes, o)
             sinks.begin(canvas, o)  # the picture's size is the inputs': the encoder can start before the morph
-            plan = plan_morph(shapes, o, watch, notes, settle=not SETTLE_BESIDE)
+            plan = plan_morph(shapes, o, watch, settle=not SETTLE_BESIDE)
             with FrameStore(plan, watch) as store:
                 canvas = _stream(store, plan, sinks, shapes, canvas, watch, notes)
-            if SETTLE_BESIDE:
-                notes += morph_notes(plan)
+            notes += morph_notes(plan)  # the morphs are final now
         except BaseException:
             sinks.abort()
             raise
@@ -786,7 +781,7 @@ def _stream(store, plan, sinks, shapes, canvas, watch, notes):
     settler, inside = Settler(plan), canvas.view()
     while True:
         try:
-            sinks.write(store, plan, canvas, watch, inside=inside, settler=settler)
+            sinks.write(store, plan, canvas, watch, settler, inside=inside)
             break
         except MorphChanged:
             settler.adopt()
@@ -837,11 +832,11 @@ class Sinks:
         self.writer = self._writer()
         self.begin(canvas, options)
 
-    def write(self, store, plan, canvas, watch, *, inside=None, settler=None):
+    def write(self, store, plan, canvas, watch, settler, *, inside=None):
         """Draw every frame into the video (the sheet's frames on the way), then the sheet and the curves.
 
-        ``inside``: the box (lower, upper) the frames must stay in, else :class:`LeavesPicture`;
-        ``settler``: the :class:`Settler` of the plan's morphs (a changed morph: :class:`MorphChanged`).
+        ``settler``: the :class:`Settler` of the plan's morphs (a changed morph: :class:`MorphChanged`);
+        ``inside``: the box (lower, upper) the frames must stay in, else :class:`LeavesPicture`.
         """
         from tqdm import tqdm
 
@@ -849,7 +844,7 @@ class Sinks:
         style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
         sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, self.colours, plan=plan)
         with tqdm(total=len(plan.t), desc="rendering", unit="frame", disable=not o.progress, leave=False) as bar:
-            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, inside, settler), nice=DRAWING_NICE):
+            for image in _ahead(_draw(store, plan, canvas, style, sheet, watch, settler, inside), nice=DRAWING_NICE):
                 with watch("encode"):
                     self.writer.append(image)
                 bar.update(1)

@@ -211,6 +211,8 @@ def _binary_outline(field):
     if not np.array_equal(start[by_start][found], end):
         return None
     following = by_start[found].tolist()  # the segment that starts where each one ends
+    # following a linked cycle is sequential: this list walk takes 0.3 ms for 7000 vertices, half
+    # the time of ranking the cycle by pointer doubling in numpy
     walk, s = [0] * len(start), 0
     for k in range(len(start)):
         walk[k] = s

@@ -544,13 +544,11 @@ class Mp4Writer(FrameWriter):
         self._log = None
 
     def _begin(self, shape):
-        h, w = shape
-        self._start(h + h % 2, w + w % 2)
-
-    def _start(self, h, w):
         import subprocess
 
         import imageio_ffmpeg
+
+        h, w = shape[0] + shape[0] % 2, shape[1] + shape[1] % 2  # yuv420p: even sides
 
         cmd = [
             imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-y",

@@ -76,23 +76,12 @@ def _is_simple(f, *, closed=True):
 
     if len(f) < 2 or f.shape[0] * f.shape[1] < THREADED_VERTICES:
         return simple(f)
-    import threading
+    from concurrent.futures import ThreadPoolExecutor
 
-    half, second = len(f) // 2, {}
-
-    def run():
-        try:
-            second["out"] = simple(f[half:])
-        except BaseException as exc:  # noqa: BLE001 - raised in the caller's thread below
-            second["error"] = exc
-
-    worker = threading.Thread(target=run, name="pipeline-geos", daemon=True)
-    worker.start()
-    first = simple(f[:half])
-    worker.join()
-    if "error" in second:
-        raise second["error"]
-    return np.concatenate([first, second["out"]])
+    half = len(f) // 2
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-geos") as pool:
+        second = pool.submit(simple, f[half:])
+        return np.concatenate([simple(f[:half]), second.result()])
 
 
 def self_intersecting(frames, *, closed=True):

@@ -240,6 +240,12 @@ def _pacing(moved, times, *, above=0.0):
     return cum / cum[-1], np.asarray(times, dtype=np.float64)
 
 
+def _checked_pace(frames, size):
+    """The pacing of a clean MR morph from its frames at CHECK_TIMES: None unless a vertex would
+    move more than PACE_ABOVE of ``size`` between two of 101 frames."""
+    return _pacing(_largest_moves(frames), CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
+
+
 def _preview_score(preview, size, times=PREVIEW_TIMES):
     """How bad a previewed hierarchy is: (crossing frames, plus all of them again when the morph runs
     wild, i.e. grows beyond 1.3 times the shapes' extent or moves a vertex by more than 15% of it
@@ -557,7 +563,7 @@ class MRMorph:
             return
         clean = best is not None and best[0] is not None and best[0][0] == 0
         if robust and clean:
-            self._pace = _pacing(_largest_moves(best[2]), CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
+            self._pace = _checked_pace(best[2], size)
         flow_crossing = self._robust(src, tgt) if robust and search > 1 and not clean else -1
         if not clean and flow_crossing != 0:  # nothing clean: the best of all, by whole previews
             for choice in rejected:
@@ -608,7 +614,7 @@ class MRMorph:
         frames = self._mr_frames(CHECK_TIMES, self.levels)  # what the constructor's check would have computed
         if _preview_score(frames, size, CHECK_TIMES)[0] != 0:
             return MRMorph(src, tgt, coarse=self.coarse, search=search)
-        pace = _pacing(_largest_moves(frames), CHECK_TIMES, above=PACE_ABOVE * size * 100 / (len(CHECK_TIMES) - 1))
+        pace = _checked_pace(frames, size)
         if pace is None:  # final as it is (only the mark changes: the frames do not)
             self._unsettled = None
             self._say()
@@ -729,9 +735,8 @@ class MRMorph:
         that previewing it again at other times costs only those frames.
         """
         small, upto, level = self._small_morph(src, tgt, n, choice, level)
-        stride = 2 ** (n - upto)
         f = small.frames(times)  # its finest level is level `upto` of the full morph
-        return np.roll(f, choice[0] // stride, axis=-2)[..., :: 2 ** (upto - level), :]
+        return np.roll(f, choice[0] // 2 ** (n - upto), axis=-2)[..., :: 2 ** (upto - level), :]
 
     def _small_morph(self, src, tgt, n, choice, level):
         """The morph of :meth:`_preview` for ``choice`` at ``level`` (kept for the next call):

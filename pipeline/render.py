@@ -163,18 +163,18 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     from matplotlib.transforms import IdentityTransform
 
     renderer, gc = _agg(canvas.width, canvas.height)
-    p = np.asarray(points, dtype=np.float64)
+    xy = canvas.to_pixels(points)
     # Agg's device space: x right from the left edge, y up from the bottom edge
-    k, (ox, oy) = canvas.scale, canvas.origin
-    v = np.empty((len(p) + 1, 2))
-    np.multiply(p[:, 0], k, out=v[:-1, 0])
-    v[:-1, 0] += 0.5 - ox * k
-    np.multiply(p[:, 1], -k, out=v[:-1, 1])
-    v[:-1, 1] += canvas.height - 0.5 + oy * k
+    v = np.empty((len(xy) + 1, 2))
+    v[:-1, 0] = xy[:, 0] + 0.5
+    v[:-1, 1] = canvas.height - 0.5 - xy[:, 1]
     v[-1] = v[0]
-    codes = _codes(len(v), closed)
-    if not closed:
-        v = v[:-1]
+    codes = np.full(len(v), Path.LINETO, dtype=Path.code_type)
+    codes[0] = Path.MOVETO
+    if closed:
+        codes[-1] = Path.CLOSEPOLY
+    else:
+        v, codes = v[:-1], codes[:-1]
     if outline:
         gc.set_linewidth(float(thickness))  # points at 72 dpi: pixels
         renderer.draw_path(gc, Path(v, codes), IdentityTransform(), None)
@@ -182,23 +182,6 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
         gc.set_linewidth(0.0)
         renderer.draw_path(gc, Path(v, codes), IdentityTransform(), (1.0, 1.0, 1.0, 1.0))
     return cv2.extractChannel(np.asarray(renderer.buffer_rgba()), 3)  # the coverage is the alpha
-
-
-def _codes(count, closed):
-    """Agg path codes of a polygon of ``count - 1`` vertices (the first repeated at the end): closed or open."""
-    cached = getattr(_AGG, "codes", None)
-    if cached is None or cached[0] != (count, closed):
-        from matplotlib.path import Path
-
-        codes = np.full(count, Path.LINETO, dtype=Path.code_type)
-        codes[0] = Path.MOVETO
-        if closed:
-            codes[-1] = Path.CLOSEPOLY
-        else:
-            codes = codes[:-1]
-        codes.flags.writeable = False
-        _AGG.codes = cached = ((count, closed), codes)
-    return cached[1]
 
 
 _AGG = __import__("threading").local()
