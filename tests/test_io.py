@@ -127,10 +127,17 @@ def test_mp4_frames_read_back_as_written(tmp_path, colours):
     luma = expected.astype(float) @ [0.299, 0.587, 0.114]  # what ffmpeg's gray decoding approximates
     back = read_frames(out)
     assert len(back) == len(frames)
+    inner = (slice(4, -4), [c for c in range(64) if 3 <= c % 16 <= 12])  # off the edges between levels (chroma is 2x2)
     for f, b in zip(frames, back):
-        inner = (slice(4, -4), [c for c in range(64) if c % 16 not in (15, 0, 1)])  # off the edges between levels
         err = np.abs(b.astype(float)[..., :64][inner] - luma[f][inner])
         assert err.max() <= (2 if colours[1] == (0, 0, 0) else 4), err.max()
+    # and in colour: gray frames stay gray (neutral chroma), coloured ones keep their colours
+    run = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(out), "-f", "rawvideo", "-pix_fmt",
+                          "rgb24", "-"], capture_output=True, check=True)
+    rgb = np.frombuffer(run.stdout, np.uint8).reshape(len(frames), 48, 64, 3)
+    for f, b in zip(frames, rgb):
+        err = np.abs(b.astype(float)[inner] - expected[f][inner])
+        assert err.max() <= 6, err.max()
 
 
 def _ffmpeg_stream_info(path):
