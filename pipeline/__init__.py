@@ -7,76 +7,67 @@ Contour convention, everywhere in the package: ``points : ndarray of shape (N, 2
 (x, y), closed, last vertex not repeated, counterclockwise = positive shoelace area in the
 coordinates given (in image coordinates, y down, that is clockwise on the screen).
 
-The geometry core (``geometry``, ``resample``, ``correspond``, ``multires``, ``arap``, ``flow``,
-``morph``) is imported with the package and computes with numpy, and with GEOS (shapely, loaded
-when first needed) for its one predicate, whether a frame is simple: the morph's search asks it
-of the same function as the reports (``pipeline.metrics.self_intersecting``). Everything that
-reads or writes images, measures or runs sweeps is loaded on first use: ``pipeline.morph_images``,
-``pipeline.metrics``, ``pipeline.sweep`` and the like resolve without an explicit import.
+The public names below are loaded on first use, each from the one module that defines it, so that
+``import pipeline`` costs nothing and the command answers ``--help`` before numpy is loaded. The
+geometry core (``geometry``, ``sampling``, ``correspondence``, ``multires``, ``arap``, ``flow``, ``mr``,
+``baselines``, ``methods``) computes with numpy alone, and with GEOS (shapely, in
+``pipeline.crossings``) for its one predicate, whether a frame is simple. Every submodule resolves
+without an explicit import too: ``pipeline.metrics.report``.
 """
 
 import importlib
-from importlib import metadata
 
-from .arap import RigidPath, common_triangulation
-from .contour import start_at_min_x
-from .correspond import MATCHES, correspond
-from .errors import InputError
-from .geometry import crossing_frames, extent, orient_ccw, procrustes_distance, signed_area
-from .morph import METHODS, MRMorph, morph, morph_sequence
-from .multires import Details, MRCurve, decompose, from_angle_length, to_angle_length
-from .resample import resample
-
-try:
-    __version__ = metadata.version("pipeline")
-except metadata.PackageNotFoundError:  # run from a source tree that is not installed
-    __version__ = "0+unknown"
-
-#: Public names loaded on first use, and the module that defines each.
-_LAZY = {
-    "load_contour": "compose",
-    "morph_images": "compose",
+#: Every public name, and the module that defines it.
+_PUBLIC = {
+    "InputError": "errors",
+    "METHODS": "choices",
+    "MATCHES": "choices",
+    "extent": "geometry",
+    "orient_ccw": "geometry",
+    "signed_area": "geometry",
+    "start_at_min_x": "geometry",
+    "procrustes_distance": "geometry",
+    "resample": "sampling",
+    "correspond": "correspondence",
+    "Details": "multires",
+    "MRCurve": "multires",
+    "decompose": "multires",
+    "from_angle_length": "multires",
+    "to_angle_length": "multires",
+    "RigidPath": "arap",
+    "common_triangulation": "arap",
+    "MRMorph": "mr",
+    "morph": "methods",
+    "morph_sequence": "methods",
     "largest_contour": "contour",
-    "NotBinaryWarning": "io",
-    "open_writer": "io",
-    "read_mask": "io",
+    "load_contour": "shapes",
+    "morph_images": "compose",
+    "NotBinaryWarning": "images",
+    "read_mask": "images",
+    "open_writer": "writers",
 }
-#: Submodules loaded on first use (``pipeline.metrics`` and so on).
-_SUBMODULES = ("atomic", "cli", "compose", "contour", "io", "metrics", "options", "regress", "render", "sweep", "testing")
+#: The submodules, loaded on first use (``pipeline.metrics`` and so on).
+_SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "crossings", "errors",
+               "flow", "geometry", "images", "methods", "metrics", "mr", "multires", "options", "plan", "regress", "render",
+               "sampling", "shapes", "sinks", "stopwatch", "stream", "sweep", "testing", "writers")
 
-__all__ = [
-    "InputError",
-    "crossing_frames",
-    "extent",
-    "orient_ccw",
-    "signed_area",
-    "procrustes_distance",
-    "MATCHES",
-    "correspond",
-    "Details",
-    "MRCurve",
-    "decompose",
-    "from_angle_length",
-    "to_angle_length",
-    "RigidPath",
-    "common_triangulation",
-    "METHODS",
-    "MRMorph",
-    "morph",
-    "morph_sequence",
-    "resample",
-    "start_at_min_x",
-    *_LAZY,
-]
+__all__ = list(_PUBLIC)
 
 
 def __getattr__(name):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
         globals()[name] = value
         return value
     if name in _SUBMODULES:
         return importlib.import_module(f".{name}", __name__)
+    if name == "__version__":  # the installed distribution's, read when asked
+        from importlib import metadata
+
+        try:
+            return metadata.version("pipeline")
+        except metadata.PackageNotFoundError:  # run from a source tree that is not installed
+            return "0+unknown"
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

@@ -17,10 +17,10 @@ import numpy as np
 from .errors import InputError
 from .geometry import check_points
 
-__all__ = ["RigidPath", "common_triangulation", "polar_rotation"]
+__all__ = ["RigidPath", "common_triangulation", "polar_rotation", "triangle_quality"]
 
 
-def _quality(p, tri):
+def triangle_quality(p, tri):
     """Scale-free shape quality of triangles (K, 3) of polygon p (..., D, 2): 1 equilateral, < 0 clockwise."""
     a, b, c = p[..., tri[:, 0], :], p[..., tri[:, 1], :], p[..., tri[:, 2], :]
     e1, e2 = b - a, c - a
@@ -53,7 +53,7 @@ def common_triangulation(source, target):
     """
     d = len(source)
     all_tri = np.array([(i, k, j) for i in range(d) for k in range(i + 1, d) for j in range(k + 1, d)])
-    q = np.minimum(_quality(source, all_tri), _quality(target, all_tri))
+    q = np.minimum(triangle_quality(source, all_tri), triangle_quality(target, all_tri))
     score = {tuple(t): s for t, s in zip(all_tri.tolist(), q.tolist())}
     best = {}
     choice = {}

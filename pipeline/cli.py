@@ -3,19 +3,38 @@
 Bad input (a missing or unreadable file, an impossible option, a full disk) is reported as one
 line on stderr, naming the file and the problem, with exit status 2 and no output file; an
 existing output survives. Warnings are printed only when the run succeeds, so a refusal is one
-line. SIGINT and SIGTERM stop a run cleanly (no temporary file left, exit 130 or 143). Anything
-else is a bug and keeps its traceback.
+line. SIGINT and SIGTERM stop a run cleanly (no temporary file left, exit 130 or 143); once one
+came, further ones are ignored while the run stops. Anything else is a bug and keeps its traceback.
+
+Nothing here imports numpy: ``--help``, ``--version`` and every refusal of the options
+(:mod:`pipeline.options`) answer before anything heavy is loaded.
 """
 
 import argparse
-import signal
 import sys
 import warnings
 
-from . import __version__
-from .errors import InputError
+from . import signals
+from .choices import EASES, FOREGROUNDS, MATCHES, METHODS, MP4_PRESETS, SCATTER_FIGURES, check_choice
+from .errors import InputError, one_line
+from .options import (
+    DEFAULT_PAIR,
+    MAX_PIXELS,
+    MAX_SIDE,
+    MP4_CRF,
+    MP4_PRESET,
+    MorphOptions,
+    SweepOptions,
+    parse_anchors,
+    parse_color,
+    parse_levels,
+    parse_size,
+    whole,
+)
 
 __all__ = ["main"]
+
+DEFAULTS = MorphOptions()
 
 SUBCOMMANDS = ("morph", "sweep", "report", "compare", "regress")
 
@@ -50,8 +69,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised in the main thread so that every output in progress is cleaned up."""
+class _Version(argparse.Action):
+    """``--version``: the installed version, read from the package's metadata only when asked."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="show the version and exit", **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import __version__
+
+        parser.exit(0, f"{parser.prog} {__version__}\n")
 
 
 def _parsed(parse):
@@ -77,11 +104,6 @@ def _points_or_auto(text):
         raise argparse.ArgumentTypeError(f"expected a whole number or auto, got {text!r}") from None
 
 
-def _one_line(text):
-    """A message on one line, whatever a library put in it."""
-    return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
-
-
 def _command(sub, name, *, help, description, epilog=None):
     """A subcommand whose description and examples keep their line breaks."""
     return sub.add_parser(name, help=help, description=description, epilog=epilog,
@@ -97,7 +119,7 @@ def build_parser():
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    top.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    top.add_argument("--version", action=_Version)
     sub = top.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
     for add in (_morph_parser, _sweep_parser, _report_parser, _compare_parser, _regress_parser):
         add(sub)
@@ -119,61 +141,54 @@ def _morph_parser(sub):
     m.add_argument("images", nargs="*", metavar="IMAGE", help="PNG, GIF, JPEG, TIFF or BMP silhouettes (2 or more)")
     m.add_argument("-o", "--output", default="morph.gif",
                    help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
+    m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    # the options of MorphOptions: only those given reach it, so that its defaults are the only ones
     _contour_options(m)
     _picture_options(m)
-    m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
 
 
 def _contour_options(m):
     """The options that decide the contours and their correspondence."""
-    from .correspond import MATCHES
-    from .io import MAX_PIXELS
-    from .options import parse_anchors
-
-    g = m.add_argument_group("contours")
+    g = m.add_argument_group("contours", argument_default=argparse.SUPPRESS)
     g.add_argument("--points", type=int,
                    help="points per contour, rounded up to D * 2**n (default: the smallest not below the outline's length)")
     g.add_argument("--coarse", type=int, help="coarse vertices D (default: 3; with --anchors, their number)")
     g.add_argument("--anchors", action="append", metavar='"x,y x,y x,y"', type=_parsed(parse_anchors),
                    help="3 to 8 corresponding points on the outline, in pixels, clockwise on the screen; give it once per image")
-    g.add_argument("--smooth", type=float, default=0.0, metavar="SIGMA", help="blur the mask by SIGMA pixels first")
-    g.add_argument("--foreground", choices=("auto", "white", "black"), default="auto",
+    g.add_argument("--smooth", type=float, metavar="SIGMA", help="blur the mask by SIGMA pixels first")
+    g.add_argument("--foreground", choices=FOREGROUNDS,
                    help="which side is the shape (default: the one not dominating the image border)")
-    g.add_argument("--match", choices=MATCHES, default="minx", help=MATCH_HELP)
+    g.add_argument("--match", choices=MATCHES, help=MATCH_HELP)
     g.add_argument("--max-pixels", type=int, metavar="N",
                    help=f"refuse images of more than N pixels (default: {MAX_PIXELS}, about 10 s and 1 GB of work)")
 
 
 def _picture_options(m):
     """The options of the morph, its timing, its picture and the other outputs."""
-    from .morph import METHODS
-    from .options import parse_levels
-    from .render import parse_color, parse_size
-
-    g = m.add_argument_group("morph")
-    g.add_argument("--method", choices=METHODS, default="mr", help="mr (default: the MR morph, made crossing-free where it "
+    d = DEFAULTS
+    g = m.add_argument_group("morph", argument_default=argparse.SUPPRESS)
+    g.add_argument("--method", choices=METHODS, help=f"{d.method} (default: the MR morph, made crossing-free where it "
                    "would cross), mr-plain (the MR morph alone), or a baseline of the paper's comparisons")
     g.add_argument("--level", type=int, help="render at this level of detail (default: the finest)")
     g.add_argument("--levels", type=_parsed(parse_levels), metavar="L1,L2,...",
                    help="render these levels side by side (the paper's Figure 5); not with --level")
-    g = m.add_argument_group("timing")
-    g.add_argument("--frames", type=int, default=60, help="frames per transition (default: 60)")
-    g.add_argument("--fps", type=float, default=30.0, help="frames per second (default: 30)")
-    g.add_argument("--hold", type=int, default=0, metavar="K", help="extra frames on every key shape")
+    g = m.add_argument_group("timing", argument_default=argparse.SUPPRESS)
+    g.add_argument("--frames", type=int, help=f"frames per transition (default: {d.frames})")
+    g.add_argument("--fps", type=float, help=f"frames per second (default: {d.fps:g})")
+    g.add_argument("--hold", type=int, metavar="K", help="extra frames on every key shape")
     g.add_argument("--pingpong", action="store_true", help="there and back")
-    g.add_argument("--ease", choices=("linear", "smooth"), default="linear", help="time easing within a transition")
-    g = m.add_argument_group("picture")
+    g.add_argument("--ease", choices=EASES, help=f"time easing within a transition (default: {d.ease})")
+    g = m.add_argument_group("picture", argument_default=argparse.SUPPRESS)
     g.add_argument("--outline", action="store_true", help="draw outlines instead of filled shapes")
-    g.add_argument("--thickness", type=float, default=2.0, help="outline width in pixels (default: 2)")
-    g.add_argument("--color", default=(255, 255, 255), type=_parsed(parse_color),
-                   help="shape colour: a name, #rrggbb or r,g,b (default: white)")
-    g.add_argument("--background", default=(0, 0, 0), type=_parsed(parse_color), help="background colour (default: black)")
+    g.add_argument("--thickness", type=float, help=f"outline width in pixels (default: {d.thickness:g})")
+    g.add_argument("--color", type=_parsed(parse_color), help="shape colour: a name, #rrggbb or r,g,b (default: white)")
+    g.add_argument("--background", type=_parsed(parse_color), help="background colour (default: black)")
     g.add_argument("--size", metavar="WxH", type=_parsed(parse_size),
-                   help=f"the picture's size (default: the inputs' size, at most {2048} on a side; "
+                   help=f"the picture's size (default: the inputs' size, at most {MAX_SIDE} on a side; "
                    "the view zooms out only where a frame would leave it)")
-    g.add_argument("--crf", type=float, help="MP4: x264's quality, 0 (lossless) to 51 (default: 16)")
-    g.add_argument("--preset", help="MP4: x264's speed, ultrafast ... veryslow (default: veryfast)")
-    g = m.add_argument_group("other outputs")
+    g.add_argument("--crf", type=float, help=f"MP4: x264's quality, 0 (lossless) to 51 (default: {MP4_CRF:g})")
+    g.add_argument("--preset", help=f"MP4: x264's speed, {MP4_PRESETS[0]} ... {MP4_PRESETS[-1]} (default: {MP4_PRESET})")
+    g = m.add_argument_group("other outputs", argument_default=argparse.SUPPRESS)
     g.add_argument("--curves", metavar="FILE.npz", help="also write the curves: t, points (T, M, 2), source, target, options")
     g.add_argument("--sheet", metavar="FILE.png", help="also write a contact sheet of evenly spaced frames")
     g.add_argument("--sheet-frames", type=int, metavar="K", help="frames on the contact sheet (default: 6; needs --sheet)")
@@ -181,9 +196,7 @@ def _picture_options(m):
 
 def _sweep_parser(sub):
     """``mrmorph sweep``."""
-    from .correspond import MATCHES
-    from .morph import METHODS
-
+    d = SweepOptions()
     s = _command(
         sub,
         "sweep",
@@ -203,11 +216,12 @@ def _sweep_parser(sub):
                    help="all, consecutive (default), random:K[:SEED] (K distinct pairs), or a CSV file of source,target")
     s.add_argument("--ordered", action="store_true", help="a,b and b,a are two pairs (for all and random:K)")
     s.add_argument("--methods", default=",".join(METHODS), help=f"comma-separated (default: {','.join(METHODS)})")
-    s.add_argument("--points", type=_points_or_auto, default=768,
-                   help="points per contour, rounded up to D * 2**n (default: 768); auto: as mrmorph morph chooses them")
-    s.add_argument("--frames", type=int, default=101, help="frames per morph (default: 101)")
-    s.add_argument("--coarse", type=int, default=3, help="coarse vertices (default: 3)")
-    s.add_argument("--match", choices=MATCHES, default="minx", help="minx (default), shift or elastic: see mrmorph morph --help")
+    s.add_argument("--points", type=_points_or_auto, default=d.points,
+                   help=f"points per contour, rounded up to D * 2**n (default: {d.points}); auto: as mrmorph morph chooses them")
+    s.add_argument("--frames", type=int, default=d.frames, help=f"frames per morph (default: {d.frames})")
+    s.add_argument("--coarse", type=int, default=d.coarse, help=f"coarse vertices (default: {d.coarse})")
+    s.add_argument("--match", choices=MATCHES, default=d.match,
+                   help=f"{d.match} (default), shift or elastic: see mrmorph morph --help")
     s.add_argument("--workers", type=int, help="processes on this machine (default: the number of cores)")
     s.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask distributed cluster, e.g. tcp://host:8786 (pip install -e '.[dask]')")
@@ -215,11 +229,8 @@ def _sweep_parser(sub):
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table")
 
 
-
 def _report_parser(sub):
     """``mrmorph report``."""
-    from .report import FIGURES
-
     r = _command(
         sub,
         "report",
@@ -232,7 +243,7 @@ def _report_parser(sub):
         "  xdg-open results/report.html",
     )
     r.add_argument("folder", metavar="RESULTS_DIR", help="a folder written by mrmorph sweep")
-    r.add_argument("--figure", choices=FIGURES, default="area_deviation",
+    r.add_argument("--figure", choices=SCATTER_FIGURES, default="area_deviation",
                    help="the figure the method-against-method scatter compares (default: area_deviation)")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing")
 
@@ -258,7 +269,6 @@ def _compare_parser(sub):
     c.add_argument("-q", "--quiet", action="store_true", help="only the verdict line")
 
 
-
 def _regress_parser(sub):
     """``mrmorph regress``."""
 
@@ -277,26 +287,22 @@ def _regress_parser(sub):
                    help="largest acceptable difference of a pixel value, 0 to 255 (default: 16)")
     r.add_argument("-q", "--quiet", action="store_true", help="only the verdict lines")
 
-def _run_morph(args):
-    from .compose import DEFAULT_PAIR, morph_images
 
-    images = args.images or list(DEFAULT_PAIR)
+def _run_morph(args):
+    images = args.images or [str(p) for p in DEFAULT_PAIR]
     if len(images) == 1:
         raise InputError(f"{images[0]}: a morph needs a second image")
-    summary = morph_images(
-        images, args.output, method=args.method, points=args.points, coarse=args.coarse, anchors=args.anchors,
-        smooth=args.smooth, foreground=args.foreground, match=args.match, max_pixels=args.max_pixels,
-        frames=args.frames, fps=args.fps, hold=args.hold,
-        pingpong=args.pingpong, ease=args.ease, level=args.level, levels=args.levels, outline=args.outline,
-        thickness=args.thickness, color=args.color, background=args.background, size=args.size,
-        curves=args.curves, sheet=args.sheet, sheet_frames=args.sheet_frames, crf=args.crf, preset=args.preset,
-        progress=not args.quiet and sys.stderr.isatty(),
-    )
+    options = {k: v for k, v in vars(args).items() if k in DEFAULTS.names()}
+    options["progress"] = not args.quiet and sys.stderr.isatty()
+    MorphOptions.check(images, args.output, **options)  # a refusal before anything heavy is loaded
+    from .compose import morph_images
+
+    summary = morph_images(images, args.output, **options)
     if not args.quiet:
         for note in summary["notes"]:
             print(f"mrmorph: note: {note}", file=sys.stderr)
         w, h = summary["size"]
-        extra = "".join(f", {k} {v}" for k, v in (("curves", args.curves), ("sheet", args.sheet)) if v)
+        extra = "".join(f", {k} {options[k]}" for k in ("curves", "sheet") if options.get(k))
         print(
             f"wrote {summary['output']}: {summary['frames']} frames of {w}x{h}, {summary['points']} points, "
             f"method {summary['method']}, level {','.join(map(str, summary['levels']))}{extra}"
@@ -305,9 +311,13 @@ def _run_morph(args):
 
 
 def _run_sweep(args):
-    from .sweep import format_summary, sweep
+    methods = [check_choice("method", m.strip()) for m in args.methods.split(",") if m.strip()]
+    SweepOptions.check(points=args.points, frames=args.frames, coarse=args.coarse, match=args.match)
+    if args.workers is not None:
+        whole("workers", args.workers, 1)
+    from .sweep import sweep  # a refusal of the options above is one line before anything heavy is loaded
+    from .sweep.results import format_summary
 
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     result = sweep(
         args.images, args.output, pairs=args.pairs, ordered=args.ordered, methods=methods, points=args.points, frames=args.frames,
         coarse=args.coarse, match=args.match, workers=args.workers, scheduler=args.scheduler, sheets=args.sheets,
@@ -323,9 +333,9 @@ def _run_sweep(args):
 
 
 def _run_report(args):
-    from .report import build_report
+    from .sweep.page import build_page
 
-    result = build_report(args.folder, figure=args.figure)
+    result = build_page(args.folder, figure=args.figure)
     if not args.quiet:
         note = f", {result['skipped']} line(s) of results.csv skipped (cut short or malformed)" if result["skipped"] else ""
         print(f"wrote {result['path']}: {result['rows']} rows, methods {', '.join(result['methods'])}{note}")
@@ -351,10 +361,6 @@ def _run_regress(args):
     return 0 if all(r["passed"] for r in results) else 1
 
 
-def _terminate(signum, frame):
-    raise Terminated()
-
-
 def main(argv=None):
     """Entry point of ``mrmorph``; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -363,34 +369,30 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     run = {"morph": _run_morph, "sweep": _run_sweep, "report": _run_report, "compare": _run_compare,
            "regress": _run_regress}[args.command]
-    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
+    previous = signals.install()
+    stopped = False
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             code = run(args)
         if not getattr(args, "quiet", False):
             for w in caught:
-                print(f"mrmorph: warning: {_one_line(w.message)}", file=sys.stderr)
+                print(f"mrmorph: warning: {one_line(w.message)}", file=sys.stderr)
         return code
     except InputError as exc:
-        print(f"mrmorph: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"mrmorph: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
-        what = "terminated" if isinstance(exc, Terminated) else "interrupted"
+        stopped = True
+        what = "terminated" if isinstance(exc, signals.Terminated) else "interrupted"
         if args.command == "sweep":
             print(f"mrmorph: {what}; the rows written so far are kept: run the same command to resume", file=sys.stderr)
         else:
             print(f"mrmorph: {what}; no output was written", file=sys.stderr)
-        return 143 if isinstance(exc, Terminated) else 130
+        return 143 if isinstance(exc, signals.Terminated) else 130
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-
-
-def _main_thread():
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
+        if not stopped:  # after a signal the process is on its way out: later signals stay ignored
+            signals.restore(previous)
 
 
 if __name__ == "__main__":

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .geometry import extent, orient_ccw, signed_area
+from .geometry import extent, orient_ccw, signed_area, start_at_min_x
 
-__all__ = ["largest_component", "largest_contour", "trace", "Outline", "start_at_min_x", "contour_length", "snap_anchors"]
+__all__ = ["largest_component", "largest_contour", "trace", "Outline", "contour_length", "snap_anchors"]
 
 
 def largest_component(mask):
@@ -59,28 +59,6 @@ def _fill_holes(component):
     holes = outside == 0
     count = cv2.connectedComponents(holes.view(np.uint8), connectivity=4)[0] - 1 if holes.any() else 0
     return (outside != 2)[1:-1, 1:-1], count
-
-
-def start_at_min_x(points):
-    """Roll a closed contour so that it starts at its vertex of minimal x (ties: minimal y).
-
-    Parameters
-    ----------
-    points : ndarray of shape (N, 2), float64
-
-    Returns
-    -------
-    points : ndarray of shape (N, 2), float64
-        A new array, the same cyclic sequence.
-
-    Examples
-    --------
-    >>> start_at_min_x(np.array([[2., 0.], [1., 1.], [0., 5.], [0., 2.]])).tolist()[0]
-    [0.0, 2.0]
-    """
-    p = np.asarray(points, dtype=np.float64)
-    k = np.lexsort((p[:, 1], p[:, 0]))[0]
-    return np.roll(p, -k, axis=0)
 
 
 def largest_contour(mask, *, smooth=0.0):

@@ -14,8 +14,9 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["signed_area", "orient_ccw", "extent", "bounds", "check_points", "cyclic_next", "cyclic_prev", "procrustes_distance",
-           "align_to", "MAX_COORDINATE"]
+__all__ = ["signed_area", "orient_ccw", "start_at_min_x", "extent", "bounds", "largest_moves", "interpolate", "check_points",
+           "check_pair", "check_times", "require_ccw", "cyclic_next", "cyclic_prev", "procrustes_distance", "align_to",
+           "MAX_COORDINATE"]
 
 
 #: Coordinates must be below this in magnitude: the core squares lengths and multiplies
@@ -172,6 +173,28 @@ def orient_ccw(points):
     return p
 
 
+def start_at_min_x(points):
+    """Roll a closed contour so that it starts at its vertex of minimal x (ties: minimal y).
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 2), float64
+
+    Returns
+    -------
+    points : ndarray of shape (N, 2), float64
+        A new array, the same cyclic sequence.
+
+    Examples
+    --------
+    >>> start_at_min_x(np.array([[2., 0.], [1., 1.], [0., 5.], [0., 2.]])).tolist()[0]
+    [0.0, 2.0]
+    """
+    p = np.asarray(points, dtype=np.float64)
+    k = np.lexsort((p[:, 1], p[:, 0]))[0]
+    return np.roll(p, -k, axis=0)
+
+
 def extent(points):
     """Diagonal of the axis-aligned bounding box: the size used to make errors relative.
 
@@ -212,6 +235,51 @@ def bounds(points):
         return np.full(2, np.inf), np.full(2, -np.inf)
     x, y = p[..., 0], p[..., 1]  # reduced one coordinate at a time: 30 times faster than axis=(0, 1)
     return np.array([x.min(), y.min()]), np.array([x.max(), y.max()])
+
+
+def largest_moves(frames):
+    """The largest move of a vertex between each two consecutive frames.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (T, N, 2), float64
+
+    Returns
+    -------
+    moves : ndarray of shape (T - 1,), float64
+        The root of the largest squared move (moves far from overflow; a quarter of the time of
+        ``np.hypot`` on every move, as only the largest is rooted).
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])
+    >>> largest_moves(np.stack([sq, sq + [3., 4.], sq + [3., 4.]])).tolist()
+    [5.0, 0.0]
+    """
+    d = np.diff(frames, axis=0)
+    d *= d
+    return np.sqrt((d[..., 0] + d[..., 1]).max(axis=1))
+
+
+def interpolate(source, target, t):
+    """Vertex positions interpolated along straight lines: ``(1 - t) source + t target``.
+
+    Parameters
+    ----------
+    source, target : ndarray of shape (N, 2), float64
+    t : ndarray of shape (...)
+
+    Returns
+    -------
+    frames : ndarray of shape ``t.shape + (N, 2)``, float64
+
+    Examples
+    --------
+    >>> interpolate(np.zeros((3, 2)), np.ones((3, 2)), np.array([0.25, 1.0]))[:, 0].tolist()
+    [[0.25, 0.25], [1.0, 1.0]]
+    """
+    tt = np.asarray(t, dtype=np.float64)[..., None, None]
+    return (1 - tt) * source + tt * target
 
 
 def _normalised(points):
@@ -283,6 +351,28 @@ def align_to(points, reference):
     return np.stack([a.real, a.imag], axis=-1)
 
 
+def check_pair(source, target, *, func="pipeline.morph"):
+    """Source and target checked as contours of one shape each, of the same N, both counterclockwise."""
+    src = check_points(source, name="source", allow_frames=False)
+    tgt = check_points(target, name="target", allow_frames=False)
+    if src.shape != tgt.shape:
+        raise InputError(
+            f"source and target must have the same number of vertices, got {len(src)} and {len(tgt)}; "
+            "resample both to the same N (pipeline.resample)"
+        )
+    require_ccw(src, name="source", func=func)
+    require_ccw(tgt, name="target", func=func)
+    return src, tgt
+
+
+def check_times(t):
+    """Times as a float64 array, all finite and in [0, 1]."""
+    t = np.asarray(t, dtype=np.float64)
+    if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(t > 1):
+        raise InputError("t must hold times between 0 and 1")
+    return t
+
+
 def require_ccw(points, *, name="points", func="this function"):
     """Raise InputError unless every polygon in ``points`` (..., N, 2) is counterclockwise."""
     area = np.atleast_1d(signed_area(points))
@@ -292,59 +382,3 @@ def require_ccw(points, *, name="points", func="this function"):
             f"{name} passed to {func} must be counterclockwise (positive signed area in the "
             f"coordinates given), got signed area {bad:.6g}; reverse it with pipeline.orient_ccw(points)"
         )
-
-
-def _orient(a, b, c):
-    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
-
-
-def crossing_frames(frames):
-    """Which closed polygons have two non-adjacent edges that cross (numpy only).
-
-    A sweep-and-prune on x: only pairs of edges whose x ranges overlap are tested, so the
-    cost is near linear in N for contours. Proper crossings only (edges that merely touch or
-    overlap along a line are not counted); :mod:`pipeline.metrics` uses GEOS for the exact
-    count.
-
-    Parameters
-    ----------
-    frames : ndarray of shape (T, N, 2) or (N, 2), float64
-
-    Returns
-    -------
-    ndarray of shape (T,) or (), bool
-
-    Examples
-    --------
-    >>> bool(crossing_frames(np.array([[0., 0.], [1., 1.], [1., 0.], [0., 1.]])))
-    True
-    """
-    f = np.asarray(frames, dtype=np.float64)
-    single = f.ndim == 2
-    f = f[None] if single else f
-    frames_count, n = f.shape[:2]
-    q = np.roll(f, -1, axis=1)
-    p, q = f.reshape(-1, 2), q.reshape(-1, 2)  # every frame's edges in one list
-    # shift each frame along x by more than the frames' width, so that one sweep serves them all
-    # and no pair of edges from two different frames is ever a candidate
-    width = float(np.ptp(f[..., 0])) + 1.0
-    offset = np.repeat(np.arange(frames_count) * 2.0 * width, n)
-    xlo = np.minimum(p[:, 0], q[:, 0]) + offset
-    xhi = np.maximum(p[:, 0], q[:, 0]) + offset + 1e-9 * width
-    order = np.argsort(xlo, kind="stable")
-    hi = np.searchsorted(xlo[order], xhi[order], side="right")
-    count = hi - np.arange(len(order)) - 1
-    first = np.repeat(np.arange(len(order)), count)
-    second = np.arange(len(first)) - np.repeat(np.cumsum(count) - count, count) + first + 1
-    i, j = order[first], order[second]
-    gap = np.abs(i % n - j % n)
-    keep = (gap > 1) & (gap < n - 1)
-    i, j = i[keep], j[keep]
-    ylo_i, yhi_i = np.minimum(p[i, 1], q[i, 1]), np.maximum(p[i, 1], q[i, 1])
-    ylo_j, yhi_j = np.minimum(p[j, 1], q[j, 1]), np.maximum(p[j, 1], q[j, 1])
-    keep = (ylo_i <= yhi_j) & (ylo_j <= yhi_i)
-    i, j = i[keep], j[keep]
-    a, b, c, d = p[i], q[i], p[j], q[j]
-    hit = (_orient(c, d, a) * _orient(c, d, b) < 0) & (_orient(a, b, c) * _orient(a, b, d) < 0)
-    out = np.bincount(i[hit] // n, minlength=frames_count) > 0
-    return out[0] if single else out

@@ -6,105 +6,17 @@ baseline, which have one point more than the contours (``M = N + 1``). Every fig
 to the shapes' size" is divided by the diagonal of the bounding box of source and target
 together.
 
-Self-intersections are counted with GEOS (shapely): a frame is first tested as a whole with
-``is_simple``; only frames that fail get their crossing pairs counted, with an STRtree over the
-segments.
+Self-intersections are counted with GEOS (:mod:`pipeline.crossings`, the predicate the morph
+itself uses): a frame is first tested as a whole with ``is_simple``; only frames that fail get
+their crossing pairs counted, with an STRtree over the segments.
 """
 
 import numpy as np
-import shapely
 
+from .crossings import crossings, self_intersecting
 from .geometry import align_to, extent, signed_area
 
-__all__ = ["crossings", "self_intersecting", "frame_figures", "report"]
-
-
-def _segments(points, closed):
-    ends = np.roll(points, -1, axis=0) if closed else points[1:]
-    starts = points if closed else points[:-1]
-    return shapely.linestrings(np.stack([starts, ends], axis=1))
-
-
-def crossings(points, *, closed=True):
-    """Number of pairs of non-adjacent edges that intersect.
-
-    Parameters
-    ----------
-    points : ndarray of shape (M, 2), float64
-        A closed polygon (``closed=True``) or an open chain.
-    closed : bool, keyword-only
-        False: an open chain (one that ends where it starts, to rounding, counts as closed).
-
-    Returns
-    -------
-    int
-
-    Examples
-    --------
-    >>> bowtie = np.array([[0., 0.], [1., 1.], [1., 0.], [0., 1.]])
-    >>> crossings(bowtie), crossings(np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]]))
-    (1, 0)
-    """
-    p = np.asarray(points, dtype=np.float64)
-    if not closed and _closes(p):
-        p, closed = p[:-1], True
-    segs = _segments(p, closed)
-    i, j = shapely.STRtree(segs).query(segs, predicate="intersects")
-    k = len(segs)
-    gap = j - i
-    adjacent = (gap == 1) | (closed & (gap == k - 1))
-    return int(np.count_nonzero((gap > 0) & ~adjacent))
-
-
-def _closes(chain):
-    """Whether an open chain ends where it starts (to rounding): it is then a closed polygon."""
-    return bool(np.hypot(*(chain[-1] - chain[0])) <= 1e-9 * max(float(extent(chain)), 1e-300))
-
-
-#: Frames of at least this many vertices in all are tested in two threads (GEOS releases the GIL):
-#: 39 frames of 8192 vertices take 18 ms instead of 32 on two cores.
-THREADED_VERTICES = 100_000
-
-
-def _is_simple(f, *, closed=True):
-    """``shapely.is_simple`` of every frame (T, M, 2): rings, or chains with ``closed=False``."""
-
-    def simple(part):
-        if closed:
-            return shapely.is_simple(shapely.linearrings(np.concatenate([part, part[:, :1]], axis=1)))
-        return shapely.is_simple(shapely.linestrings(part))
-
-    if len(f) < 2 or f.shape[0] * f.shape[1] < THREADED_VERTICES:
-        return simple(f)
-    from concurrent.futures import ThreadPoolExecutor
-
-    half = len(f) // 2
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-geos") as pool:
-        second = pool.submit(simple, f[half:])
-        return np.concatenate([simple(f[:half]), second.result()])
-
-
-def self_intersecting(frames, *, closed=True):
-    """Which frames are not simple curves.
-
-    Parameters
-    ----------
-    frames : ndarray of shape (T, M, 2), float64
-        Closed polygons, or open chains with ``closed=False`` (a chain that ends where it starts,
-        to rounding, is taken as the closed polygon it is).
-
-    Returns
-    -------
-    ndarray of shape (T,), bool
-    """
-    f = np.asarray(frames, dtype=np.float64)
-    if closed:
-        return ~_is_simple(f)
-    out = ~_is_simple(f, closed=False)
-    for k in np.flatnonzero(out):
-        if _closes(f[k]):
-            out[k] = not shapely.is_simple(shapely.LinearRing(f[k, :-1]))
-    return out
+__all__ = ["frame_figures", "report"]
 
 
 def frame_figures(frames, *, closed=True):
@@ -190,20 +102,37 @@ def report(frames, source, target, *, t=None, closed=True):
     size = float(extent(np.concatenate([src, tgt])))
     per = frame_figures(f, closed=closed)
     body = f if closed else f[:, :m]
-    a_s, a_t = signed_area(src), signed_area(tgt)
-    area_dev = np.abs(per["area"] - ((1 - t) * a_s + t * a_t)).max() / max(abs(a_s), abs(a_t))
-    jump = np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() / size if len(f) > 1 else 0.0
-    end = max(np.hypot(*(body[0] - src).T).max(), np.hypot(*(body[-1] - tgt).T).max()) / size
-    aligned = align_to(body, src)
-    travel = np.hypot(*np.diff(aligned, axis=0).transpose(2, 0, 1)).sum(axis=0).mean() if len(f) > 1 else 0.0
     return {
         "frames": int(len(f)),
         "self_intersecting_frames": int(per["self_intersecting"].sum()),
         "crossings": int(per["crossings"].sum()),
         "closure_gap": float(per["closure_gap"].max()) / size,
-        "area_deviation": float(area_dev),
-        "max_jump": float(jump),
+        "area_deviation": _area_deviation(per["area"], src, tgt, t),
+        "max_jump": _jump(f) / size,
         "extent_ratio": float(per["extent"].max() / size),
-        "end_error": float(end),
-        "travel": float(travel),
+        "end_error": float(max(np.hypot(*(body[0] - src).T).max(), np.hypot(*(body[-1] - tgt).T).max()) / size),
+        "travel": _travel(body, src),
     }
+
+
+def _area_deviation(area, src, tgt, t):
+    """The largest ``|A(t) - ((1 - t) A_S + t A_T)|`` over ``max(|A_S|, |A_T|)``."""
+    a_s, a_t = signed_area(src), signed_area(tgt)
+    return float(np.abs(area - ((1 - t) * a_s + t * a_t)).max() / max(abs(a_s), abs(a_t)))
+
+
+def _jump(f):
+    """The largest move of one vertex between two consecutive frames.
+
+    The largest hypot, as the figure has been since the first sweep: :func:`pipeline.geometry.largest_moves`,
+    which the morph's pacing uses, roots the largest square (four times faster), and differs from it in
+    the last bit (48 of the 270 rows of the data sweep in their 17th digit)."""
+    return float(np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max()) if len(f) > 1 else 0.0
+
+
+def _travel(body, src):
+    """The mean path length of a vertex through the frames aligned to the source, in RMS radii of the source."""
+    if len(body) < 2:
+        return 0.0
+    aligned = align_to(body, src)
+    return float(np.hypot(*np.diff(aligned, axis=0).transpose(2, 0, 1)).sum(axis=0).mean())

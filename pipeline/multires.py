@@ -345,20 +345,14 @@ class MRCurve:
         ``D * 2**level`` detail triangles and reconstructs that level exactly. The file is
         written beside its target and renamed over it when complete (:mod:`pipeline.atomic`).
         """
-        from .atomic import Transaction, describe
+        from .writers.npz import save_npz  # the file layer, loaded when a curve is saved
 
         curve = self.truncate(self._level(level))
         arrays = {"coarse": curve.coarse, "levels": np.array(curve.levels)}
         for j, d in enumerate(curve.details):
             for f in Details._fields:
                 arrays[f"{f}_{j}"] = getattr(d, f)
-        with Transaction() as outputs:  # whole or not at all: an existing file survives a failure
-            staged = outputs.stage(path)
-            try:
-                with open(staged.path, "wb") as fp:
-                    np.savez_compressed(fp, **arrays)
-            except OSError as exc:
-                raise InputError(f"{path}: cannot write it ({describe(exc)})") from None
+        save_npz(path, arrays)
 
     @classmethod
     def load(cls, path):

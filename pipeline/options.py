@@ -1,40 +1,70 @@
-"""The options of a morph run, checked once before any work, and the run's timeline.
+"""The options of a run, checked once before any work (and without numpy: a refusal costs nothing).
 
-:class:`MorphOptions` holds every keyword of :func:`pipeline.morph_images`. :meth:`MorphOptions.check`
-validates each (type, range, name), refuses combinations that contradict each other (``level``
-with ``levels``, ``coarse`` with anchors of another count, ``sheet_frames`` without ``sheet``,
-anchors with a matching), and checks the outputs: their endings, that none overwrites an input
-or lies inside a frames folder that will be replaced, and that each can be written where it goes
-(:func:`pipeline.atomic.check_target`). The command line parses its strings into these values.
+:class:`MorphOptions` holds every keyword of :func:`pipeline.morph_images` with its default.
+:meth:`MorphOptions.check` validates each (type, range, name), refuses combinations that contradict
+each other (``level`` with ``levels``, ``coarse`` with anchors of another count, ``sheet_frames``
+without ``sheet``, anchors with a matching), and checks the outputs: their endings, that none
+overwrites an input or lies inside a frames folder that will be replaced, that a frames folder
+holds nothing else, and that each can be written where it goes
+(:func:`pipeline.atomic.check_target`). :class:`SweepOptions` does the same for
+:func:`pipeline.sweep.sweep`, with the same checks of the options both have. The command line
+parses its strings into these values with :func:`parse_anchors`, :func:`parse_levels`,
+:func:`parse_color` and :func:`parse_size`.
 """
 
+import numbers
+import os
+import re
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-import numpy as np
-
 from .atomic import check_target
-from .correspond import check_match
+from .choices import check_choice
 from .errors import InputError
-from .morph import check_method
 
-__all__ = ["MorphOptions", "timeline", "parse_anchors", "parse_levels", "EASES"]
+__all__ = ["MorphOptions", "SweepOptions", "parse_anchors", "parse_levels", "parse_color", "parse_size", "output_kind",
+           "check_fps", "check_frames_folder", "whole", "DEFAULT_PAIR", "MAX_PIXELS", "MAX_POINTS", "MAX_SIDE", "MP4_PRESET",
+           "MP4_CRF"]
 
-EASES = ("linear", "smooth")
+#: The pair morphed when no image is given (the paper's Figure 5), shipped with the package.
+DEFAULT_PAIR = tuple(Path(__file__).resolve().parent / "data" / name for name in ("france.png", "germany.png"))
+#: The largest image read by default (pixels): a 40-megapixel image goes through the whole
+#: pipeline in about 10 s and under 1 GB here. ``max_pixels`` (``--max-pixels``) raises it.
+MAX_PIXELS = 40_000_000
+#: No contour is resampled to more points than this.
+MAX_POINTS = 2**20
+#: Without ``size``, a picture larger than this on a side is scaled down to fit (and says so).
+MAX_SIDE = 2048
+#: x264 settings of the MP4 writer, chosen by measurement on France to Germany at 1024x1024, 120
+#: frames (README, Speed): near 50 dB PSNR, veryfast at crf 16 makes the smallest file but for
+#: medium's in two thirds of its time; superfast is faster still but its file is 25% larger.
+MP4_PRESET = "veryfast"
+MP4_CRF = 16
+#: Output kinds by file-name ending; any other path names a folder of PNG frames.
+VIDEO_SUFFIXES = (".gif", ".mp4")
+
+_NAMED = {
+    "white": (255, 255, 255), "black": (0, 0, 0), "red": (220, 30, 30), "green": (30, 160, 60),
+    "blue": (30, 80, 220), "yellow": (240, 200, 20), "orange": (245, 130, 20), "gray": (128, 128, 128),
+    "grey": (128, 128, 128),
+}
 
 
 def parse_anchors(text):
-    """``"x,y x,y x,y"`` as an array of shape (K, 2).
+    """``"x,y x,y x,y"`` as a tuple of (x, y) points.
 
     Examples
     --------
-    >>> parse_anchors("10,20 30.5,40 50,60").tolist()
-    [[10.0, 20.0], [30.5, 40.0], [50.0, 60.0]]
+    >>> parse_anchors("10,20 30.5,40 50,60")
+    ((10.0, 20.0), (30.5, 40.0), (50.0, 60.0))
     """
     try:
-        return np.array([[float(v) for v in pair.split(",")] for pair in str(text).split()], dtype=np.float64).reshape(-1, 2)
+        values = [float(v) for pair in str(text).split() for v in pair.split(",")]
+        if len(values) % 2 or any(len(pair.split(",")) != 2 for pair in str(text).split()):
+            raise ValueError
     except ValueError:
         raise InputError(f"{text!r} are not anchors: write them as \"x,y x,y x,y\" in pixels") from None
+    return tuple(zip(values[0::2], values[1::2]))
 
 
 def parse_levels(text):
@@ -54,17 +84,127 @@ def parse_levels(text):
     return levels
 
 
-def _whole(name, value, low, high=None):
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low or (high is not None and value > high):
+def parse_color(text):
+    """A colour from a name (white, black, red, ...), ``#rrggbb``, ``r,g,b`` or three 0-255 values.
+
+    Examples
+    --------
+    >>> parse_color("#ff8000"), parse_color("10,20,30"), parse_color("white"), parse_color((1, 2, 3))
+    ((255, 128, 0), (10, 20, 30), (255, 255, 255), (1, 2, 3))
+    """
+    if not isinstance(text, str):
+        try:
+            given = list(text)
+            values = tuple(int(v) for v in given)
+        except (TypeError, ValueError):
+            given, values = [], ()
+        if len(values) == 3 and all(0 <= v <= 255 and v == c for v, c in zip(values, given)):
+            return values
+        raise InputError(f"{text!r} is not a colour: give three values from 0 to 255")
+    s = text.strip().lower()
+    if s in _NAMED:
+        return _NAMED[s]
+    try:
+        if s.startswith("#") and len(s) == 7:
+            return tuple(int(s[i : i + 2], 16) for i in (1, 3, 5))
+        parts = tuple(int(v) for v in s.split(","))
+        if len(parts) == 3 and all(0 <= v <= 255 for v in parts):
+            return parts
+    except ValueError:
+        pass
+    names = ", ".join(sorted(_NAMED))
+    raise InputError(f"{text!r} is not a colour: use a name ({names}), #rrggbb or r,g,b")
+
+
+def parse_size(text):
+    """``'WxH'`` (or a pair) as a pair of positive integers (width, height).
+
+    Examples
+    --------
+    >>> parse_size("640x480"), parse_size((32, 24))
+    ((640, 480), (32, 24))
+    """
+    try:
+        parts = text if isinstance(text, (tuple, list)) else str(text).lower().split("x")
+        w, h = (int(v) for v in parts)
+        if isinstance(text, (tuple, list)) and (w, h) != tuple(text):
+            raise ValueError
+    except (TypeError, ValueError):
+        raise InputError(f"{text!r} is not a size, use WIDTHxHEIGHT such as 640x480") from None
+    if not (8 <= w <= 16384 and 8 <= h <= 16384):
+        raise InputError(f"size {text!r} is out of range: width and height must be 8 to 16384 pixels")
+    return w, h
+
+
+def output_kind(path):
+    """``'gif'``, ``'mp4'`` or ``'folder'`` for an output path; other image endings are refused."""
+    suffix = Path(path).suffix.lower()
+    if suffix in VIDEO_SUFFIXES:
+        return suffix[1:]
+    if suffix == "" or Path(path).is_dir():
+        return "folder"
+    raise InputError(f"{path}: {suffix!r} is not a valid output, must be '.gif', '.mp4' or a folder for PNG frames")
+
+
+def check_fps(fps):
+    """Frames per second as a float, from 0 (excluded) to 240."""
+    if not (isinstance(fps, numbers.Real) and not isinstance(fps, bool) and 0 < fps <= 240):
+        raise InputError(f"fps must be a number between 0 and 240, got {fps!r}")
+    return float(fps)
+
+
+def check_frames_folder(target):
+    """Refuse to replace a folder that holds anything but ``frame_NNNNN.png`` files."""
+    target = Path(target)
+    if target.is_dir():
+        others = [p.name for p in target.iterdir() if not re.fullmatch(r"frame_\d{5}\.png", p.name)]
+        if others:
+            raise InputError(
+                f"{target}: the folder exists and holds other files ({others[0]}, ...); "
+                "give a new folder, or one that holds only frame_*.png"
+            )
+
+
+def whole(name, value, low, high=None):
+    """``value`` as an int if it is a whole number from ``low`` to ``high``, else an InputError naming ``name``."""
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < low or (high is not None and value > high):
         span = f"from {low} to {high}" if high is not None else f"of at least {low}"
         raise InputError(f"{name} must be a whole number {span}, got {value!r}")
     return int(value)
 
 
 def _number(name, value, low, high):
-    if not isinstance(value, (int, float, np.integer, np.floating)) or isinstance(value, bool) or not low <= value <= high:
+    if not isinstance(value, numbers.Real) or isinstance(value, bool) or not low <= value <= high:
         raise InputError(f"{name} must be a number from {low} to {high}, got {value!r}")
     return float(value)
+
+
+def _points(value, coarse):
+    """``--points``: a whole number from ``coarse`` to MAX_POINTS (rounded up to ``coarse * 2**n`` later)."""
+    if value is None or value == "auto":
+        return value
+    whole("points", value, 1)
+    if value < coarse:
+        raise InputError(f"--points {value} is below the {coarse} coarse vertices")
+    if value > MAX_POINTS:
+        raise InputError(f"--points {value} is too large (at most {MAX_POINTS})")
+    return int(value)
+
+
+def _anchor_set(a):
+    """One image's anchors as a tuple of (x, y) floats (from a string, pairs, or a flat list)."""
+    if isinstance(a, str):
+        return parse_anchors(a)
+    try:
+        items = [tuple(float(v) for v in p) for p in a] if all(not isinstance(p, numbers.Real) for p in a) else None
+        if items is None:
+            flat = [float(v) for v in a]
+            items = list(zip(flat[0::2], flat[1::2])) if len(flat) % 2 == 0 else [()]
+    except (TypeError, ValueError):
+        items = [()]
+    if any(len(p) != 2 for p in items):
+        raise InputError(f"{a!r} are not anchors: give (x, y) points")
+    return tuple(items)
 
 
 def _check_anchor_sets(anchors, count):
@@ -72,7 +212,7 @@ def _check_anchor_sets(anchors, count):
         return None
     if len(anchors) != count:
         raise InputError(f"--anchors was given {len(anchors)} times for {count} images: give it once per image")
-    parsed = [parse_anchors(a) if isinstance(a, str) else np.asarray(a, dtype=np.float64).reshape(-1, 2) for a in anchors]
+    parsed = [_anchor_set(a) for a in anchors]
     sizes = sorted(len(a) for a in parsed)
     if sizes[0] != sizes[-1]:
         raise InputError(f"every image needs the same number of anchors, got {sizes}")
@@ -131,8 +271,6 @@ class MorphOptions:
             raise InputError(f"a morph needs at least {least} images, got {len(paths)}")
         checked = replace(o, **_contour_fields(o, len(paths)), **_picture_fields(o, out))
         if out is not None:
-            from .io import output_kind
-
             out = Path(out)
             _check_outputs(out, output_kind(out), checked, paths)
         return checked
@@ -142,7 +280,7 @@ class MorphOptions:
         record = {f: getattr(self, f) for f in self.names() if f != "progress"}
         record.update(
             points=n_points, inputs=[str(p) for p in paths],
-            anchors=None if self.anchors is None else [a.tolist() for a in self.anchors],
+            anchors=None if self.anchors is None else [[list(p) for p in a] for a in self.anchors],
             levels=None if self.levels is None else list(self.levels),
             curves=None if self.curves is None else str(self.curves), sheet=None if self.sheet is None else str(self.sheet),
             color=list(self.color), background=list(self.background), size=None if self.size is None else list(self.size),
@@ -155,17 +293,14 @@ def _real(path):
     try:
         return path.resolve()
     except (OSError, RuntimeError):
-        import os
-
         return Path(os.path.abspath(path))
 
 
 def _contour_fields(o, count):
     """The checked options of the contours and their correspondence: method, match, anchors, coarse, points."""
-    from .io import MAX_PIXELS
-
-    check_method(o.method)
-    check_match(o.match)
+    check_choice("method", o.method)
+    check_choice("match", o.match)
+    check_choice("foreground", o.foreground)
     anchors = _check_anchor_sets(o.anchors, count)
     coarse = o.coarse
     if anchors is not None:
@@ -175,44 +310,37 @@ def _contour_fields(o, count):
             raise InputError(f"--coarse {coarse} and {len(anchors[0])} anchors per image: the anchors are the "
                              "coarse vertices, so give one or the other")
         coarse = len(anchors[0])
-    if o.points is not None:
-        _whole("points", o.points, 1)
-    if o.foreground not in ("auto", "white", "black"):
-        raise InputError(f"{o.foreground!r} is not a valid foreground, must be one of 'auto', 'white', 'black'")
-    return {"coarse": 3 if coarse is None else _whole("coarse", coarse, 3, 64), "anchors": anchors,
+    coarse = 3 if coarse is None else whole("coarse", coarse, 3, 64)
+    return {"coarse": coarse, "anchors": anchors, "points": _points(o.points, coarse),
             "smooth": _number("smooth", o.smooth, 0, 50),
-            "max_pixels": MAX_PIXELS if o.max_pixels is None else _whole("max_pixels", o.max_pixels, 1)}
+            "max_pixels": MAX_PIXELS if o.max_pixels is None else whole("max_pixels", o.max_pixels, 1)}
 
 
 def _picture_fields(o, out):
     """The checked options of the timeline, the picture and the outputs."""
-    from .io import MP4_PRESETS, check_fps, output_kind
-    from .render import parse_color, parse_size
-
     if o.level is not None and o.levels is not None:
         raise InputError("--level and --levels both choose what to render: give one or the other")
     levels = None
     if o.levels is not None:
         raw = parse_levels(o.levels) if isinstance(o.levels, str) else list(o.levels)
-        levels = tuple(_whole("a level", lv, 0, 30) for lv in raw)
+        levels = tuple(whole("a level", lv, 0, 30) for lv in raw)
         if not levels:
             raise InputError("--levels names no level")
     if o.sheet_frames is not None and o.sheet is None:
         raise InputError("--sheet-frames sets the frames of the contact sheet: it needs --sheet FILE.png")
     if (o.crf is not None or o.preset is not None) and out is not None and output_kind(out) != "mp4":
         raise InputError(f"--crf and --preset set the MP4 encoder, but {out} is not an .mp4")
-    if o.preset is not None and o.preset not in MP4_PRESETS:
-        raise InputError(f"{o.preset!r} is not an x264 preset, must be one of {', '.join(MP4_PRESETS)}")
-    if o.ease not in EASES:
-        raise InputError(f"{o.ease!r} is not a valid ease, must be one of 'linear', 'smooth'")
+    if o.preset is not None:
+        check_choice("preset", o.preset)
+    check_choice("ease", o.ease)
     return {
-        "levels": levels, "level": None if o.level is None else _whole("level", o.level, 0, 30),
+        "levels": levels, "level": None if o.level is None else whole("level", o.level, 0, 30),
         "crf": None if o.crf is None else _number("crf", o.crf, 0, 51),
-        "frames": _whole("frames", o.frames, 1, 100_000), "hold": _whole("hold", o.hold, 0, 100_000),
+        "frames": whole("frames", o.frames, 1, 100_000), "hold": whole("hold", o.hold, 0, 100_000),
         "fps": check_fps(o.fps), "thickness": _number("thickness", o.thickness, 0.25, 64),
         "color": parse_color(o.color), "background": parse_color(o.background),
         "size": None if o.size is None else parse_size(o.size),
-        "sheet_frames": None if o.sheet is None else _whole("sheet frames", o.sheet_frames or 6, 1, 64),
+        "sheet_frames": None if o.sheet is None else whole("sheet frames", o.sheet_frames or 6, 1, 64),
         "curves": None if o.curves is None else Path(o.curves), "sheet": None if o.sheet is None else Path(o.sheet),
         "pingpong": bool(o.pingpong), "progress": bool(o.progress),
     }
@@ -241,54 +369,29 @@ def _check_outputs(out, kind, o, paths):
             if inside in r.parents:
                 raise InputError(f"{t}: is inside the frames folder {out}, which is replaced: put it elsewhere")
     check_target(out, folder=kind == "folder")
+    if kind == "folder":
+        check_frames_folder(out)
     for t in targets[1:]:
         check_target(t)
 
 
-def _ease(t, ease):
-    return t if ease == "linear" else t * t * (3 - 2 * t)
+@dataclass(frozen=True)
+class SweepOptions:
+    """The options of :func:`pipeline.sweep.sweep` that each pair's rows record, checked as for a morph."""
 
+    points: object = 768
+    frames: int = 101
+    coarse: int = 3
+    match: str = "minx"
 
-def timeline(keys, frames, *, hold=0, pingpong=False, ease="linear"):
-    """Which transition and which time each output frame shows.
+    @classmethod
+    def check(cls, *, points=768, frames=101, coarse=3, match="minx"):
+        """Checked options: ``points`` a whole number from ``coarse`` up, or ``'auto'``; ``frames`` at least 2."""
+        check_choice("match", match)
+        coarse = whole("coarse", coarse, 3, 64)
+        if points != "auto" and (not isinstance(points, numbers.Integral) or isinstance(points, bool) or points < coarse):
+            raise InputError(f"points must be 'auto' or a whole number of at least coarse ({coarse}), got {points!r}")
+        return cls(points=_points(points, coarse), frames=whole("frames", frames, 2, 100_000), coarse=coarse, match=match)
 
-    Parameters
-    ----------
-    keys : int
-        Number of key shapes (2 or more).
-    frames : int
-        Frames per transition, the first key included, the next excluded.
-    hold : int, keyword-only
-        Extra copies of every key frame.
-    pingpong : bool, keyword-only
-        Go back to the first shape after the last (without repeating the ends).
-    ease : {'linear', 'smooth'}, keyword-only
-        ``'smooth'``: ``3t**2 - 2t**3`` within each transition.
-
-    Returns
-    -------
-    transition : ndarray of shape (F,), int
-    t : ndarray of shape (F,), float64
-
-    Examples
-    --------
-    >>> seg, t = timeline(2, 4, hold=1)
-    >>> seg.tolist(), t.tolist()
-    ([0, 0, 0, 0, 0, 0, 0], [0.0, 0.0, 0.25, 0.5, 0.75, 1.0, 1.0])
-    """
-    frames = _whole("frames", frames, 1, 100_000)
-    hold = _whole("hold", hold, 0, 100_000)
-    if ease not in EASES:
-        raise InputError(f"{ease!r} is not a valid ease, must be one of 'linear', 'smooth'")
-    seg, ts = [], []
-    for i in range(keys - 1):
-        local = _ease(np.arange(frames) / frames, ease)
-        seg += [i] * (hold + frames)
-        ts += [0.0] * hold + local.tolist()
-    seg += [keys - 2] * (1 + hold)
-    ts += [1.0] * (1 + hold)
-    seg, ts = np.array(seg), np.array(ts)
-    if pingpong and len(seg) > 2:
-        seg = np.concatenate([seg, seg[-2:0:-1]])
-        ts = np.concatenate([ts, ts[-2:0:-1]])
-    return seg, ts
+    def as_dict(self):
+        return {"points": self.points, "frames": self.frames, "coarse": self.coarse, "match": self.match}

@@ -24,8 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import Transaction
+from .compose import morph_images
 from .errors import InputError
-from .io import mask_from_pixels, read_frames, write_png
+from .images import mask_from_pixels, read_frames
+from .options import MorphOptions
+from .writers.png import write_png
 
 #: Largest pixel difference (grey levels, any channel) a passing frame may have.
 PIXEL_TOLERANCE = 16
@@ -127,8 +130,6 @@ def load_cases(path):
     """The ``[[case]]`` tables of a TOML file, with image paths made absolute."""
     import tomllib
 
-    from .options import MorphOptions
-
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
@@ -171,8 +172,6 @@ def regress(cases, reference, *, update=False, tolerance=0.99, pixel_tolerance=P
     """
     import tempfile
 
-    from .compose import morph_images
-
     cases = load_cases(cases)
     reference = Path(reference)
     if update:
@@ -196,8 +195,6 @@ def regress(cases, reference, *, update=False, tolerance=0.99, pixel_tolerance=P
 
 
 def _update(cases, reference):
-    from .compose import morph_images
-
     if not reference.parent.is_dir():
         raise InputError(f"{reference}: the folder {reference.parent} does not exist")
     created = not reference.exists()

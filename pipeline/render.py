@@ -12,70 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
+from .options import MAX_SIDE
 
-__all__ = ["Canvas", "fit_canvas", "rasterize", "panels", "contact_sheet", "label", "parse_color", "parse_size"]
+__all__ = ["Canvas", "fit_canvas", "choose_canvas", "rasterize", "panels", "contact_sheet", "label", "level_labels",
+           "LABEL_HEIGHT"]
 
 #: Height in pixels of a label strip under a contact sheet's image (:func:`label`).
 LABEL_HEIGHT = 18
-
-
-_NAMED = {
-    "white": (255, 255, 255), "black": (0, 0, 0), "red": (220, 30, 30), "green": (30, 160, 60),
-    "blue": (30, 80, 220), "yellow": (240, 200, 20), "orange": (245, 130, 20), "gray": (128, 128, 128),
-    "grey": (128, 128, 128),
-}
-
-
-def parse_color(text):
-    """A colour from a name (white, black, red, ...), ``#rrggbb``, ``r,g,b`` or a tuple of three 0-255 values.
-
-    Examples
-    --------
-    >>> parse_color("#ff8000"), parse_color("10,20,30"), parse_color("white"), parse_color((1, 2, 3))
-    ((255, 128, 0), (10, 20, 30), (255, 255, 255), (1, 2, 3))
-    """
-    if isinstance(text, (tuple, list, np.ndarray)):
-        try:
-            values = tuple(int(v) for v in text)
-        except (TypeError, ValueError):
-            values = ()
-        if len(values) == 3 and all(0 <= v <= 255 and v == c for v, c in zip(values, text)):
-            return values
-        raise InputError(f"{text!r} is not a colour: give three values from 0 to 255")
-    s = str(text).strip().lower()
-    if s in _NAMED:
-        return _NAMED[s]
-    try:
-        if s.startswith("#") and len(s) == 7:
-            return tuple(int(s[i : i + 2], 16) for i in (1, 3, 5))
-        parts = tuple(int(v) for v in s.split(","))
-        if len(parts) == 3 and all(0 <= v <= 255 for v in parts):
-            return parts
-    except ValueError:
-        pass
-    names = ", ".join(sorted(_NAMED))
-    raise InputError(f"{text!r} is not a colour: use a name ({names}), #rrggbb or r,g,b")
-
-
-def parse_size(text):
-    """``'WxH'`` (or a pair) as a pair of positive integers (width, height).
-
-    Examples
-    --------
-    >>> parse_size("640x480"), parse_size((32, 24))
-    ((640, 480), (32, 24))
-    """
-    try:
-        parts = text if isinstance(text, (tuple, list)) else str(text).lower().split("x")
-        w, h = (int(v) for v in parts)
-        if isinstance(text, (tuple, list)) and (w, h) != tuple(text):
-            raise ValueError
-    except (TypeError, ValueError):
-        raise InputError(f"{text!r} is not a size, use WIDTHxHEIGHT such as 640x480") from None
-    if not (8 <= w <= 16384 and 8 <= h <= 16384):
-        raise InputError(f"size {text!r} is out of range: width and height must be 8 to 16384 pixels")
-    return w, h
 
 
 @dataclass(frozen=True)
@@ -123,6 +66,45 @@ def fit_canvas(lower, upper, *, margin=0.05):
     hi = np.ceil(upper + pad)
     w, h = (hi - lo).astype(int)
     return Canvas(int(w), int(h), 1.0, (float(lo[0]), float(lo[1])))
+
+
+def choose_canvas(image_shapes, lower, upper, *, size=None, max_side=MAX_SIDE):
+    """The picture: its size from the inputs only, its view zoomed out only where a frame would leave it.
+
+    The size is that of the inputs (the largest width and height when they differ), or ``size``;
+    without ``size`` a side beyond ``max_side`` pixels is scaled down to fit. The view shows the
+    inputs' own pixels (fitted to the size, centred); when the frames' bounds ``lower``-``upper``
+    leave that view, it covers both, with a margin, so that no frame is ever clipped. The same
+    inputs thus give the same picture size whatever the method or the number of frames.
+
+    Returns
+    -------
+    canvas : Canvas
+    note : str or None
+        Says so when the view was zoomed out or the picture scaled down.
+
+    Examples
+    --------
+    >>> choose_canvas([(100, 200)], np.array([10.0, 5.0]), np.array([150.0, 90.0]))
+    (Canvas(width=200, height=100, scale=1.0, origin=(0.0, 0.0)), None)
+    """
+    h = max(s[0] for s in image_shapes)
+    w = max(s[1] for s in image_shapes)
+    lo, hi = np.array([-0.5, -0.5]), np.array([w - 0.5, h - 0.5])
+    notes = []
+    if size is None and max(w, h) > max_side:
+        k = max_side / max(w, h)
+        notes.append(f"the {w}x{h} picture is scaled down to fit {max_side} pixels (choose another with --size)")
+        w, h = max(8, round(w * k)), max(8, round(h * k))
+    w, h = size or (w, h)
+    canvas = Canvas.fitting(lo, hi, w, h)
+    shown = canvas.view()
+    if np.any(lower < shown[0]) or np.any(upper > shown[1]):
+        span = np.maximum(upper, hi) - np.minimum(lower, lo)
+        pad = 0.02 * span.max() + 1.0
+        canvas = Canvas.fitting(np.minimum(lower, lo) - pad, np.maximum(upper, hi) + pad, w, h)
+        notes.append("some frames leave the images' frame: the view is zoomed out to show them whole")
+    return canvas, ("; ".join(notes) or None)
 
 
 def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
@@ -240,6 +222,12 @@ def label(text, width, *, height=LABEL_HEIGHT):
     base = int(round((height + scale * unit_h) / 2))
     cv2.putText(strip, text, (pad, base), font, scale, 255, 1, cv2.LINE_AA)
     return strip
+
+
+def level_labels(levels, canvas):
+    """The labels 'level L' of the panels of ``--levels``, sized to the canvas's bottom margin (fit_canvas leaves 5%)."""
+    height = max(10, min(40, int(0.04 * canvas.height)))
+    return [label(f"level {lv}", min(canvas.width, 6 * height), height=height) for lv in levels]
 
 
 def contact_sheet(rows, *, gap=4, labels=None, title=None):

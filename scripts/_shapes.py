@@ -4,7 +4,7 @@ from pathlib import Path
 
 from pipeline import load_contour
 from pipeline.contour import largest_contour
-from pipeline.io import read_mask
+from pipeline.images import read_mask
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 

@@ -26,7 +26,7 @@ import numpy as np
 
 import pipeline
 from pipeline import MRMorph
-from pipeline.compose import prepare_shapes
+from pipeline.shapes import prepare_shapes
 
 ARCHIVE = Path(__file__).resolve().parent.parent / "data" / "mpeg7" / "full.tar.gz"
 

@@ -81,7 +81,7 @@ def child(kind, fmt, frames, out):
         if fmt == "mp4":
             import imageio_ffmpeg
 
-            from pipeline.io import MP4_CRF, MP4_PRESET
+            from pipeline.options import MP4_CRF, MP4_PRESET
 
             start = time.perf_counter()
             writer = imageio_ffmpeg.write_frames(out, (w, h), fps=30, codec="libx264", pix_fmt_in="gray",
@@ -94,7 +94,7 @@ def child(kind, fmt, frames, out):
         else:
             from PIL import Image
 
-            from pipeline.io import gif_delays
+            from pipeline.writers.gif import gif_delays
 
             palette = np.repeat(np.arange(256, dtype=np.uint8), 3).tobytes()
             start = time.perf_counter()
@@ -180,7 +180,7 @@ def main():
         return child(kind, fmt, int(frames), out)
     if args.presets:
         return presets(args.frames)
-    from pipeline.io import MP4_CRF, MP4_PRESET
+    from pipeline.options import MP4_CRF, MP4_PRESET
 
     stages = ("read", "contour", "resample", "morph", "render", "encode")
     print(f"France -> Germany, 8192 points, coarse 4, {args.frames} frames at 1024x1024; x264 {MP4_PRESET} crf {MP4_CRF}; "

@@ -21,7 +21,7 @@ import shutil
 import time
 from pathlib import Path
 
-from pipeline.report import build_report
+from pipeline.sweep.page import build_page
 
 
 def open_browser():
@@ -42,7 +42,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     start = time.perf_counter()
-    result = build_report(args.folder)
+    result = build_page(args.folder)
     built = time.perf_counter() - start
     size = result["path"].stat().st_size
     interactive, loaded, sorting = [], [], []

@@ -25,8 +25,8 @@ from _shapes import DATA, data_pairs, dense_contour
 import pipeline.metrics as metrics
 from pipeline import MATCHES, METHODS, correspond, morph
 from pipeline.contour import largest_contour
-from pipeline.io import mask_from_pixels
-from pipeline.resample import resample
+from pipeline.images import mask_from_pixels
+from pipeline.sampling import resample
 
 
 def heldout_pairs(count, *, cross_class, seed, n):

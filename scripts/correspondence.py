@@ -25,10 +25,11 @@ import numpy as np
 from _shapes import DATA
 
 from pipeline import MATCHES, MRMorph, correspond, procrustes_distance
-from pipeline.compose import prepare_shapes
-from pipeline.contour import largest_contour, start_at_min_x
-from pipeline.io import mask_from_pixels
-from pipeline.resample import points_at, resample
+from pipeline.contour import largest_contour
+from pipeline.geometry import start_at_min_x
+from pipeline.images import mask_from_pixels
+from pipeline.sampling import points_at, resample
+from pipeline.shapes import prepare_shapes
 
 T = np.linspace(0, 1, 21)
 HELD_OUT = ["horse-7", "camel-5", "elephant-4", "lizzard-9", "octopus-6", "bird-11", "deer-8", "dog-12"]

@@ -23,10 +23,11 @@ from pathlib import Path
 import numpy as np
 
 import pipeline
-from pipeline.io import write_png
-from pipeline.metrics import self_intersecting
+from pipeline.crossings import self_intersecting
 from pipeline.render import LABEL_HEIGHT, contact_sheet, fit_canvas, rasterize
-from pipeline.sweep import format_summary, sweep
+from pipeline.sweep import sweep
+from pipeline.sweep.results import format_summary
+from pipeline.writers.png import write_png
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "data"
@@ -101,7 +102,7 @@ def figure6_9(pair, name, k=8, height=170, points=768):
 def figure_matching(k=6, height=150):
     from PIL import Image
 
-    from pipeline.compose import prepare_shapes
+    from pipeline.shapes import prepare_shapes
 
     horse = DATA / "mpeg7" / "horse-1.png"
     with tempfile.TemporaryDirectory() as tmp:

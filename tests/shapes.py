@@ -11,7 +11,7 @@ import numpy as np
 from hypothesis import strategies as st
 
 from pipeline.contour import largest_contour
-from pipeline.resample import resample
+from pipeline.sampling import resample
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
@@ -85,7 +85,7 @@ def archive_contour(stem, n=768):
 
     import imageio.v3 as iio
 
-    from pipeline.io import mask_from_pixels
+    from pipeline.images import mask_from_pixels
 
     with tarfile.open(DATA / "mpeg7" / "full.tar.gz") as tar:
         data = tar.extractfile(f"MPEG7_CE-Shape-1/{stem}.gif").read()

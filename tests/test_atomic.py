@@ -119,14 +119,14 @@ def test_temporary_names_are_short_whatever_the_target(tmp_path):
 
 
 def test_a_writer_that_fails_to_open_leaves_nothing(tmp_path, monkeypatch):
-    import pipeline.io as io
+    from pipeline.writers import gif, open_writer
 
     def broken(self, *args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(io.GifWriter, "__init__", broken)
+    monkeypatch.setattr(gif.GifWriter, "__init__", broken)
     with pytest.raises(OSError):
-        io.open_writer(tmp_path / "m.gif")
+        open_writer(tmp_path / "m.gif")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -138,11 +138,11 @@ def test_mrcurve_save_is_whole_or_nothing(tmp_path, monkeypatch):
     before = path.read_bytes()
     assert MRCurve.load(path).reconstruct().shape == (48, 2)
 
-    def full_disk(fp, **arrays):
-        fp.write(b"half a file")
+    def full_disk(fp, array, **options):
+        fp.write(b"half an array")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(np, "savez_compressed", full_disk)
+    monkeypatch.setattr(np.lib.format, "write_array", full_disk)
     with pytest.raises(InputError, match="curve.npz: cannot write it \\(no space left on the device\\)"):
         mr.save(path, level=2)
     assert path.read_bytes() == before and _leftovers(tmp_path) == []

@@ -141,7 +141,7 @@ def test_bad_input_is_one_line_exit_2_and_no_output(case, tmp_path, monkeypatch,
 
 def test_anchors_out_of_order(tmp_path, capsys):
     from pipeline.contour import largest_contour
-    from pipeline.io import read_mask
+    from pipeline.images import read_mask
 
     p = largest_contour(read_mask(BAT))
     good = " ".join(f"{x},{y}" for x, y in p[[10, 600, 1200]])
@@ -326,20 +326,20 @@ def test_a_red_shape_on_blue_is_two_colours_not_one(tmp_path, capsys):
     a[15:45, 20:60] = (255, 0, 0)  # the same mean gray as the blue
     Image.fromarray(a).convert("P", palette=Image.Palette.ADAPTIVE, colors=2).save(tmp_path / "redblue.png")
     assert main(["morph", str(tmp_path / "redblue.png"), BIRD, "-o", str(tmp_path / "m.gif"), "--frames", "2", "-q"]) == 0
-    from pipeline.io import read_mask
+    from pipeline.images import read_mask
 
     assert read_mask(tmp_path / "redblue.png").sum() == 30 * 40
 
 
 def _limited(argv, cwd):
-    """Run mrmorph in a child and return (status, stderr, seconds, peak resident MiB)."""
-    import time
+    """Run mrmorph in a child and return (status, stderr, CPU seconds, peak resident MiB).
 
-    start = time.monotonic()
+    CPU seconds, not wall seconds: the work a refusal or a huge input costs, whatever else the
+    machine is doing (a wall clock fails this test beside a busy neighbour)."""
     with subprocess.Popen([sys.executable, "-m", "pipeline", *argv], cwd=cwd, stderr=subprocess.PIPE, text=True) as child:
         _, status, usage = os.wait4(child.pid, 0)
         child.returncode = os.waitstatus_to_exitcode(status)
-        return child.returncode, child.stderr.read(), time.monotonic() - start, usage.ru_maxrss / 1024
+        return child.returncode, child.stderr.read(), usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
 
 
 @pytest.mark.parametrize("case", ["thin", "checkerboard", "huge", "zero"])

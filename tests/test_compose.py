@@ -7,15 +7,16 @@ from PIL import Image
 from shapes import DATA
 
 from pipeline import InputError, load_contour, morph_images, signed_area
-from pipeline.compose import choose_points
-from pipeline.options import parse_anchors, timeline
+from pipeline.options import parse_anchors
+from pipeline.plan import timeline
+from pipeline.shapes import choose_points
 
 BAT, BIRD, RAY = (DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1"))
 
 
 def test_default_points_follow_the_outline_length():
     from pipeline.contour import contour_length, largest_contour
-    from pipeline.io import read_mask
+    from pipeline.images import read_mask
 
     length = contour_length(largest_contour(read_mask(BIRD)))
     p = load_contour(BIRD)
@@ -36,7 +37,7 @@ def test_points_are_rounded_up_and_said_so():
 
 def test_anchors_become_coarse_vertices_on_equal_arcs():
     from pipeline.contour import largest_contour
-    from pipeline.io import read_mask
+    from pipeline.images import read_mask
 
     dense = largest_contour(read_mask(BAT))
     anchors = dense[[30, 700, 1200, 1500]]
@@ -128,9 +129,10 @@ def test_output_must_not_overwrite_an_input(tmp_path):
 
 
 def test_parse_anchors():
-    assert parse_anchors("1,2 3,4 5,6").shape == (3, 2)
-    with pytest.raises(InputError, match="x,y"):
-        parse_anchors("1;2 3")
+    assert parse_anchors("1,2 3,4 5,6") == ((1.0, 2.0), (3.0, 4.0), (5.0, 6.0))
+    for bad in ("1;2 3", "1,2,3 4,5", "1,2 3"):
+        with pytest.raises(InputError, match="x,y"):
+            parse_anchors(bad)
 
 
 def test_each_key_of_a_sequence_is_matched_to_the_one_before(tmp_path):
@@ -149,16 +151,16 @@ def test_each_key_of_a_sequence_is_matched_to_the_one_before(tmp_path):
 
 def test_every_frame_is_computed_once(tmp_path, monkeypatch):
     """Video, sheet, curves and two levels: the frames of the morph are computed once, all of them."""
-    import pipeline.compose as compose
+    import pipeline.plan
 
     times = []
-    real = compose.Plan.frames
+    real = pipeline.plan.Plan.frames
 
     def counting(self, transition, t):
         times.extend(np.atleast_1d(t).tolist())
         return real(self, transition, t)
 
-    monkeypatch.setattr(compose.Plan, "frames", counting)
+    monkeypatch.setattr(pipeline.plan.Plan, "frames", counting)
     for method in ("mr", "intrinsic"):
         times.clear()
         summary = morph_images([BAT, BIRD, RAY], tmp_path / f"{method}.gif", method=method, frames=5, points=192,
@@ -205,22 +207,22 @@ def test_frames_are_drawn_in_a_thread_that_gives_way_to_the_encoder(tmp_path, mo
     import os
     import threading
 
-    import pipeline.compose
+    import pipeline.stream
 
     seen = []
-    draw = pipeline.compose._draw
+    draw = pipeline.stream.draw
 
     def recording(*args, **kwargs):
         for image in draw(*args, **kwargs):
             seen.append((threading.get_native_id(), os.getpriority(os.PRIO_PROCESS, threading.get_native_id())))
             yield image
 
-    monkeypatch.setattr(pipeline.compose, "_draw", recording)
+    monkeypatch.setattr(pipeline.stream, "draw", recording)
     caller = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
-    pipeline.compose.morph_images([BAT, BIRD], tmp_path / "a.gif", frames=4, points=96)
+    morph_images([BAT, BIRD], tmp_path / "a.gif", frames=4, points=96)
     assert len(seen) == 5 and {tid for tid, _ in seen} != {threading.get_native_id()}
-    assert caller < 19 and pipeline.compose.DRAWING_NICE > 0
-    assert {nice for _, nice in seen} == {min(19, caller + pipeline.compose.DRAWING_NICE)}  # lower than the caller
+    assert caller < 19 and pipeline.stream.DRAWING_NICE > 0
+    assert {nice for _, nice in seen} == {min(19, caller + pipeline.stream.DRAWING_NICE)}  # lower than the caller
     assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == caller  # the caller keeps its own
 
 
@@ -230,14 +232,15 @@ def test_settling_beside_the_drawing_writes_what_settling_first_writes(tmp_path,
     import time
 
     import pipeline.compose
+    import pipeline.stream
     from pipeline import MRMorph
 
     if slow:  # the morph settles only after every frame is drawn: the last one must wait for it
         settle = MRMorph.settle
         monkeypatch.setattr(MRMorph, "settle", lambda self: (time.sleep(0.5), settle(self))[1])
     paths = [DATA / "mpeg7" / f"{name}.png" for name in pair]
-    written, reset, resets = {}, pipeline.compose.FrameStore.reset, []
-    monkeypatch.setattr(pipeline.compose.FrameStore, "reset", lambda self: (resets.append(1), reset(self))[1])
+    written, reset, resets = {}, pipeline.stream.FrameStore.reset, []
+    monkeypatch.setattr(pipeline.stream.FrameStore, "reset", lambda self, plan: (resets.append(1), reset(self, plan))[1])
     for beside in (False, True):
         monkeypatch.setattr(pipeline.compose, "SETTLE_BESIDE", beside)
         resets.clear()

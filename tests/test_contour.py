@@ -8,7 +8,7 @@ from shapes import DATA, SQUARE
 
 from pipeline import InputError, largest_contour, signed_area, start_at_min_x
 from pipeline.contour import contour_length, largest_component, snap_anchors
-from pipeline.io import read_mask
+from pipeline.images import read_mask
 
 
 def _mask(name):
@@ -36,7 +36,7 @@ def test_start_vertex_is_invariant_to_cyclic_shifts_and_square_orders():
 
 def test_both_polarities_give_the_same_contour():
     m = _mask("mpeg7/horse-1")
-    from pipeline.io import read_mask
+    from pipeline.images import read_mask
 
     d = pathlib.Path(tempfile.mkdtemp())
     iio.imwrite(d / "w.png", m.astype(np.uint8) * 255)

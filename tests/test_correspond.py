@@ -4,9 +4,9 @@ import shapely
 from shapes import SQUARE, archive_contour, data_contour
 
 from pipeline import MATCHES, InputError, MRMorph, correspond, procrustes_distance, resample, signed_area
-from pipeline.contour import start_at_min_x
-from pipeline.correspond import SHIFT_TIE, best_shift, elastic_map
-from pipeline.resample import arc_fractions, points_at
+from pipeline.correspondence import SHIFT_TIE, best_shift, elastic_map
+from pipeline.geometry import start_at_min_x
+from pipeline.sampling import arc_fractions, points_at
 
 T = np.linspace(0, 1, 21)
 

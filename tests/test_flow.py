@@ -3,8 +3,8 @@ import pytest
 from shapes import SQUARE, archive_contour, spiral, star
 
 from pipeline import extent
+from pipeline.crossings import self_intersecting
 from pipeline.flow import Flow, convexity_defect, solve_cyclic
-from pipeline.metrics import self_intersecting
 
 
 @pytest.mark.parametrize("n", [3, 7, 12, 48, 96, 100, 192, 3 * 2**10])

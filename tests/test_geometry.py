@@ -1,11 +1,9 @@
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from shapes import SQUARE, ZIGZAG, data_contour
+from shapes import SQUARE, data_contour
 
-from pipeline import InputError, crossing_frames, extent, orient_ccw, signed_area
+from pipeline import InputError, extent, orient_ccw, signed_area
 from pipeline.geometry import check_points, require_ccw
 from pipeline.testing import assert_contours_equal
 
@@ -51,29 +49,6 @@ def test_extent_is_bounding_box_diagonal():
 def test_check_points_rejects_bad_arrays(bad, message):
     with pytest.raises(InputError, match=message):
         check_points(bad)
-
-
-def _shapely_crossing(p):
-    return not shapely.is_simple(shapely.LinearRing(p))
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.integers(5, 40))
-def test_crossing_frames_agrees_with_geos_on_random_polygons(seed, n):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 2))  # random polygons: mostly self-intersecting
-    if rng.random() < 0.5:  # and simple ones: star-shaped
-        t = np.sort(rng.uniform(0, 2 * np.pi, n))
-        p = np.c_[np.cos(t), np.sin(t)] * rng.uniform(0.5, 1.5, (n, 1))
-    if len(np.unique(p, axis=0)) < n:
-        return
-    assert bool(crossing_frames(p)) == _shapely_crossing(p)
-
-
-def test_crossing_frames_per_frame():
-    bowtie = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
-    np.testing.assert_array_equal(crossing_frames(np.stack([SQUARE, bowtie, 2 * SQUARE])), [False, True, False])
-    assert not crossing_frames(ZIGZAG)
 
 
 @pytest.mark.parametrize(

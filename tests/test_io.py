@@ -9,7 +9,9 @@ from PIL import Image
 from shapes import DATA
 
 from pipeline import InputError, NotBinaryWarning, open_writer, read_mask
-from pipeline.io import palette, read_frames, write_curves, write_png
+from pipeline.images import read_frames
+from pipeline.writers import palette
+from pipeline.writers.png import write_png
 
 MASK = iio.imread(DATA / "mpeg7" / "bird-1.png") > 127  # white shape on black
 
@@ -188,11 +190,16 @@ def test_writer_refuses_bad_targets(tmp_path):
         open_writer(tmp_path / "m.avi")
 
 
-def test_curves_and_png(tmp_path):
+def test_npz_arrays_whole_or_streamed_and_png(tmp_path):
+    from pipeline.writers.npz import Streamed, save_npz
+
     pts = np.random.default_rng(0).normal(size=(4, 12, 2))
-    write_curves(tmp_path / "c.npz", t=np.linspace(0, 1, 4), points=pts, source=pts[0], target=pts[-1], options={"a": 1})
+    chunks = (pts[:1], pts[1:3], pts[3:])  # streamed chunk by chunk, read back as one array
+    save_npz(tmp_path / "c.npz", {"t": np.linspace(0, 1, 4), "points": Streamed(pts.shape, iter(chunks)),
+                                  "options": np.array(json.dumps({"a": 1}))})
     with np.load(tmp_path / "c.npz") as z:
         np.testing.assert_array_equal(z["points"], pts)
+        np.testing.assert_array_equal(z["t"], np.linspace(0, 1, 4))
         assert json.loads(str(z["options"])) == {"a": 1}
     write_png(tmp_path / "x.png", np.zeros((5, 6, 3), np.uint8))
     assert iio.imread(tmp_path / "x.png").shape == (5, 6, 3)

@@ -6,8 +6,9 @@ from hypothesis import given, settings
 from shapes import DATA_PAIRS, archive_contour, data_contour, polygons, spiral, star
 
 from pipeline import METHODS, InputError, MRMorph, extent, morph, morph_sequence, signed_area
+from pipeline.crossings import self_intersecting
 from pipeline.flow import convexity_defect
-from pipeline.metrics import report, self_intersecting
+from pipeline.metrics import report
 from pipeline.multires import Details, synthesize_step
 from pipeline.testing import assert_contours_equal
 
@@ -245,7 +246,7 @@ def test_bad_inputs_are_clear_errors():
 def test_spirals_without_a_common_positive_coarse_triangle_still_morph(pair):
     """No shift makes (s, s + 256, s + 512) counterclockwise in both shapes: a finer level moves
     rigidly, or as a last resort the coarse triangle moves linearly; never an error, never a reflection."""
-    from pipeline.arap import _quality
+    from pipeline.arap import triangle_quality as _quality
 
     src, tgt = (archive_contour(p) for p in pair)
     idx = (np.arange(256)[:, None] + 256 * np.arange(3)) % 768
@@ -265,7 +266,7 @@ def test_spirals_without_a_common_positive_coarse_triangle_still_morph(pair):
 def test_long_runs_of_frames_in_blocks_equal_frames_one_at_a_time():
     """Runs longer than a block are synthesised block by block (FRAME_BLOCK vertex-frames): every
     frame must still be the frame of its own time, in order, whatever the order of the times."""
-    from pipeline.morph import FRAME_BLOCK
+    from pipeline.mr.hierarchy import FRAME_BLOCK
 
     src, tgt = data_contour("mpeg7/bird-1", 3072), data_contour("mpeg7/bird-2", 3072)
     m = MRMorph(src, tgt)
@@ -295,7 +296,7 @@ def test_a_zero_length_coarse_segment_moves_its_vertex_all_the_way():
 
 # ---- the robust path: where the MR morph crosses itself ------------------------------------------
 def _drawn(name):
-    from pipeline.compose import prepare_shapes
+    from pipeline.shapes import prepare_shapes
 
     return prepare_shapes([f"{DRAWN}/{name[0]}.png", f"{DRAWN}/{name[1]}.png"])[0]
 
@@ -343,7 +344,7 @@ def test_the_flow_path_goes_through_the_flowed_shapes():
     """source -> flowed source -> (MR) -> flowed target -> target, in that order, continuously."""
     src, tgt = archive_contour("spring-8"), data_contour("mpeg7/frog-1")
     m = MRMorph(src, tgt)
-    fl = m.flow
+    fl = m.flow_morph
     assert 0 < fl.t1 < fl.t2 < 1
     np.testing.assert_allclose(m.frames(fl.t1), fl.fs.end, atol=1e-9)
     np.testing.assert_allclose(m.frames(fl.t2), fl.ft.end, atol=1e-9)
@@ -366,11 +367,11 @@ def test_where_the_mr_morph_is_clean_its_frames_are_kept():
             assert self_intersecting(plain.frames(T101)[1:-1]).any(), (a, b)
             continue
         assert m.shift == plain.shift
-        if m._pace is None:
+        if m.pacing is None:
             np.testing.assert_array_equal(m.frames(T101), plain.frames(T101))
             kept += 1
         else:
-            np.testing.assert_allclose(m.frames(T101), plain.frames(np.interp(T101, *m._pace)), atol=1e-12)
+            np.testing.assert_allclose(m.frames(T101), plain.frames(np.interp(T101, *m.pacing)), atol=1e-12)
     assert kept >= len(DATA_PAIRS) - 6
 
 
@@ -394,7 +395,7 @@ def test_an_uneven_mr_morph_is_re_timed_to_an_even_pace():
     def jump(f):
         return np.hypot(*np.diff(f, axis=0).transpose(2, 0, 1)).max() / s
 
-    assert m.path == "mr" and m._pace is not None
+    assert m.path == "mr" and m.pacing is not None
     assert jump(plain.frames(T101)) > 0.025
     f = m.frames(T101)
     assert jump(f) <= 0.02
@@ -411,9 +412,8 @@ def test_mr_plain_is_the_multiresolution_morph_alone():
 def test_a_flow_path_that_grows_beyond_the_wild_extent_is_not_taken(monkeypatch):
     """spring-16 -> spring-17: the first clean flow path grows to 1.31 times the inputs' extent; the
     robust morph takes the next rung instead, which stays within 1.3 and is simple."""
-    import sys
+    import pipeline.mr.robust as robust
 
-    robust = sys.modules["pipeline.morph"]
     src, tgt = archive_contour("spring-16"), archive_contour("spring-17")
     size = extent(np.concatenate([src, tgt]))
     m = MRMorph(src, tgt)
@@ -443,7 +443,8 @@ def test_a_morph_settled_later_is_the_morph_settled_at_once(way):
     drawn = later.frames(t)  # frames may be drawn from it while it settles
     assert later.settled == (way == "at once")
     final = later.settle()
-    kind = {"as it is": final is later and not final.paced, "re-timed": final is not later and final.source_mr is later.source_mr,
+    kind = {"as it is": final.same_frames(later) and not final.paced,
+            "re-timed": not final.same_frames(later) and final.source_mr is later.source_mr,
             "searched again": final.source_mr is not later.source_mr, "at once": final is later}
     assert kind[way] and final.settled and final.settle() is final
     for name in ("shift", "rigid_level", "linear_coarse", "path", "flow_defect", "paced", "preview_crossings"):

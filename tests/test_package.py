@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-CORE = ("geometry", "resample", "correspond", "multires", "arap", "morph", "flow", "contour", "errors")
+CORE = ("geometry", "sampling", "correspondence", "multires", "arap", "flow", "mr", "baselines", "methods", "contour", "errors",
+        "choices", "options")
 HEAVY = ("tqdm", "cv2", "imageio", "imageio_ffmpeg", "skimage", "shapely", "matplotlib", "PIL", "scipy")
 
 
@@ -37,9 +38,26 @@ def test_the_core_imports_with_every_io_library_blocked():
     assert out.stdout.strip() == "(2, 48, 2) (48, 2)"
 
 
-def test_importing_the_package_loads_no_io_library():
-    out = _fresh("import sys, pipeline; print(sorted(m for m in %r if m in sys.modules))" % (HEAVY,))
+def test_importing_the_package_loads_nothing_heavy():
+    """Not even numpy, nor the package metadata: the public names load on first use."""
+    unwanted = HEAVY + ("numpy", "importlib.metadata")
+    out = _fresh("import sys, pipeline; print(sorted(m for m in %r if m in sys.modules))" % (unwanted,))
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("argv", [
+    ["--help"], ["morph", "--help"], ["sweep", "--help"], ["--version"], ["a.png", "b.png", "--frames", "0"],
+    ["a.png", "b.png", "--level", "2", "--levels", "3,4"], ["a.png", "b.png", "-o", "out.avi"],
+    ["a.png", "b.png", "--color", "mauve"], ["a.png", "b.png", "--method", "cubic"],
+    ["sweep", "a.png", "b.png", "-o", "r", "--frames", "1"],
+])
+def test_help_and_refusals_of_options_answer_without_numpy(argv, tmp_path):
+    code = ("import sys\nfrom pipeline.cli import main\n"
+            f"try:\n    code = main({argv!r})\nexcept SystemExit as exc:\n    code = exc.code\n"
+            "print(code, 'numpy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-2:] == ["0" if argv[-1] in ("--help", "--version") else "2", "False"], out.stdout + out.stderr
 
 
 def test_every_name_the_readme_uses_is_reachable():
@@ -78,7 +96,7 @@ def test_one_version_source():
 
 def test_the_wheel_ships_the_default_pair(tmp_path):
     """After a plain `pip install .` (not editable), `mrmorph` must still find France and Germany."""
-    from pipeline.compose import DEFAULT_PAIR
+    from pipeline.options import DEFAULT_PAIR
 
     package = Path(__import__("pipeline").__file__).parent
     assert all(p.is_file() and package in p.parents for p in DEFAULT_PAIR)

@@ -5,7 +5,8 @@ import shapely
 from shapes import DATA
 
 from pipeline import InputError, load_contour
-from pipeline.render import Canvas, contact_sheet, fit_canvas, panels, parse_color, parse_size, rasterize
+from pipeline.options import parse_color, parse_size
+from pipeline.render import Canvas, contact_sheet, fit_canvas, panels, rasterize
 
 ALL_SHAPES = sorted(p.relative_to(DATA).with_suffix("").as_posix()
                     for folder in ("maps", "mpeg7") for p in (DATA / folder).glob("*.png"))

@@ -1,4 +1,4 @@
-"""The sweep report (pipeline.report) and the labels of every picture the tool makes."""
+"""The sweep's page (pipeline.sweep.page, report.html) and the labels of every picture the tool makes."""
 
 import csv
 import os
@@ -12,8 +12,8 @@ from shapes import DATA
 from pipeline import InputError
 from pipeline.cli import main
 from pipeline.render import LABEL_HEIGHT
-from pipeline.report import build_report, read_results
 from pipeline.sweep import sweep
+from pipeline.sweep.page import build_page, read_results
 
 IMAGES = [DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1")]
 FAST = {"points": 96, "frames": 9}
@@ -99,11 +99,11 @@ def test_report_of_a_cut_results_file_keeps_the_whole_rows_and_says_what_it_skip
 
 def test_bad_figure_and_foreign_csv_are_clear_errors(swept, tmp_path):
     out, _ = swept
-    with pytest.raises(InputError, match="figure must be one of"):
-        build_report(out, figure="colour")
+    with pytest.raises(InputError, match="'colour' is not a valid figure, must be one of 'area_deviation'"):
+        build_page(out, figure="colour")
     (tmp_path / "results.csv").write_text("a,b\n1,2\n")
     with pytest.raises(InputError, match="not a results file"):
-        build_report(tmp_path)
+        build_page(tmp_path)
 
 
 def _driver():
@@ -225,12 +225,12 @@ def test_labels_are_readable_text_not_noise():
 
 
 def test_a_report_that_cannot_be_written_leaves_the_sweep_done(tmp_path, monkeypatch, capsys):
-    import pipeline.report as report
+    import pipeline.sweep.page as page
 
     def full_disk(folder, **kwargs):
         raise InputError(f"{folder}/report.html: cannot write it (no space left on the device)")
 
-    monkeypatch.setattr(report, "build_report", full_disk)
+    monkeypatch.setattr(page, "build_page", full_disk)
     out = tmp_path / "res"
     code = main(["sweep", *map(str, IMAGES[:2]), "-o", str(out), "--methods", "linear", "--points", "96",
                  "--frames", "9", "--workers", "1"])
@@ -241,7 +241,7 @@ def test_a_report_that_cannot_be_written_leaves_the_sweep_done(tmp_path, monkeyp
 
 
 def test_rows_of_the_wrong_number_of_fields_are_skipped_and_counted(swept, tmp_path):
-    from pipeline.sweep import parse_results
+    from pipeline.sweep.results import parse_results
 
     out, rows = swept
     lines = (out / "results.csv").read_bytes().splitlines(keepends=True)

@@ -13,7 +13,9 @@ from shapes import DATA
 
 from pipeline import InputError
 from pipeline.cli import main
-from pipeline.sweep import COLUMNS, SECONDS, _Lock, find_images, make_pairs, sweep
+from pipeline.sweep import sweep
+from pipeline.sweep.pairs import find_images, make_pairs
+from pipeline.sweep.results import COLUMNS, SECONDS, Lock
 
 IMAGES = [DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1", "tree-1")]
 FAST = {"points": 96, "frames": 9}
@@ -149,7 +151,7 @@ def test_the_summary_is_over_this_runs_pairs(tmp_path):
 
 
 def test_seconds_are_apart_and_the_warm_up_is_not_counted(tmp_path, monkeypatch):
-    import pipeline.sweep as sw
+    import pipeline.sweep.pair as sw
 
     def slow_warm_up(methods, coarse):
         time.sleep(0.5)
@@ -188,7 +190,7 @@ def test_dask_cluster_gives_the_same_rows_and_a_dead_worker_is_a_row(tmp_path):
     # a worker that dies on one pair, made so by a preload script in the workers (no hook in the package)
     preload = tmp_path / "die_on_ray.py"
     preload.write_text(  # a worker may import it twice: patch once
-        "import os\nimport pipeline.sweep as sw\n"
+        "import os\nimport pipeline.sweep.workers as sw\n"
         "if not hasattr(sw, '_real_run_pair'):\n"
         "    sw._real_run_pair = sw.run_pair\n"
         "    def run_pair(source, target, *args, **kwargs):\n"
@@ -214,7 +216,7 @@ def test_dask_cluster_gives_the_same_rows_and_a_dead_worker_is_a_row(tmp_path):
 
 def test_unreachable_or_nonsense_scheduler_is_a_clear_error(tmp_path, monkeypatch, capsys):
     pytest.importorskip("distributed")
-    import pipeline.sweep as sw
+    import pipeline.sweep.workers as sw
 
     monkeypatch.setattr(sw, "CONNECT_TIMEOUT", 1)
     with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
@@ -259,7 +261,7 @@ def test_a_link_loop_in_a_sweep_folder_fails_its_own_rows(tmp_path):
 def test_a_second_sweep_on_the_same_folder_is_refused(tmp_path, capsys):
     out = tmp_path / "res"
     out.mkdir()
-    lock = _Lock(out)  # a sweep that runs
+    lock = Lock(out)  # a sweep that runs
     try:
         code = main(["sweep", *map(str, IMAGES[:2]), "-o", str(out), "--methods", "linear"])
     finally:
@@ -304,16 +306,23 @@ def test_workers_end_with_the_sweep(tmp_path, how, code):
     assert _wait_for(lambda: not any(_alive(p) for p in workers), timeout=10)
 
 
-def test_two_quick_ctrl_c_stop_the_sweep(tmp_path):
-    with subprocess.Popen(_sweep_command(IMAGES, tmp_path / "res", *SLOW), stderr=subprocess.PIPE, text=True) as run:
-        assert _wait_for(lambda: len(_children(run.pid)) >= 2)
+@pytest.mark.parametrize("to_group", [False, True], ids=["to-the-sweep", "to-its-group"])
+@pytest.mark.parametrize("wait", [0.0, 0.5])
+def test_two_quick_ctrl_c_stop_the_sweep(tmp_path, to_group, wait):
+    """Ctrl-C twice, 50 ms apart, to the sweep or to its whole process group (as a terminal sends it), while
+    its workers start or after: exit 130 and one line; no worker survives, none prints a word."""
+    command = _sweep_command(IMAGES, tmp_path / "res", *SLOW)
+    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True) as run:
+        assert _wait_for(lambda: len(_children(run.pid)) >= (2 if wait else 1))
         workers = _children(run.pid)
-        time.sleep(0.5)
-        run.send_signal(signal.SIGINT)
-        time.sleep(0.05)
-        run.send_signal(signal.SIGINT)
-        assert run.wait(timeout=30) == 130, run.stderr.read()
-    assert _wait_for(lambda: not any(_alive(p) for p in workers), timeout=10)
+        time.sleep(wait)
+        for _ in range(2):
+            os.killpg(run.pid, signal.SIGINT) if to_group else run.send_signal(signal.SIGINT)
+            time.sleep(0.05)
+        code = run.wait(timeout=30)
+        err = run.stderr.read()
+    assert code == 130 and err == "mrmorph: interrupted; the rows written so far are kept: run the same command to resume\n", err
+    assert _wait_for(lambda: not any(_alive(p) for p in workers + _children(run.pid)), timeout=10)
 
 
 def test_killed_at_random_moments_and_rerun_it_ends_with_the_rows_of_one_run(tmp_path):
@@ -356,8 +365,8 @@ def test_points_auto_and_the_path_each_pair_took(tmp_path):
     """``--points auto`` gives each pair the command line's resolution (the smallest D * 2**n not
     below the longer outline's length); the path column says where the robust morph took the flow
     path: the drawn spiral to the circle, which crosses itself under mr-plain."""
-    from pipeline.compose import prepare_shapes
     from pipeline.contour import contour_length
+    from pipeline.shapes import prepare_shapes
 
     drawn = [DATA / "drawn" / "spiral.png", DATA / "drawn" / "circle.png"]
     out = tmp_path / "res"

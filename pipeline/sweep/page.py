@@ -22,7 +22,7 @@ Examples
 --------
 >>> import tempfile, pathlib
 >>> folder = pathlib.Path(tempfile.mkdtemp())
->>> build_report(folder)  # doctest: +ELLIPSIS
+>>> build_page(folder)  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
 pipeline.errors.InputError: ...: no results.csv there; run mrmorph sweep IMAGES -o ... first
@@ -33,14 +33,17 @@ import json
 from pathlib import Path
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-from .errors import InputError
+from ..atomic import Transaction, describe
+from ..choices import check_choice
+from ..errors import InputError
+from .results import OPTIONS, key, parse_results, sheet_name, summarize
 
-__all__ = ["build_report", "read_results", "REPORT", "FIGURES"]
+__all__ = ["build_page", "read_results", "PAGE"]
 
-REPORT = "report.html"
-#: The figures a scatter can compare (columns of results.csv).
-FIGURES = ("area_deviation", "self_intersecting_frames", "max_jump", "extent_ratio", "travel", "morph_seconds")
+PAGE = "report.html"
 #: Columns of the table, in order (the rest of results.csv is in the CSV itself).
 TABLE = ("source", "target", "method", "status", "points", "match", "self_intersecting_frames", "area_deviation",
          "max_jump", "extent_ratio", "travel", "morph_seconds", "path", "vertices")
@@ -59,8 +62,6 @@ def read_results(folder):
     rows : list of dict
     skipped : int
     """
-    from .sweep import parse_results
-
     path = Path(folder) / "results.csv"
     if Path(folder).exists() and not Path(folder).is_dir():
         raise InputError(f"{folder}: not a folder; give the results folder of mrmorph sweep (its -o)")
@@ -69,8 +70,6 @@ def read_results(folder):
     try:
         data = path.read_bytes()
     except OSError as exc:
-        from .atomic import describe
-
         raise InputError(f"{path}: cannot read it ({describe(exc)})") from None
     rows, skipped = parse_results(data, path)
     if not rows:
@@ -86,16 +85,11 @@ def _num(value):
 
 
 def _latest(rows):
-    from .sweep import _key
-
-    return list({_key(r): r for r in rows}.values())
+    return list({key(r): r for r in rows}.values())
 
 
 def _plots(rows, methods, figure, out):
     """The distribution and scatter PNGs in folder ``out``; returns their file names."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     ok = [r for r in rows if r["status"] == "ok"]
     names = []
     fig = Figure(figsize=(12, 3.4), dpi=100)
@@ -123,7 +117,7 @@ def _plots(rows, methods, figure, out):
     names.append("distributions.png")
     if len(methods) > 1:
         base = methods[0]
-        pair = lambda r: (r["source"], r["target"]) + tuple(r[k] for k in ("points", "frames", "coarse", "match"))  # noqa: E731
+        pair = lambda r: (r["source"], r["target"]) + tuple(r[k] for k in OPTIONS)  # noqa: E731
         x_of = {pair(r): _num(r[figure]) for r in ok if r["method"] == base}
         others = methods[1:]
         fig = Figure(figsize=(3.6 * len(others) + 0.4, 3.6), dpi=100)
@@ -146,8 +140,6 @@ def _plots(rows, methods, figure, out):
 
 def _sheet_of(row, folder):
     """The relative path of the row's pair sheet, or None."""
-    from .sweep import sheet_name
-
     rel = f"sheets/{sheet_name(row['source'], row['target'])}"
     return rel if (Path(folder) / rel).is_file() else None
 
@@ -276,7 +268,7 @@ _SCRIPT = """
 """
 
 
-def build_report(folder, *, figure="area_deviation"):
+def build_page(folder, *, figure="area_deviation"):
     """Write ``folder/report.html`` (and its plots in ``folder/report/``) from ``folder/results.csv``.
 
     Parameters
@@ -284,7 +276,8 @@ def build_report(folder, *, figure="area_deviation"):
     folder : str or Path
         A results folder of ``mrmorph sweep``.
     figure : str, keyword-only
-        The column of results.csv the method-against-method scatter compares (one of FIGURES).
+        The column of results.csv the method-against-method scatter compares (one of
+        :data:`pipeline.choices.SCATTER_FIGURES`).
 
     Returns
     -------
@@ -292,21 +285,17 @@ def build_report(folder, *, figure="area_deviation"):
         ``path`` of the page, ``rows`` in its table, ``skipped`` lines of results.csv (cut or
         malformed), ``methods``.
     """
-    from .atomic import Transaction
-    from .sweep import summarize
-
-    if figure not in FIGURES:
-        raise InputError(f"figure must be one of {', '.join(FIGURES)}, got {figure!r}")
+    check_choice("figure", figure)
     folder = Path(folder)
     rows, skipped = read_results(folder)
     methods = list(dict.fromkeys(r["method"] for r in rows))
     latest = _latest(rows)
     summary = summarize(latest, methods)
-    options = sorted({json.dumps({k: r[k] for k in ("points", "frames", "coarse", "match")}) for r in rows})
+    options = sorted({json.dumps({k: r[k] for k in OPTIONS}) for r in rows})
     with Transaction() as outputs:
         plots = outputs.stage(folder / "report", folder=True)
         names = _plots(latest, methods, figure, plots.path)
-        page = outputs.stage(folder / REPORT)
+        page = outputs.stage(folder / PAGE)
         choose = "".join(f"<option>{html.escape(m)}</option>" for m in methods)
         images = "".join(f"<img src='report/{n}' alt='{n[:-4]}'>" for n in names)
         scatter_note = "" if len(methods) > 1 else "<p>One method only: no scatter.</p>"
@@ -333,4 +322,4 @@ status <select id="status"><option value="">all</option><option value="ok">ok</o
 <script>{_SCRIPT}</script>
 </body></html>
 """, encoding="utf-8")
-    return {"path": folder / REPORT, "rows": len(rows), "skipped": skipped, "methods": methods}
+    return {"path": folder / PAGE, "rows": len(rows), "skipped": skipped, "methods": methods}

@@ -45,15 +45,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .contour import start_at_min_x
-from .errors import InputError
-from .geometry import check_points, require_ccw
-from .resample import arc_fractions, points_at, resample
+from .choices import check_choice
+from .geometry import check_points, require_ccw, start_at_min_x
+from .sampling import arc_fractions, points_at, resample
 
-__all__ = ["MATCHES", "correspond", "check_match", "best_shift", "elastic_map", "ShiftMatch"]
-
-#: The matchings of :func:`correspond`.
-MATCHES = ("minx", "shift", "elastic")
+__all__ = ["correspond", "best_shift", "elastic_map", "ShiftMatch"]
 
 #: Shifts whose Procrustes distance is within this fraction of the best one (plus rounding) tie;
 #: the tie goes to the least rotation. A traced square and circle tie within 1.8% at every shift
@@ -81,14 +77,6 @@ class ShiftMatch(NamedTuple):
     shift: int
     rotation: float
     distance: float
-
-
-def check_match(match):
-    """Raise an InputError naming the valid matchings unless ``match`` is one of :data:`MATCHES`."""
-    if match not in MATCHES:
-        valid = ", ".join(repr(m) for m in MATCHES)
-        raise InputError(f"{match!r} is not a valid match, must be one of {valid}")
-    return match
 
 
 def _complex(points):
@@ -254,7 +242,7 @@ def elastic_map(source, target, *, grid=ELASTIC_GRID, passes=ELASTIC_PASSES):
     return np.interp(arc_fractions(source)[:-1], np.r_[u, 1.0], g)
 
 
-def correspond(source, target, *, match="shift"):
+def correspond(source, target, *, match="minx"):
     """The target re-parametrised so that its vertex k meets source vertex k.
 
     Parameters
@@ -265,7 +253,8 @@ def correspond(source, target, *, match="shift"):
         Closed, counterclockwise, any number of vertices (a dense contour gives the most exact
         points; ``'minx'`` and ``'shift'`` first resample it evenly to N points when ``M != N``).
     match : {'minx', 'shift', 'elastic'}, keyword-only
-        How to match (see the module's description): ``'minx'`` starts at the vertex of minimal x;
+        How to match (see the module's description): ``'minx'`` (the default, as everywhere in
+        the package) starts at the vertex of minimal x;
         ``'shift'`` takes the best cyclic shift under a similarity; ``'elastic'`` a monotone
         non-uniform map that lets features meet features.
 
@@ -291,7 +280,7 @@ def correspond(source, target, *, match="shift"):
     >>> bool(np.allclose(matched, sq @ np.array([[0., 1.], [-1., 0.]])))
     True
     """
-    check_match(match)
+    check_choice("match", match)
     src = check_points(source, name="source", allow_frames=False)
     tgt = check_points(target, name="target", allow_frames=False)
     require_ccw(src, name="source", func="pipeline.correspond")

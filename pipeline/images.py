@@ -1,0 +1,291 @@
+"""Reading images: binary masks for the morph, and rendered frames for comparisons.
+
+Reading: PNG, GIF (first frame), JPEG, TIFF and BMP, 8 or 16 bit or float, gray, RGB or RGBA,
+through imageio; only regular files, of at most :data:`MAX_PIXELS` pixels (read from the header
+before decoding; ``max_pixels`` raises it) and 8 bytes per allowed pixel. The mask is the alpha
+channel when the image has a non-trivial one; otherwise an image of exactly two colours is split
+between them, any other by Otsu's threshold on its luminance, with a :class:`NotBinaryWarning`.
+The foreground is the side that does not dominate the image border, unless
+``foreground="white"`` or ``"black"`` says otherwise.
+
+:func:`read_frames` reads back what the writers wrote (an image, a GIF, an MP4 or a folder of
+frames), for :mod:`pipeline.regress`.
+"""
+
+import re
+import stat
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import describe
+from .choices import check_choice
+from .errors import InputError
+
+__all__ = ["NotBinaryWarning", "read_mask", "mask_from_pixels", "read_frames", "IMAGE_SUFFIXES", "MAX_PIXELS"]
+
+#: The endings of the image files read (a folder's frames, a sweep's images).
+IMAGE_SUFFIXES = (".png", ".gif", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
+
+
+class NotBinaryWarning(UserWarning):
+    """The image had more than two gray values and was thresholded (Otsu)."""
+
+
+#: The largest image read by default (pixels): a 40-megapixel image goes through the whole
+#: pipeline in about 10 s and under 1 GB here. ``max_pixels`` (``--max-pixels``) raises it.
+MAX_PIXELS = 40_000_000
+#: Bytes per allowed pixel that a file may have (a 16-bit RGBA TIFF without compression needs 8).
+BYTES_PER_PIXEL = 8
+
+
+def _read_pixels(path, *, max_pixels=MAX_PIXELS):
+    """The decoded pixels of an image file, refusing what is not a regular file or is too large."""
+    import imageio.v3 as iio
+
+    path = Path(path)
+    try:
+        info = path.stat()  # follows links: a link loop is an OSError here
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot open it ({describe(exc)})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{path}: is a folder, not an image")
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{path}: is not a regular file (a pipe, device or socket); give an image file")
+    if info.st_size > BYTES_PER_PIXEL * max_pixels:
+        raise InputError(
+            f"{path}: the file has {info.st_size} bytes, more than an image of at most {max_pixels} pixels "
+            "needs; raise the limit with --max-pixels (max_pixels=)"
+        )
+    try:
+        data = path.read_bytes()  # imageio, given a path, leaves files open when no plugin can read it
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it ({describe(exc)})") from None
+    try:
+        shape = iio.improps(data, index=0).shape
+    except Exception as exc:  # noqa: BLE001 - imageio raises many types for unreadable files
+        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
+    pixels = int(np.prod(shape[:2])) if len(shape) >= 2 else 0
+    if pixels > max_pixels:
+        raise InputError(
+            f"{path}: the image is {shape[1]}x{shape[0]} = {pixels} pixels, more than the {max_pixels} allowed; "
+            "raise the limit with --max-pixels (max_pixels=) or give a smaller image"
+        )
+    try:
+        img = _decode(data, pixels)
+    except MemoryError:
+        raise InputError(f"{path}: not enough memory to decode a {shape[1]}x{shape[0]} image") from None
+    except Exception as exc:  # noqa: BLE001 - as above
+        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
+    img = np.asarray(img)
+    if img.ndim == 3 and img.shape[-1] not in (1, 2, 3, 4):
+        raise InputError(f"{path}: unsupported image layout {img.shape}")
+    if img.ndim not in (2, 3) or min(img.shape[:2]) < 2:
+        raise InputError(f"{path}: unsupported image shape {img.shape}")
+    if img.dtype.kind not in "biuf":
+        raise InputError(f"{path}: unsupported pixel type {img.dtype}")
+    if img.dtype.kind == "f" and not np.all(np.isfinite(img)):
+        raise InputError(f"{path}: the image holds NaN or infinite values; a silhouette needs finite pixel values")
+    return img
+
+
+def _decode(data, pixels):
+    """imageio's first frame, with Pillow's own bomb guard raised to what we already allowed."""
+    import imageio.v3 as iio
+    from PIL import Image
+
+    guard = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = max(guard or 0, pixels + 1)
+    try:
+        return iio.imread(data, index=0)
+    finally:
+        Image.MAX_IMAGE_PIXELS = guard
+
+
+def _first_line(exc):
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def _colours_and_alpha(img):
+    """Split an image (H, W) or (H, W, C) into its colour channels (H, W, c) and alpha (H, W) or None."""
+    if img.ndim == 2:
+        return img[..., None], None
+    channels = img.shape[-1]
+    if channels in (2, 4):
+        return img[..., :-1], img[..., -1]
+    return img, None
+
+
+def _two_values(keys):
+    """The two values of an array that has exactly two, else None (one pass, no sort)."""
+    flat = keys.reshape(-1)
+    first = flat[0]
+    other = flat != first
+    at = int(np.argmax(other))
+    if not other[at]:
+        return None
+    second = flat[at]
+    if np.all(other <= (flat == second)):  # every value that is not the first is the second
+        return first, second
+    return None
+
+
+def _luminance(colour):
+    """Gray values (H, W) of colour channels (H, W, c), float32 (Rec. 601 weights for RGB)."""
+    if colour.shape[-1] == 1:
+        return colour[..., 0].astype(np.float32)
+    w = np.array([0.299, 0.587, 0.114], dtype=np.float32)
+    return colour.astype(np.float32) @ w
+
+
+def _pixel_keys(colour):
+    """One integer per pixel that differs exactly when the colours differ."""
+    if colour.shape[-1] == 1:
+        return colour[..., 0]
+    if colour.dtype.itemsize <= 2 and colour.dtype.kind in "ub":
+        c = colour.astype(np.uint64)
+        return (c[..., 0] << np.uint64(32)) | (c[..., 1] << np.uint64(16)) | c[..., 2]
+    return _luminance(colour)
+
+
+def read_mask(path, *, foreground="auto", max_pixels=MAX_PIXELS):
+    """Read an image file as a boolean foreground mask.
+
+    Parameters
+    ----------
+    path : str or Path
+        A PNG, GIF (first frame), JPEG, TIFF or BMP file.
+    foreground : {'auto', 'white', 'black'}, keyword-only
+        Which side is the shape: ``'auto'`` takes the side that does not dominate the image
+        border (silhouettes come both white on black and black on white).
+    max_pixels : int, keyword-only
+        The largest image accepted; the file may have at most ``8 * max_pixels`` bytes.
+
+    Returns
+    -------
+    mask : ndarray of shape (H, W), bool
+
+    Raises
+    ------
+    InputError
+        A missing, unreadable, too large or non-regular file, NaN pixels, or an image of one colour.
+
+    Warns
+    -----
+    NotBinaryWarning
+        When the image had more than two values and Otsu's threshold was used.
+    """
+    check_choice("foreground", foreground)
+    path = Path(path)
+    return mask_from_pixels(_read_pixels(path, max_pixels=max_pixels), foreground=foreground, name=path)
+
+
+def mask_from_pixels(img, *, foreground="auto", name="the image", warn=True):
+    """The foreground mask of an image array (H, W) or (H, W, C), as :func:`read_mask` takes it.
+
+    A non-constant alpha channel decides. Otherwise an image of exactly two colours is split
+    between them (whatever they are: red on blue is two colours even when their mean gray is
+    the same); any other is thresholded by Otsu's method on its luminance, with a warning.
+    """
+    img = np.asarray(img)
+    if img.dtype == bool:
+        img = img.astype(np.uint8)
+    colour, alpha = _colours_and_alpha(img)
+    if alpha is not None and alpha.min() != alpha.max():
+        values = alpha.astype(np.float32)
+        mask = values > _split(values, name, warn)
+        if foreground == "black":
+            mask = ~mask
+        return mask
+    keys = _pixel_keys(colour)
+    pair = _two_values(keys)
+    if pair is not None:  # "white" is the brighter of the two colours
+        flat_keys, flat_colour = keys.reshape(-1), colour.reshape(-1, colour.shape[-1])
+        lum = [float(_luminance(flat_colour[np.argmax(flat_keys == v)][None, None])[0, 0]) for v in pair]
+        mask = keys == (pair[1] if lum[1] >= lum[0] else pair[0])
+    else:
+        gray = _luminance(colour)
+        mask = gray > _split(gray, name, warn)
+    if foreground == "black" or (foreground == "auto" and _border_share(mask) > 0.5):
+        mask = ~mask
+    return mask
+
+
+def _split(values, path, warn=True):
+    """The threshold between background and foreground values (of a gray or alpha image)."""
+    lo, hi = values.min(), values.max()
+    if lo == hi:
+        raise InputError(f"{path}: the image has one colour only; a silhouette needs a shape and a background")
+    pair = _two_values(values)
+    if pair is not None:
+        return (float(lo) + float(hi)) / 2
+    if warn:
+        count = f"{len(np.unique(values))} values" if values.size <= 4_000_000 else "more than two values"
+        warnings.warn(
+            f"{path}: the image is not binary ({count}); thresholded by Otsu's method",
+            NotBinaryWarning,
+            stacklevel=4,
+        )
+    return _otsu(values)
+
+
+def _otsu(values):
+    from skimage.filters import threshold_otsu
+
+    return float(threshold_otsu(values))
+
+
+def _border_share(mask):
+    border = np.concatenate([mask[0], mask[-1], mask[1:-1, 0], mask[1:-1, -1]])
+    return float(border.mean())
+
+
+def read_frames(path):
+    """Every frame of an image, a GIF, a video (MP4 and other ffmpeg formats) or a folder of images.
+
+    Returns
+    -------
+    list of ndarray (H, W) or (H, W, C), uint8
+        Folders: their images sorted by name. Videos: gray frames (decoded by ffmpeg).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder")
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        if not files:
+            raise InputError(f"{path}: the folder holds no image frames")
+        return [_read_pixels(p) for p in files]
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        from PIL import Image, ImageSequence
+
+        try:
+            with Image.open(path) as im:
+                return [np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)]
+        except Exception as exc:  # noqa: BLE001 - Pillow's errors vary
+            raise InputError(f"{path}: cannot read it as a GIF ({exc})") from None
+    if suffix in IMAGE_SUFFIXES:
+        return [_read_pixels(path)]
+    return _read_video(path)
+
+
+def _read_video(path):
+    import subprocess
+
+    import imageio_ffmpeg
+
+    exe = imageio_ffmpeg.get_ffmpeg_exe()
+    probe = subprocess.run([exe, "-hide_banner", "-i", str(path)], capture_output=True, text=True)
+    found = re.search(r"Video:.*?(\d{2,5})x(\d{2,5})", probe.stderr)
+    if found is None:
+        raise InputError(f"{path}: cannot read it as a video or an image")
+    w, h = int(found.group(1)), int(found.group(2))
+    run = subprocess.run([exe, "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "gray", "-"], capture_output=True)
+    if run.returncode != 0 or len(run.stdout) % (w * h):
+        raise InputError(f"{path}: cannot decode the video ({run.stderr.decode(errors='replace').strip()[:200]})")
+    return list(np.frombuffer(run.stdout, dtype=np.uint8).reshape(-1, h, w))

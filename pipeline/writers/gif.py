@@ -1,0 +1,150 @@
+"""Animated GIF: coverage frames as palette indices, compressed beside the drawing, looping forever.
+
+Frames are compressed by Pillow in child processes (:mod:`pipeline.writers.gif_encoder`): Pillow's
+LZW encoder holds the GIL, so in this process it would take turns with the drawing instead of
+running beside it, and frames after the first are independent once their changed rectangle is
+known (frames are not disposed, so the rest stays).
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from . import FrameWriter, widen_pipe
+
+__all__ = ["GifWriter", "gif_delays", "GIF_SHORTEST_DELAY"]
+
+#: The encoder child, run as a script (it imports Pillow only, not this package; ``-P``: nothing
+#: beside the script shadows a module).
+ENCODER = Path(__file__).with_name("gif_encoder.py")
+
+
+def gif_delays(count, fps):
+    """Frame delays in GIF's 10 ms steps whose sum keeps ``fps``: frame k ends at ``round(100 (k + 1) / fps)``.
+
+    Examples
+    --------
+    >>> gif_delays(6, 30)
+    [3, 4, 3, 3, 4, 3]
+    >>> sum(gif_delays(61, 30))   # 61 frames at 30 fps: 2.03 s
+    203
+    """
+    ends = [0]
+    for k in range(count):
+        ends.append(_gif_end(k, fps, ends[-1]))
+    return np.diff(ends).tolist()
+
+
+def _gif_end(k, fps, previous):
+    """When frame k ends, in 10 ms steps: on the fps clock, and at least one step after the frame before."""
+    return max(int(round(100.0 * (k + 1) / fps)), previous + 1)
+
+
+#: GIF frames shorter than this (ms) are slowed down by browsers, often to 100 ms.
+GIF_SHORTEST_DELAY = 20
+
+
+class GifWriter(FrameWriter):
+    """Animated GIF, coverage frames as palette indices; loops forever.
+
+    Frames are compressed by Pillow in ``workers`` child processes, in turn, each after the first
+    only within the rectangle that changed (as Pillow's own ``save_all`` does, but one frame at a
+    time, so memory does not grow with the frames); this process writes the file. Frame delays
+    keep ``fps`` over the whole animation (GIF counts in 10 ms steps, so at 30 fps they alternate
+    between 30 and 40 ms, see :func:`gif_delays`).
+    """
+
+    def __init__(self, path, colours, *, fps, name=None, workers=None):
+        import os
+
+        super().__init__(path, colours, name=name)
+        self.fps = fps
+        self._ends = 0  # the running sum of delays, so that any number of frames keeps fps
+        self._previous = None
+        self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in _finish
+        self._workers = workers or max(1, min(2, os.cpu_count() or 1))
+        self._children = []
+
+    def _begin(self, shape):
+        """Start the encoder processes (they take a few tens of milliseconds to import Pillow)."""
+        import subprocess
+        import sys
+
+        for _ in range(self._workers):
+            child = subprocess.Popen([sys.executable, "-P", str(ENCODER)], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+            self._children.append(child)
+            widen_pipe(child.stdin)
+            self._send(child, self.colours.tobytes())
+
+    def _send(self, child, data):
+        try:
+            child.stdin.write(data)
+            child.stdin.flush()
+        except BrokenPipeError:
+            raise InputError(f"{self.name}: the GIF encoder stopped") from None
+
+    def _receive(self, index):
+        """Write the GIF bytes of frame ``index`` (sent to child ``index % workers``)."""
+        child = self._children[index % len(self._children)]
+        head = child.stdout.read(4)
+        if len(head) < 4:
+            raise InputError(f"{self.name}: the GIF encoder stopped")
+        self._fp.write(child.stdout.read(int.from_bytes(head, "little")))
+
+    def _append(self, coverage):
+        import struct
+
+        h, w = coverage.shape
+        if self._previous is None:  # the header, with the screen size, the palette and the loop
+            from PIL import GifImagePlugin, Image
+
+            im = Image.frombytes("P", (w, h), bytes(w * h))
+            im.putpalette(self.colours.tobytes())  # given to getheader instead, it takes 40 ms to remap
+            header, _ = GifImagePlugin.getheader(im, None, {"loop": 0})
+            self._fp.writelines(header)
+            box = (0, 0, w, h)
+        else:  # only the rectangle that changed is drawn again
+            import cv2
+
+            x, y, bw, bh = cv2.boundingRect(cv2.absdiff(coverage, self._previous))  # of the pixels that differ
+            box = (x, y, x + bw, y + bh) if bw else (0, 0, 1, 1)
+        end = _gif_end(self.count, self.fps, self._ends)
+        delay, self._ends = end - self._ends, end
+        part = np.ascontiguousarray(coverage[box[1]:box[3], box[0]:box[2]])
+        child = self._children[self.count % len(self._children)]
+        self._send(child, struct.pack("<IIIII", part.shape[0], part.shape[1], box[0], box[1], delay))
+        self._send(child, memoryview(part).cast("B"))
+        self._previous = coverage
+        if self.count >= len(self._children) - 1:  # the frame sent before the others: its bytes are ready first
+            self._receive(self.count - len(self._children) + 1)
+
+    def _finish(self):
+        if self._fp.closed:
+            return
+        try:
+            for index in range(max(0, self.count - len(self._children) + 1), self.count):
+                self._receive(index)
+            self._fp.write(b";")
+        finally:
+            self._fp.close()
+            self._stop()
+
+    def _stop(self):
+        for child in self._children:
+            try:
+                child.stdin.close()
+            except OSError:
+                pass
+            if child.poll() is None:
+                try:
+                    child.wait(timeout=5)
+                except Exception:  # noqa: BLE001 - a child that does not end is killed
+                    child.kill()
+                    child.wait()
+            child.stdout.close()
+
+    def abort(self):
+        for child in self._children:
+            child.kill()
+        super().abort()

@@ -1,0 +1,41 @@
+"""PNG: a folder of frames (``frame_00000.png``, ...), and single images (contact sheets, diffs)."""
+
+import numpy as np
+
+from ..atomic import Transaction, describe
+from ..errors import InputError
+from . import FrameWriter
+
+__all__ = ["PngFolderWriter", "write_png", "write_png_to"]
+
+
+class PngFolderWriter(FrameWriter):
+    """A folder of ``frame_00000.png``, ``frame_00001.png``, ... (RGB).
+
+    An existing folder is replaced only if it holds nothing but such frames (see
+    :func:`pipeline.options.check_frames_folder`).
+    """
+
+    def _append(self, coverage):
+        import imageio.v3 as iio
+
+        iio.imwrite(self.path / f"frame_{self.count:05d}.png", self.colours[coverage])
+
+    def _finish(self):
+        pass
+
+
+def write_png(path, image):
+    """Write an RGB or gray uint8 image to ``path`` (PNG), whole or not at all."""
+    with Transaction() as outputs:
+        write_png_to(outputs.stage(path), image)
+
+
+def write_png_to(staged, image):
+    """Write a PNG into a staged output."""
+    import imageio.v3 as iio
+
+    try:
+        iio.imwrite(staged.path, np.asarray(image, dtype=np.uint8), extension=".png")
+    except OSError as exc:
+        raise InputError(f"{staged.target}: cannot write it ({describe(exc)})") from None
