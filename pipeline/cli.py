@@ -11,6 +11,7 @@ Nothing here imports numpy: ``--help``, ``--version`` and every refusal of the o
 """
 
 import argparse
+import os
 import sys
 import warnings
 
@@ -361,8 +362,17 @@ def _run_regress(args):
     return 0 if all(r["passed"] for r in results) else 1
 
 
+#: The command's BLAS runs on one thread: its linear algebra is on 2 x 2 and D x D matrices, where a
+#: pool of threads only costs (OpenBLAS starts one per core when numpy is imported, 0.3 s of CPU
+#: here, and they spin after each call, taking the core the encoder needs). Set before numpy is
+#: loaded; a value in the environment wins.
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+
+
 def main(argv=None):
     """Entry point of ``mrmorph``; returns the exit status."""
+    for name, value in BLAS_THREADS.items():
+        os.environ.setdefault(name, value)
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version")):
         argv.insert(0, "morph")

@@ -1,7 +1,7 @@
 """Reading images: binary masks for the morph, and rendered frames for comparisons.
 
 Reading: PNG, GIF (first frame), JPEG, TIFF and BMP, 8 or 16 bit or float, gray, RGB or RGBA,
-through imageio; only regular files, of at most :data:`MAX_PIXELS` pixels (read from the header
+through Pillow; only regular files, of at most :data:`MAX_PIXELS` pixels (read from the header
 before decoding; ``max_pixels`` raises it) and 8 bytes per allowed pixel. The mask is the alpha
 channel when the image has a non-trivial one; otherwise an image of exactly two colours is split
 between them, any other by Otsu's threshold on its luminance, with a :class:`NotBinaryWarning`.
@@ -12,8 +12,11 @@ The foreground is the side that does not dominate the image border, unless
 frames), for :mod:`pipeline.regress`.
 """
 
+import io
 import re
 import stat
+import sys
+import threading
 import warnings
 from pathlib import Path
 
@@ -42,8 +45,6 @@ BYTES_PER_PIXEL = 8
 
 def _read_pixels(path, *, max_pixels=MAX_PIXELS):
     """The decoded pixels of an image file, refusing what is not a regular file or is too large."""
-    import imageio.v3 as iio
-
     path = Path(path)
     try:
         info = path.stat()  # follows links: a link loop is an OSError here
@@ -61,26 +62,10 @@ def _read_pixels(path, *, max_pixels=MAX_PIXELS):
             "needs; raise the limit with --max-pixels (max_pixels=)"
         )
     try:
-        data = path.read_bytes()  # imageio, given a path, leaves files open when no plugin can read it
+        data = path.read_bytes()
     except OSError as exc:
         raise InputError(f"{path}: cannot read it ({describe(exc)})") from None
-    try:
-        shape = iio.improps(data, index=0).shape
-    except Exception as exc:  # noqa: BLE001 - imageio raises many types for unreadable files
-        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
-    pixels = int(np.prod(shape[:2])) if len(shape) >= 2 else 0
-    if pixels > max_pixels:
-        raise InputError(
-            f"{path}: the image is {shape[1]}x{shape[0]} = {pixels} pixels, more than the {max_pixels} allowed; "
-            "raise the limit with --max-pixels (max_pixels=) or give a smaller image"
-        )
-    try:
-        img = _decode(data, pixels)
-    except MemoryError:
-        raise InputError(f"{path}: not enough memory to decode a {shape[1]}x{shape[0]} image") from None
-    except Exception as exc:  # noqa: BLE001 - as above
-        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
-    img = np.asarray(img)
+    img = _decode(data, path, max_pixels=max_pixels)
     if img.ndim == 3 and img.shape[-1] not in (1, 2, 3, 4):
         raise InputError(f"{path}: unsupported image layout {img.shape}")
     if img.ndim not in (2, 3) or min(img.shape[:2]) < 2:
@@ -92,17 +77,44 @@ def _read_pixels(path, *, max_pixels=MAX_PIXELS):
     return img
 
 
-def _decode(data, pixels):
-    """imageio's first frame, with Pillow's own bomb guard raised to what we already allowed."""
-    import imageio.v3 as iio
+_OPENING = threading.Lock()  # Pillow's decompression-bomb guard is a global: set and restored under it
+
+
+def _decode(data, path, *, max_pixels):
+    """The first frame of the image in ``data``, by Pillow, its size checked from the header first.
+
+    As imageio's Pillow plugin gives it (what this package read through before): palette images
+    in their palette's colours, 16-bit PNGs as uint16, everything else in Pillow's own mode.
+    """
     from PIL import Image
 
-    guard = Image.MAX_IMAGE_PIXELS
-    Image.MAX_IMAGE_PIXELS = max(guard or 0, pixels + 1)
     try:
-        return iio.imread(data, index=0)
-    finally:
-        Image.MAX_IMAGE_PIXELS = guard
+        with _OPENING:
+            guard, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # our own limit is checked below
+            try:
+                image = Image.open(io.BytesIO(data))  # the header only
+            finally:
+                Image.MAX_IMAGE_PIXELS = guard
+        with image:
+            w, h = image.size
+            if w * h > max_pixels:
+                raise InputError(
+                    f"{path}: the image is {w}x{h} = {w * h} pixels, more than the {max_pixels} allowed; "
+                    "raise the limit with --max-pixels (max_pixels=) or give a smaller image"
+                )
+            try:
+                image.seek(0)
+                if image.mode == "P":
+                    image = image.convert(image.palette.mode)
+                elif image.format == "PNG" and image.mode == "I":
+                    image = image.convert("I;16" if sys.byteorder == "little" else "I;16B")
+                return np.asarray(image)
+            except MemoryError:
+                raise InputError(f"{path}: not enough memory to decode a {w}x{h} image") from None
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - Pillow raises many types for unreadable files
+        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
 
 
 def _first_line(exc):

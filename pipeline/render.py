@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .coverage import fill_coverage
 from .options import MAX_SIDE
 
 __all__ = ["Canvas", "fit_canvas", "choose_canvas", "rasterize", "panels", "contact_sheet", "label", "level_labels",
@@ -110,10 +111,11 @@ def choose_canvas(image_shapes, lower, upper, *, size=None, max_side=MAX_SIDE):
 def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     """Anti-aliased coverage image of a polygon: each pixel's grey is the area of it inside the shape.
 
-    Rendered by matplotlib's Agg rasteriser (no figure, no pyplot): exact area coverage at 1/256
-    of a pixel, by the nonzero winding rule (a frame that folds over itself is filled where it
-    overlaps, not left with a hole), clipped to the canvas. Snapping to the pixel grid is off,
-    so a shape is where its coordinates say, to the 1/256 pixel.
+    Fills are exact (:func:`pipeline.coverage.fill_coverage`): each pixel's area inside the shape to
+    1e-6 of a pixel, rounded to 8 bits, by the nonzero winding rule (a frame that folds over itself
+    is filled where it overlaps, not left with a hole), clipped to the canvas. Outlines are stroked
+    by matplotlib's Agg (no figure, no pyplot; loaded when the first outline is drawn), ``thickness``
+    pixels wide with round joins and caps, snapping off, to 1/256 of a pixel.
 
     Parameters
     ----------
@@ -125,7 +127,7 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     thickness : float, keyword-only
     closed : bool, keyword-only
         False: an open chain (the frames of the ``'intrinsic'`` baseline); with ``outline`` it is
-        drawn open, so its closing gap shows.
+        drawn open, so its closing gap shows (a fill closes it).
 
     Returns
     -------
@@ -140,12 +142,19 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     >>> img[4, 1:9].tolist()
     [0, 255, 255, 255, 255, 255, 128, 0]
     """
+    xy = canvas.to_pixels(points)
+    if not outline:
+        return fill_coverage(xy, canvas.width, canvas.height)
+    return _stroke(xy, canvas, thickness=thickness, closed=closed)
+
+
+def _stroke(xy, canvas, *, thickness, closed):
+    """The outline of ``xy`` (canvas pixels) stroked by Agg: its coverage image."""
     import cv2
     from matplotlib.path import Path
     from matplotlib.transforms import IdentityTransform
 
     renderer, gc = _agg(canvas.width, canvas.height)
-    xy = canvas.to_pixels(points)
     # Agg's device space: x right from the left edge, y up from the bottom edge
     v = np.empty((len(xy) + 1, 2))
     v[:-1, 0] = xy[:, 0] + 0.5
@@ -157,12 +166,8 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
         codes[-1] = Path.CLOSEPOLY
     else:
         v, codes = v[:-1], codes[:-1]
-    if outline:
-        gc.set_linewidth(float(thickness))  # points at 72 dpi: pixels
-        renderer.draw_path(gc, Path(v, codes), IdentityTransform(), None)
-    else:
-        gc.set_linewidth(0.0)
-        renderer.draw_path(gc, Path(v, codes), IdentityTransform(), (1.0, 1.0, 1.0, 1.0))
+    gc.set_linewidth(float(thickness))  # points at 72 dpi: pixels
+    renderer.draw_path(gc, Path(v, codes), IdentityTransform(), None)
     return cv2.extractChannel(np.asarray(renderer.buffer_rgba()), 3)  # the coverage is the alpha
 
 

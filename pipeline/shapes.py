@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from .contour import contour_length, snap_anchors, trace
-from .correspondence import correspond
 from .errors import InputError
 from .images import read_mask
 from .options import MAX_PIXELS, MAX_POINTS, MorphOptions
@@ -154,6 +153,8 @@ def _sampled(shape, n, *, anchors, before, match, watch):
     if before is None or match == "minx":
         with watch("resample"):
             return replace(shape, points=resample(shape.contour, n))
+    from .correspondence import correspond  # loaded only for a matching other than minx
+
     with watch("correspond"):  # the dense contour, so that an elastic match samples the traced outline itself
         return replace(shape, points=correspond(before.points, shape.contour, match=match))
 

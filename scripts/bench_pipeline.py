@@ -19,7 +19,7 @@ runs in a fresh Python process, best of ``--repeat``:
   MP4, and Pillow's ``Image.save(save_all=True)`` of palette images (same palette, same frame
   delays) for GIF. Only the encoding is timed.
 
-The ratio is pipeline / encoder alone. Then one long run (``--memory-frames``) of each format
+The ratios are pipeline / encoder alone (the warm one) and command / encoder alone (the whole one). Then one long run (``--memory-frames``) of each format
 checks that peak memory does not grow with the number of frames, and the default run (``mrmorph``
 with no arguments: France to Germany, 6144 points, 61 frames to GIF) is timed with each
 ``--match``. Prints Markdown tables.
@@ -40,16 +40,15 @@ ARGS = ["--points", "8192", "--coarse", "4"]
 
 
 def _warm():
-    """Import what morph_images loads on first use (the encoder's child imports its own libraries too)."""
+    """Import what the command loads (the encoder's child imports its own libraries too)."""
     import cv2  # noqa: F401
-    import imageio.v3  # noqa: F401
     import PIL.Image  # noqa: F401
-    import skimage.measure  # noqa: F401
-    from matplotlib.backends.backend_agg import RendererAgg  # noqa: F401
-    from tqdm import tqdm  # noqa: F401
+    from PIL import GifImagePlugin, PngImagePlugin  # noqa: F401
 
     import pipeline.compose  # noqa: F401
-    import pipeline.metrics  # noqa: F401 - shapely, for the robust morph's check
+    import pipeline.crossings  # noqa: F401 - shapely, for the robust morph's check
+    import pipeline.writers.gif  # noqa: F401
+    import pipeline.writers.mp4  # noqa: F401
 
 
 def child(kind, fmt, frames, out):
@@ -186,8 +185,8 @@ def main():
     print(f"France -> Germany, 8192 points, coarse 4, {args.frames} frames at 1024x1024; x264 {MP4_PRESET} crf {MP4_CRF}; "
           f"best of {args.repeat} fresh processes\n")
     print("| output | " + " | ".join(f"{s} (s)" for s in stages)
-          + " | pipeline (s) | encoder alone (s) | ratio | command (s) | peak RSS (MB) | encoder RSS (MB) |")
-    print("|---" * (len(stages) + 7) + "|")
+          + " | pipeline (s) | encoder alone (s) | ratio | command (s) | command ratio | peak RSS (MB) | encoder RSS (MB) |")
+    print("|---" * (len(stages) + 8) + "|")
     with tempfile.TemporaryDirectory() as folder:
         frames_dir = Path(folder) / "frames"
         subprocess.run([sys.executable, "-m", "pipeline", *PAIR, "-q", "-o", str(frames_dir), "--frames", str(args.frames - 1),
@@ -199,7 +198,7 @@ def main():
                       for _ in range(args.repeat))
             sec = " | ".join(f"{full['seconds'].get(s, 0):.2f}" for s in stages)
             print(f"| {fmt} | {sec} | {full['wall']:.2f} | {alone['wall']:.2f} | {full['wall'] / alone['wall']:.2f} | {cmd:.2f} "
-                  f"| {full['rss_mb']:.0f} | {full['children_rss_mb']:.0f} |")
+                  f"| {cmd / alone['wall']:.2f} | {full['rss_mb']:.0f} | {full['children_rss_mb']:.0f} |")
         if args.memory_frames:
             print("\nPeak memory against the number of frames (same pair, 1024x1024):\n")
             print("| output | frames | pipeline (s) | peak RSS (MB) | encoder RSS (MB) | file (MB) |")

@@ -117,3 +117,20 @@ def polygons(draw, *, coarse=3, max_level=6, min_level=1):
     if _area(p) <= 0:
         p = p[::-1].copy()
     return p
+
+
+def grey(path):
+    """A picture as grey levels (0 background), whatever its colour channels."""
+    import imageio.v3 as iio
+
+    image = np.asarray(iio.imread(path), dtype=np.float64)
+    return image[..., :3].mean(axis=-1) if image.ndim == 3 else image
+
+
+def label_rows(sheet, cells):
+    """The label strips under each row of a contact sheet whose rows are ``cells`` high (plus label and gap)."""
+    from pipeline.render import LABEL_HEIGHT
+
+    step = cells + LABEL_HEIGHT + 4
+    count = (sheet.shape[0] + 4) // step
+    return [sheet[r * step + cells : r * step + cells + LABEL_HEIGHT] for r in range(count)]

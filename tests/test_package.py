@@ -106,3 +106,17 @@ def test_the_wheel_ships_the_default_pair(tmp_path):
     (wheel,) = tmp_path.glob("pipeline-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert {"pipeline/data/france.png", "pipeline/data/germany.png"} <= set(names)
+
+
+def test_every_python_example_of_the_readme_runs_and_its_shapes_hold(tmp_path):
+    """Each ```python block of README runs as written (from a folder where data/ is the clone's), and
+    every shape its comments state, ``name = ...  # (101, 768, 2)``, is the array's shape."""
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    assert blocks
+    (tmp_path / "data").symlink_to(ROOT / "data")
+    for block in blocks:
+        claims = re.findall(r"^(\w+) = .*#\s*(\([\d, ]+\))", block, flags=re.M)
+        checks = "".join(f"\nassert tuple({name}.shape) == {shape}, ({name!r}, {name}.shape)" for name, shape in claims)
+        out = subprocess.run([sys.executable, "-c", block + checks], capture_output=True, text=True, cwd=tmp_path)
+        assert out.returncode == 0, out.stderr
+    assert (tmp_path / "france.npz").is_file()  # the example's level-of-detail compression wrote its file

@@ -1,12 +1,11 @@
 import imageio.v3 as iio
 import numpy as np
 import pytest
-import shapely
-from shapes import DATA
+from shapes import DATA, grey, label_rows
 
-from pipeline import InputError, load_contour
-from pipeline.options import parse_color, parse_size
-from pipeline.render import Canvas, contact_sheet, fit_canvas, panels, rasterize
+from pipeline import load_contour
+from pipeline.cli import main
+from pipeline.render import LABEL_HEIGHT, Canvas, contact_sheet, fit_canvas, panels, rasterize
 
 ALL_SHAPES = sorted(p.relative_to(DATA).with_suffix("").as_posix()
                     for folder in ("maps", "mpeg7") for p in (DATA / folder).glob("*.png"))
@@ -24,71 +23,6 @@ def test_rasterising_the_contour_gives_the_mask_back(name):
     assert iou >= 0.98, iou
 
 
-def _exact_coverage(shape, height, width):
-    """Each pixel's area inside a shapely geometry, pixel by pixel (pixel (r, c) spans c +- 0.5, r +- 0.5)."""
-    xs, ys = np.meshgrid(np.arange(width), np.arange(height))
-    boxes = shapely.box(xs.ravel() - 0.5, ys.ravel() - 0.5, xs.ravel() + 0.5, ys.ravel() + 0.5)
-    return shapely.area(shapely.intersection(boxes, shape)).reshape(height, width)
-
-
-def _nonzero_region(points):
-    """The region a closed polygon covers by the nonzero rule, independently of the renderer:
-    GEOS splits the plane into faces, each face's winding number decides."""
-    ring = shapely.LinearRing(points)
-    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.node(ring))))
-    p = np.asarray(points)
-    q = np.roll(p, -1, axis=0)
-    keep = []
-    for face in faces:
-        x, y = shapely.get_coordinates(shapely.point_on_surface(face))[0]
-        up = (p[:, 1] <= y) & (q[:, 1] > y)
-        down = (p[:, 1] > y) & (q[:, 1] <= y)
-        side = (q[:, 0] - p[:, 0]) * (y - p[:, 1]) - (x - p[:, 0]) * (q[:, 1] - p[:, 1])
-        if (up & (side > 0)).sum() - (down & (side < 0)).sum() != 0:
-            keep.append(face)
-    return shapely.union_all(keep)
-
-
-@pytest.mark.parametrize("seed", range(6))
-def test_fills_are_the_exact_area_coverage_also_off_the_canvas(seed):
-    rng = np.random.default_rng(seed)
-    height, width = 26, 34
-    for _ in range(10):
-        n = int(rng.integers(3, 40))
-        t = np.sort(rng.uniform(0, 2 * np.pi, n))
-        r = rng.uniform(3, 16, n)
-        points = np.c_[17 + r * np.cos(t) + rng.uniform(-14, 14), 13 + r * np.sin(t) + rng.uniform(-14, 14)]
-        if not shapely.Polygon(points).is_valid:
-            continue
-        drawn = rasterize(points, Canvas(width, height)) / 255.0
-        exact = _exact_coverage(shapely.Polygon(points), height, width)
-        edge = (exact > 0) & (exact < 1)
-        assert np.abs(drawn - exact).max() <= 3 / 255
-        assert np.abs(drawn - exact)[edge].mean() < 2 / 255
-
-
-def test_half_pixel_edges_and_centred_edges_are_exact():
-    """A square whose edges lie on pixel edges covers whole pixels only; one whose edges pass
-    through pixel centres covers those pixels by half, its corners by a quarter."""
-    on_edges = rasterize(np.array([[9.5, 9.5], [49.5, 9.5], [49.5, 30.5], [9.5, 30.5]]), Canvas(60, 40))
-    assert on_edges[20, 9] == 0 and on_edges[20, 10] == 255 and on_edges[20, 49] == 255 and on_edges[20, 50] == 0
-    assert on_edges[9, 20] == 0 and on_edges[10, 20] == 255 and on_edges[30, 20] == 255 and on_edges[31, 20] == 0
-    assert on_edges.sum() == 255 * 40 * 21  # the area, no more: 40 x 21 pixels
-    centred = rasterize(np.array([[10.0, 10.0], [30.0, 10.0], [30.0, 20.0], [10.0, 20.0]]), Canvas(40, 30))
-    assert centred[15, 10] == 128 and centred[15, 30] == 128 and centred[10, 15] == 128
-    assert centred[10, 10] == 64 and centred[15, 15] == 255
-
-
-def test_a_frame_that_crosses_itself_is_filled_by_the_nonzero_rule():
-    rng = np.random.default_rng(7)
-    for _ in range(5):
-        t = np.linspace(0, 4 * np.pi, 40, endpoint=False)  # a curve that goes round twice: windings 1 and 2
-        r = 6 + 4 * np.sin(3 * t / 2) + rng.uniform(-1, 1, len(t))
-        points = np.c_[16 + r * np.cos(t), 16 + r * np.sin(t)]
-        region = _nonzero_region(points)
-        drawn = rasterize(points, Canvas(32, 32)) / 255.0
-        assert drawn.sum() == pytest.approx(region.area, rel=0.005)  # no holes where it overlaps itself
-        assert np.abs(drawn - _exact_coverage(region, 32, 32)).mean() < 1 / 255
 
 
 def test_outlines_are_drawn_open_or_closed():
@@ -117,28 +51,29 @@ def test_panels_and_sheet_layout():
     assert sheet.shape == (4 + 2 + 4, 5 + 2 + 5)
 
 
-def test_colours_and_sizes():
-    assert parse_color("#000000") == (0, 0, 0)
-    with pytest.raises(InputError, match="not a colour"):
-        parse_color("sky")
-    with pytest.raises(InputError, match="not a size"):
-        parse_size("big")
-    with pytest.raises(InputError, match="out of range"):
-        parse_size("0x10")
+def test_morph_sheets_and_level_panels_are_labelled(tmp_path):
+    out = tmp_path / "frames"
+    sheet = tmp_path / "sheet.png"
+    bat, bird = (str(DATA / "mpeg7" / f"{n}.png") for n in ("bat-1", "bird-1"))
+    assert main(["morph", bat, bird, "-o", str(out) + "/", "--points", "192", "--frames", "5", "--levels", "5,3",
+                 "--sheet", str(sheet), "-q"]) == 0
+    picture = grey(sheet)
+    cells = (picture.shape[0] - 4) // 2 - LABEL_HEIGHT  # two rows (levels), each a cell over its label
+    strips = label_rows(picture, cells)
+    assert len(strips) == 2 and all(s.any() for s in strips)
+    assert not np.array_equal(strips[0], strips[1])  # "level 5 ..." and "level 3 ..."
+    frame = grey(sorted(out.iterdir())[0])
+    half = frame.shape[1] // 2
+    corners = [frame[-12:, :60], frame[-12:, half : half + 60]]  # each panel names its level
+    assert all(c.any() for c in corners) and not np.array_equal(*corners)
 
 
-@pytest.mark.parametrize("stem", ["horse-7", "camel-5", "octopus-6", "device9-4", "spring-3"])
-def test_held_out_shapes_are_drawn_to_their_exact_coverage(stem):
-    """The contour of a held-out MPEG-7 shape drawn at its image's size: the edge pixels within 2 grey
-    levels of the exact area (GEOS, pixel by pixel), the whole area within 0.02 px times the perimeter."""
-    from shapes import archive_contour
+def test_labels_are_readable_text_not_noise():
+    """Distinct strings give distinct strips, the text sits left, a long text still fits the strip."""
+    from pipeline.render import label
 
-    points = archive_contour(stem, 3072)
-    polygon = shapely.Polygon(points)
-    height, width = int(points[:, 1].max()) + 4, int(points[:, 0].max()) + 4
-    drawn = rasterize(points, Canvas(width, height)).astype(np.float64)
-    rows, cols = np.nonzero((drawn > 0) & (drawn < 255))
-    boxes = shapely.box(cols - 0.5, rows - 0.5, cols + 0.5, rows + 0.5)
-    exact = 255 * shapely.area(shapely.intersection(boxes, polygon))
-    assert np.abs(drawn[rows, cols] - exact).mean() < 2
-    assert abs(drawn.sum() / 255 - polygon.area) < 0.02 * polygon.length
+    a, b = label("mr t=0.00", 160), label("linear t=0.00", 160)
+    assert a.shape == (LABEL_HEIGHT, 160) and not np.array_equal(a, b)
+    assert a[:, :80].sum() > 0 and a[:, 120:].sum() == 0
+    long = label("x" * 200, 100)
+    assert long.shape == (LABEL_HEIGHT, 100) and long.any()

@@ -31,7 +31,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..flow import Flow
 from ..geometry import extent, largest_moves
 from ..multires import check_resolution
 from .hierarchy import Choice, Hierarchy
@@ -248,6 +247,8 @@ def _flow_route(source, target, *, coarse, size):
     which the MR morph of the flowed shapes previews clean and the whole path checks clean on
     ROBUST_TIMES frames at full resolution and does not grow beyond WILD_GROW.
     """
+    from ..flow import Flow  # loaded only where the MR morph crosses itself
+
     flows = Flow(source), Flow(target)
     best, last = None, None
     for i, rung in enumerate(FLOW_RUNGS):

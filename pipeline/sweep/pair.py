@@ -10,7 +10,6 @@ measurement per method) before it times anything.
 import time
 from pathlib import Path
 
-import imageio.v3 as iio
 import numpy as np
 
 from ..choices import METHODS
@@ -36,8 +35,7 @@ def _warm_up(methods, coarse):
     global _WARM
     if _WARM:
         return
-    square = np.pad(np.full((8, 8), 255, np.uint8), 4)
-    trace(mask_from_pixels(iio.imread(iio.imwrite("<bytes>", square, extension=".png"))))
+    trace(mask_from_pixels(np.pad(np.full((8, 8), 255, np.uint8), 4)))
 
     t = np.linspace(0, 2 * np.pi, coarse * 16, endpoint=False)
     a = np.c_[np.cos(t), np.sin(t)]

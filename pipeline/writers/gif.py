@@ -120,14 +120,15 @@ class GifWriter(FrameWriter):
             self._receive(self.count - len(self._children) + 1)
 
     def _finish(self):
-        if self._fp.closed:
-            return
         try:
-            for index in range(max(0, self.count - len(self._children) + 1), self.count):
-                self._receive(index)
-            self._fp.write(b";")
+            if not self._fp.closed:
+                try:
+                    for index in range(max(0, self.count - len(self._children) + 1), self.count):
+                        self._receive(index)
+                    self._fp.write(b";")
+                finally:
+                    self._fp.close()  # a full disk may refuse even this: the children are stopped all the same
         finally:
-            self._fp.close()
             self._stop()
 
     def _stop(self):

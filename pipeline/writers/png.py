@@ -1,6 +1,7 @@
-"""PNG: a folder of frames (``frame_00000.png``, ...), and single images (contact sheets, diffs)."""
+"""PNG: a folder of frames (``frame_00000.png``, ...), and single images (contact sheets, diffs), by Pillow."""
 
 import numpy as np
+from PIL import Image
 
 from ..atomic import Transaction, describe
 from ..errors import InputError
@@ -17,12 +18,7 @@ class PngFolderWriter(FrameWriter):
     """
 
     def _append(self, coverage):
-        import imageio.v3 as iio
-
-        iio.imwrite(self.path / f"frame_{self.count:05d}.png", self.colours[coverage])
-
-    def _finish(self):
-        pass
+        Image.fromarray(self.colours[coverage]).save(self.path / f"frame_{self.count:05d}.png", format="PNG")
 
 
 def write_png(path, image):
@@ -33,9 +29,7 @@ def write_png(path, image):
 
 def write_png_to(staged, image):
     """Write a PNG into a staged output."""
-    import imageio.v3 as iio
-
     try:
-        iio.imwrite(staged.path, np.asarray(image, dtype=np.uint8), extension=".png")
+        Image.fromarray(np.asarray(image, dtype=np.uint8)).save(staged.path, format="PNG")
     except OSError as exc:
         raise InputError(f"{staged.target}: cannot write it ({describe(exc)})") from None

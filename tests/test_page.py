@@ -1,4 +1,4 @@
-"""The sweep's page (pipeline.sweep.page, report.html) and the labels of every picture the tool makes."""
+"""The sweep's page (pipeline.sweep.page, report.html): summary, plots, worst pairs, every row, in a real browser."""
 
 import csv
 import os
@@ -7,7 +7,7 @@ from html.parser import HTMLParser
 
 import numpy as np
 import pytest
-from shapes import DATA
+from shapes import DATA, grey, label_rows
 
 from pipeline import InputError
 from pipeline.cli import main
@@ -171,57 +171,14 @@ def test_the_report_in_a_real_browser(swept):
         driver.quit()
 
 
-def _grey(path):
-    """A picture as grey levels (0 background), whatever its colour channels."""
-    import imageio.v3 as iio
-
-    image = np.asarray(iio.imread(path), dtype=np.float64)
-    return image[..., :3].mean(axis=-1) if image.ndim == 3 else image
-
-
-def _label_rows(sheet, cells):
-    """The label strips under each row of a contact sheet whose rows are ``cells`` high (plus label and gap)."""
-    step = cells + LABEL_HEIGHT + 4
-    count = (sheet.shape[0] + 4) // step
-    return [sheet[r * step + cells : r * step + cells + LABEL_HEIGHT] for r in range(count)]
-
-
 def test_sweep_sheets_name_the_pair_and_each_row_its_method(swept):
     out, _ = swept
-    sheet = _grey(out / "sheets" / "bat-1__bird-1.png")
+    sheet = grey(out / "sheets" / "bat-1__bird-1.png")
     title, body = sheet[:LABEL_HEIGHT], sheet[LABEL_HEIGHT + 4 :]
     assert title.any()  # the pair
-    strips = _label_rows(body, 160)
+    strips = label_rows(body, 160)
     assert len(strips) == 2  # mr, linear
     assert all(s.any() for s in strips) and not np.array_equal(strips[0], strips[1])
-
-
-def test_morph_sheets_and_level_panels_are_labelled(tmp_path):
-    out = tmp_path / "frames"
-    sheet = tmp_path / "sheet.png"
-    bat, bird = (str(DATA / "mpeg7" / f"{n}.png") for n in ("bat-1", "bird-1"))
-    assert main(["morph", bat, bird, "-o", str(out) + "/", "--points", "192", "--frames", "5", "--levels", "5,3",
-                 "--sheet", str(sheet), "-q"]) == 0
-    picture = _grey(sheet)
-    cells = (picture.shape[0] - 4) // 2 - LABEL_HEIGHT  # two rows (levels), each a cell over its label
-    strips = _label_rows(picture, cells)
-    assert len(strips) == 2 and all(s.any() for s in strips)
-    assert not np.array_equal(strips[0], strips[1])  # "level 5 ..." and "level 3 ..."
-    frame = _grey(sorted(out.iterdir())[0])
-    half = frame.shape[1] // 2
-    corners = [frame[-12:, :60], frame[-12:, half : half + 60]]  # each panel names its level
-    assert all(c.any() for c in corners) and not np.array_equal(*corners)
-
-
-def test_labels_are_readable_text_not_noise():
-    """Distinct strings give distinct strips, the text sits left, a long text still fits the strip."""
-    from pipeline.render import label
-
-    a, b = label("mr t=0.00", 160), label("linear t=0.00", 160)
-    assert a.shape == (LABEL_HEIGHT, 160) and not np.array_equal(a, b)
-    assert a[:, :80].sum() > 0 and a[:, 120:].sum() == 0
-    long = label("x" * 200, 100)
-    assert long.shape == (LABEL_HEIGHT, 100) and long.any()
 
 
 def test_a_report_that_cannot_be_written_leaves_the_sweep_done(tmp_path, monkeypatch, capsys):
