@@ -62,33 +62,27 @@ def morph_images(paths, out, **options):
         How each image's contour is matched to the one before it (:func:`pipeline.correspond`):
         from the vertices of minimal x (the default), by the best cyclic shift under a
         similarity, or elastically.
-    frames : int, keyword-only
-        Frames per transition (default 60).
-    fps : float, keyword-only
-    hold : int, keyword-only
-        Extra frames on every key shape.
-    pingpong : bool, keyword-only
-        There and back.
-    ease : {'linear', 'smooth'}, keyword-only
-    level : int, optional, keyword-only
-        Draw the morph at this level of detail (finest when None).
-    levels : sequence of int, optional, keyword-only
-        Draw these levels side by side (the paper's Figure 5); not with ``level``.
+    frames, fps, hold, pingpong, ease : keyword-only
+        Timing: frames per transition (default 60), frames per second (30), extra frames on every
+        key shape (0), there and back (False), ``'linear'`` or ``'smooth'`` easing.
+    level, levels : int, or sequence of int, optional, keyword-only
+        Draw the morph at this level of detail (finest when None), or these levels side by side
+        (the paper's Figure 5); one or the other.
     outline : bool, keyword-only
         Draw outlines ``thickness`` pixels wide instead of filled shapes (open chains stay open).
     color, background : str or tuple, keyword-only
         Colours (names, ``#rrggbb``, ``r,g,b`` or a tuple).
     size : str or tuple, optional, keyword-only
-        ``'WxH'``: the picture's size. By default the inputs' size (the largest width and height
-        when they differ), at most :data:`pipeline.options.MAX_SIDE` on a side; the view zooms out only when a
-        frame would leave the inputs' frame, so no frame is clipped.
+        ``'WxH'``: the picture's size. By default the inputs' size (the largest width and height),
+        at most :data:`pipeline.options.MAX_SIDE` on a side; the view zooms out only when a frame
+        would leave the inputs' frame, so no frame is clipped.
     curves : str or Path, optional, keyword-only
         Also write the curves to this ``.npz`` (see :func:`pipeline.sinks.write_curves`).
     sheet : str or Path, optional, keyword-only
         Also write a contact sheet of ``sheet_frames`` (default 6) evenly spaced frames, one row per level.
     crf, preset : float and str, optional, keyword-only
         x264's constant rate factor (0 lossless to 51) and preset for an MP4 (default
-        :data:`pipeline.writers.mp4.MP4_CRF` and :data:`pipeline.writers.mp4.MP4_PRESET`).
+        :data:`pipeline.options.MP4_CRF`, :data:`~pipeline.options.MP4_PRESET`).
     progress : bool, keyword-only
         Show a progress bar on stderr.
 

@@ -19,10 +19,10 @@ runs in a fresh Python process, best of ``--repeat``:
   MP4, and Pillow's ``Image.save(save_all=True)`` of palette images (same palette, same frame
   delays) for GIF. Only the encoding is timed.
 
-The ratios are pipeline / encoder alone (the warm one) and command / encoder alone (the whole one). Then one long run (``--memory-frames``) of each format
-checks that peak memory does not grow with the number of frames, and the default run (``mrmorph``
-with no arguments: France to Germany, 6144 points, 61 frames to GIF) is timed with each
-``--match``. Prints Markdown tables.
+The ratios are pipeline / encoder alone (the warm one) and command / encoder alone (the whole one).
+Then one long run (``--memory-frames``) of each format checks that peak memory does not grow with
+the number of frames, and the default run (``mrmorph`` with no arguments: France to Germany, 6144
+points, 61 frames to GIF) is timed with each ``--match``. Prints Markdown tables.
 """
 
 import argparse
