@@ -52,23 +52,24 @@ def choose_points(length, coarse, points=None):
     (1536, '--points 1000 rounded up to 1536 = 3 * 2**9')
     """
     if points is None:
-        n = coarse
-        while n < length and n * 2 <= DEFAULT_POINTS_CAP:
-            n *= 2
-        return n, None
+        count = coarse
+        while count < length and count * 2 <= DEFAULT_POINTS_CAP:
+            count *= 2
+        return count, None
     if not isinstance(points, (int, np.integer)) or isinstance(points, bool):
         raise InputError(f"points must be a whole number, got {points!r}")
     if points < coarse:
         raise InputError(f"--points {points} is below the {coarse} coarse vertices")
     if points > MAX_POINTS:
         raise InputError(f"--points {points} is too large (at most {MAX_POINTS})")
-    n = coarse
-    while n < points:
-        n *= 2
-    if n > MAX_POINTS:
-        raise InputError(f"--points {points} rounds up to {n}, more than {MAX_POINTS}")
-    note = None if n == points else f"--points {points} rounded up to {n} = {coarse} * 2**{(n // coarse).bit_length() - 1}"
-    return n, note
+    count = coarse
+    while count < points:
+        count *= 2
+    if count > MAX_POINTS:
+        raise InputError(f"--points {points} rounds up to {count}, more than {MAX_POINTS}")
+    power = (count // coarse).bit_length() - 1
+    note = None if count == points else f"--points {points} rounded up to {count} = {coarse} * 2**{power}"
+    return count, note
 
 
 @dataclass(frozen=True)
@@ -133,26 +134,26 @@ def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0,
     read = _read_shapes(paths, smooth=options.smooth, foreground=options.foreground, coarse=options.coarse,
                         max_pixels=options.max_pixels, watch=watch)
     shapes, notes = [s for s, _ in read], [note for _, note in read if note]
-    n, note = choose_points(max(contour_length(s.contour) for s in shapes), options.coarse, options.points)
+    n_points, note = choose_points(max(contour_length(s.contour) for s in shapes), options.coarse, options.points)
     notes[:0] = [note] if note else []
     done = []
     for i, s in enumerate(shapes):
         anchors = None if options.anchors is None else options.anchors[i]
-        done.append(_sampled(s, n, anchors=anchors, before=done[-1] if i else None, match=match, watch=watch))
+        done.append(_sampled(s, n_points, anchors=anchors, before=done[-1] if i else None, match=match, watch=watch))
     return done, notes
 
 
-def _sampled(shape, n, *, anchors, before, match, watch):
-    """The shape with its contour resampled to ``n`` points: from the first anchor with every arc
+def _sampled(shape, n_points, *, anchors, before, match, watch):
+    """The shape with its contour resampled to ``n_points`` points: from the first anchor with every arc
     between two anchors the same number of points, or matched to the shape ``before`` it."""
     if anchors is not None:
         with watch("resample"):
             idx = snap_anchors(shape.contour, anchors, name=str(shape.path))
             ring = np.roll(shape.contour, -int(idx[0]), axis=0)
-            return replace(shape, anchors=idx, points=resample(ring, n, anchors=(idx - idx[0]) % len(ring)))
+            return replace(shape, anchors=idx, points=resample(ring, n_points, anchors=(idx - idx[0]) % len(ring)))
     if before is None or match == "minx":
         with watch("resample"):
-            return replace(shape, points=resample(shape.contour, n))
+            return replace(shape, points=resample(shape.contour, n_points))
     from .correspondence import correspond  # loaded only for a matching other than minx
 
     with watch("correspond"):  # the dense contour, so that an elastic match samples the traced outline itself

@@ -89,7 +89,7 @@ def main():
                 start = time.perf_counter()
                 frames = morph(src, tgt, t, method=m)
                 seconds[k, m] += time.perf_counter() - start
-                r = metrics.report(frames, src, tgt, t=t, closed=m != "intrinsic")
+                r = metrics.report(frames, src, tgt, t=t, closed=METHODS[m].closed)
                 rows[k, m].append(r)
                 line.append(f"{k}/{m}={r['self_intersecting_frames']}")
         if args.verbose:

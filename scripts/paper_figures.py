@@ -90,7 +90,7 @@ def figure6_9(pair, name, k=8, height=170, points=768):
     canvas = _canvas([per["mr"], per["intrinsic-affine"]], height)
     rows, colours, counts = [], [], {}
     for m in methods:
-        closed = m != "intrinsic"
+        closed = pipeline.METHODS[m].closed
         bad = self_intersecting(per[m], closed=closed)
         counts[m] = int(bad.sum())
         rows.append([rasterize(f, canvas, outline=True, thickness=1.5, closed=closed) for f in per[m]])

@@ -187,16 +187,16 @@ class Built:
 
 def build(source, target, *, coarse, shift=None, limit, robust, settle=True):
     """The :class:`Built` of the MR morph of checked ``source`` and ``target``; see :class:`pipeline.MRMorph`."""
-    n = check_resolution(len(source), coarse, name="source")
+    finest = check_resolution(len(source), coarse, name="source")
     if shift is not None:
         h = Hierarchy(source, target, Choice(int(shift) % len(source)), coarse=coarse)
         return Built(h, h)
-    level = min(n, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
+    level = min(finest, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
     size = float(extent(np.concatenate([source, target])))
     grid = CHECK if robust else PREVIEW
     later = robust and not settle and limit > 1
-    previewer = Previewer(source, target, levels=n, coarse=coarse)
-    found = search(previewer, limit=limit, level=level, size=size, grid=grid, whole=n if robust else level, later=later)
+    previewer = Previewer(source, target, levels=finest, coarse=coarse)
+    found = search(previewer, limit=limit, level=level, size=size, grid=grid, whole=finest if robust else level, later=later)
     if later and found.unchecked is not None:  # a choice previews clean quickly: settle() checks it
         h = previewer.hierarchy(found.unchecked)
         return Built(h, h, found.tried, preview_crossings=0, pending=Pending(source, target, limit, size))
@@ -210,7 +210,7 @@ def build(source, target, *, coarse, shift=None, limit, robust, settle=True):
     choice = found.unchecked if best is None else best.choice
     h = previewer.hierarchy(choice)
     if route is not None and route.faults.crossing > 0:  # neither is clean: the one that crosses less
-        if crossing_count(h.frames(ROBUST_TIMES[1:-1], n)) <= route.faults.crossing:
+        if crossing_count(h.frames(ROBUST_TIMES[1:-1], finest)) <= route.faults.crossing:
             route = None
     pace = checked_pace(best.frames, size) if robust and clean else None
     motion = route.path if route is not None else Paced(h, pace) if pace is not None else h

@@ -144,10 +144,9 @@ class Previewer:
 
     def frames(self, choice, level, times):
         """The frames of ``choice`` at ``times`` and ``level`` (at least its rigid level)."""
-        n = self.levels
-        level = max(level, choice.rigid)
-        upto = max(level, n - trailing_zeros(choice.shift)) if choice.shift else level
-        small = self.hierarchy(choice, 2 ** (n - upto))  # its finest level is level `upto` of the whole
+        finest, level = self.levels, max(level, choice.rigid)
+        upto = max(level, finest - trailing_zeros(choice.shift)) if choice.shift else level
+        small = self.hierarchy(choice, 2 ** (finest - upto))  # its finest level is level `upto` of the whole
         return small.frames(times, upto)[..., :: 2 ** (upto - level), :]
 
 

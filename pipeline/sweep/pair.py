@@ -46,7 +46,7 @@ def _warm_up(methods, coarse):
     _WARM = True
 
 
-def run_pair(source, target, methods, options, sheet=None):
+def run_pair(source, target, methods, options, *, sheet=None):
     """Morph one pair by every method and measure it: a list of rows (dicts of :data:`COLUMNS`).
 
     ``options``: :meth:`pipeline.options.SweepOptions.as_dict`. Never raises for bad input: a row's

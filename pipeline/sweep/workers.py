@@ -24,8 +24,10 @@ CONNECT_TIMEOUT = 10
 STOP_SIGNALS = set(signals.STOP)
 
 
-def _task(args):
-    return run_pair(*args)
+def _task(task):
+    """Run one task: (source, target, methods, options, sheet)."""
+    source, target, methods, options, sheet = task
+    return run_pair(source, target, methods, options, sheet=sheet)
 
 
 def execute(tasks, *, workers, scheduler):
