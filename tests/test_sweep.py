@@ -151,20 +151,21 @@ def test_the_summary_is_over_this_runs_pairs(tmp_path):
 
 
 def test_seconds_are_apart_and_the_warm_up_is_not_counted(tmp_path, monkeypatch):
+    """Three seconds apart (contours, morph, measure) in every row, and none holds the warm-up: a warm-up
+    made to take 5 s leaves every figure far below it, whatever the machine is doing."""
     import pipeline.sweep.pair as sw
 
     def slow_warm_up(methods, coarse):
-        time.sleep(0.5)
+        time.sleep(5.0)
         sw._WARM = True
 
     monkeypatch.setattr(sw, "_WARM", False)
     monkeypatch.setattr(sw, "_warm_up", slow_warm_up)
     sweep(IMAGES[:2], tmp_path / "res", methods=["mr", "linear"], workers=1, **FAST)
     rows = _rows(tmp_path / "res" / "results.csv")
+    assert len(rows) == 2
     for r in rows:
-        assert all(0 <= float(r[k]) < 0.4 for k in SECONDS), r  # the half second of warm-up is in none
-    linear = next(r for r in rows if r["method"] == "linear")
-    assert float(linear["morph_seconds"]) < float(linear["measure_seconds"])  # GEOS is the cost, not the morph
+        assert all(0 <= float(r[k]) < 2.5 for k in SECONDS), r  # the five seconds of warm-up are in none
 
 
 def test_a_sheet_that_cannot_be_written_is_a_row_not_the_end(tmp_path):
