@@ -30,6 +30,7 @@ import stat
 import tempfile
 from pathlib import Path
 
+from . import signals
 from .errors import InputError
 
 __all__ = ["Staged", "Transaction", "check_target", "describe", "UMASK"]
@@ -224,8 +225,9 @@ class Transaction:
     ['a.txt', 'b.txt']
     """
 
-    def __init__(self):
+    def __init__(self, *, final=False):
         self.staged = []
+        self.final = final  # committing it ends the run, whatever the command (see pipeline.signals)
 
     def stage(self, target, *, folder=False):
         """A :class:`Staged` output of this transaction."""
@@ -234,10 +236,13 @@ class Transaction:
         return staged
 
     def commit(self):
+        """Make every output durable (a stop signal may still stop this), then rename them all over
+        their targets, one critical section (:func:`pipeline.signals.committing`)."""
         for s in self.staged:
             s.finish()
-        for s in self.staged:
-            s.commit()
+        with signals.committing(final=self.final):
+            for s in self.staged:
+                s.commit()
 
     def discard(self):
         for s in self.staged:

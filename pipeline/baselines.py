@@ -14,7 +14,7 @@ weighted change of the edge lengths that closes the polygon (closed form, two La
 import numpy as np
 
 from .errors import InputError
-from .geometry import check_pair, check_times, interpolate
+from .geometry import check_pair, check_times, interpolate, pin_ends
 from .multires import check_resolution, from_angle_length, to_angle_length
 
 __all__ = ["Baseline", "BASELINES"]
@@ -113,11 +113,18 @@ class Baseline:
         return other is self
 
     def frames(self, t, *, level=None):
-        """The frames at times ``t``; with ``level``, every ``2**(n - level)``-th vertex (``N = coarse * 2**n``)."""
-        frames = self._frames(self.source, self.target, check_times(t))
+        """The frames at times ``t``; with ``level``, every ``2**(n - level)``-th vertex (``N = coarse * 2**n``);
+        at t = 0 and t = 1 the source and the target themselves, to the bit."""
+        t = check_times(t)
+        frames = self._frames(self.source, self.target, t)
+        step = 1
         if level is not None:
             n = check_resolution(len(self.source), self.coarse, name="source")
-            if not isinstance(level, (int, np.integer)) or not 0 <= level <= n:
+            if not isinstance(level, (int, np.integer)) or isinstance(level, bool) or not 0 <= level <= n:
                 raise InputError(f"level must be an integer from 0 to {n}, got {level!r}")
-            frames = frames[..., :: 2 ** (n - level), :]
-        return frames
+            step = 2 ** (n - level)
+            frames = frames[..., ::step, :]
+        src, tgt = self.source, self.target
+        if frames.shape[-2] != len(src[::step]):  # the open chains of 'intrinsic': the closing point too
+            src, tgt = np.concatenate([src, src[:1]]), np.concatenate([tgt, tgt[:1]])
+        return pin_ends(frames, t, src[::step], tgt[::step])

@@ -12,6 +12,7 @@ Nothing here imports numpy: ``--help``, ``--version`` and every refusal of the o
 
 import argparse
 import os
+import signal
 import sys
 import warnings
 
@@ -370,39 +371,55 @@ BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OMP_NUM_TH
 
 
 def main(argv=None):
-    """Entry point of ``mrmorph``; returns the exit status."""
+    """The ``mrmorph`` command with the arguments ``argv`` (the process's by default): its exit status."""
     for name, value in BLAS_THREADS.items():
         os.environ.setdefault(name, value)
+    previous = signals.install()  # {} where the entry point (pipeline.__main__) installed them first
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version")):
         argv.insert(0, "morph")
-    args = build_parser().parse_args(argv)
-    run = {"morph": _run_morph, "sweep": _run_sweep, "report": _run_report, "compare": _run_compare,
-           "regress": _run_regress}[args.command]
-    previous = signals.install()
-    stopped = False
+    command = None
     try:
+        args = build_parser().parse_args(argv)
+        command = args.command
+        signals.hold(command in HELD)
+        run = {"morph": _run_morph, "sweep": _run_sweep, "report": _run_report, "compare": _run_compare,
+               "regress": _run_regress}[command]
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             code = run(args)
+        signals.done()  # the outcome is known: a signal from now on comes too late to change it
         if not getattr(args, "quiet", False):
             for w in caught:
                 print(f"mrmorph: warning: {one_line(w.message)}", file=sys.stderr)
+        if signals.late() is not None:
+            name = "SIGTERM" if signals.late() == signal.SIGTERM else "SIGINT"
+            print(f"mrmorph: note: {name} came after the outputs began to be committed: they are whole", file=sys.stderr)
         return code
     except InputError as exc:
+        signals.done()
         print(f"mrmorph: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
-        stopped = True
-        what = "terminated" if isinstance(exc, signals.Terminated) else "interrupted"
-        if args.command == "sweep":
-            print(f"mrmorph: {what}; the rows written so far are kept: run the same command to resume", file=sys.stderr)
-        else:
-            print(f"mrmorph: {what}; no output was written", file=sys.stderr)
-        return 143 if isinstance(exc, signals.Terminated) else 130
+        return stopped(exc, command=command)
     finally:
-        if not stopped:  # after a signal the process is on its way out: later signals stay ignored
-            signals.restore(previous)
+        signals.restore(previous)
+
+
+#: The commands whose outputs are their result: once those are committed, no signal stops them.
+HELD = ("morph", "report", "compare")
+
+
+def stopped(exc, *, command):
+    """Say that a signal stopped the run (one line): its exit status, 130 for SIGINT, 143 for SIGTERM."""
+    what = "terminated" if isinstance(exc, signals.Terminated) else "interrupted"
+    if command == "sweep":
+        print(f"mrmorph: {what}; the rows written so far are kept: run the same command to resume", file=sys.stderr)
+    elif command == "regress":
+        print(f"mrmorph: {what}; the reference frames are as they were", file=sys.stderr)
+    else:
+        print(f"mrmorph: {what}; no output was written", file=sys.stderr)
+    return 143 if isinstance(exc, signals.Terminated) else 130
 
 
 if __name__ == "__main__":

@@ -27,7 +27,8 @@ import numpy as np
 
 from .atomic import Transaction
 from .choices import METHODS
-from .options import MorphOptions
+from .errors import InputError
+from .options import MorphOptions, check_picture, output_kind
 from .plan import morph_notes, plan_morph
 from .render import choose_canvas
 from .shapes import prepare_shapes
@@ -97,8 +98,10 @@ def morph_images(paths, out, **options):
         pixels), and ``seconds`` spent per stage (read, contour, resample, correspond, morph, render,
         encode).
     """
-    paths = [Path(p) for p in paths]
-    return _run(paths, out, MorphOptions.check(paths, out, **options))
+    if out is None:
+        raise InputError("out must be where the morph goes: a .gif, an .mp4 or a folder for PNG frames, got None")
+    checked = MorphOptions.check(paths, out, **options)
+    return _run([Path(p) for p in paths], out, checked)
 
 
 def _run(paths, out, o):
@@ -111,6 +114,8 @@ def _run(paths, out, o):
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
             images = [s.image_shape for s in shapes]
             canvas, _ = choose_canvas(images, np.full(2, np.inf), np.full(2, -np.inf), size=o.size)  # the inputs' view
+            panels = len(o.levels) if o.levels is not None else 1
+            check_picture(canvas.width * panels, canvas.height, kind=output_kind(out), why="the inputs' size")
             sinks.begin(canvas)  # the picture's size is the inputs': the encoder can start before the morph
             plan = plan_morph(shapes, o, watch=watch, settle=not SETTLE_BESIDE)
             with FrameStore(plan, watch=watch) as store:

@@ -15,8 +15,8 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["signed_area", "orient_ccw", "start_at_min_x", "extent", "bounds", "largest_moves", "interpolate", "check_points",
-           "check_pair", "check_times", "require_ccw", "cyclic_next", "cyclic_prev", "procrustes_distance", "align_to",
-           "MAX_COORDINATE"]
+           "check_pair", "check_times", "pin_ends", "require_ccw", "cyclic_next", "cyclic_prev", "procrustes_distance",
+           "align_to", "MAX_COORDINATE"]
 
 
 #: Coordinates must be below this in magnitude: the core squares lengths and multiplies
@@ -366,11 +366,34 @@ def check_pair(source, target, *, func="pipeline.morph"):
 
 
 def check_times(t):
-    """Times as a float64 array, all finite and in [0, 1]."""
+    """Times as a float64 array, all finite and in [0, 1].
+
+    Examples
+    --------
+    >>> check_times([0, 0.5]).tolist()
+    [0.0, 0.5]
+    >>> check_times("abc")
+    Traceback (most recent call last):
+    ...
+    pipeline.errors.InputError: t must be a time or an array of times between 0 and 1, got 'abc'
+    """
+    kind = np.asarray(t).dtype.kind if not isinstance(t, (str, bytes)) else "U"
+    if kind not in "iuf":
+        raise InputError(f"t must be a time or an array of times between 0 and 1, got {t!r}"[:200])
     t = np.asarray(t, dtype=np.float64)
     if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(t > 1):
         raise InputError("t must hold times between 0 and 1")
     return t
+
+
+def pin_ends(frames, t, source, target):
+    """``frames`` (``t.shape + (M, 2)``) with the frames at t = 0 and t = 1 set to ``source`` and ``target`` (M, 2):
+    the morph's ends are its inputs to the bit, whatever the rounding of the way it computes them."""
+    for when, shape in ((0.0, source), (1.0, target)):
+        at = t == when
+        if np.any(at):
+            frames[at] = shape
+    return frames
 
 
 def require_ccw(points, *, name="points", func="this function"):

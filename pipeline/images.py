@@ -65,56 +65,126 @@ def _read_pixels(path, *, max_pixels=MAX_PIXELS):
         data = path.read_bytes()
     except OSError as exc:
         raise InputError(f"{path}: cannot read it ({describe(exc)})") from None
+    if not data:
+        raise InputError(f"{path}: the file is empty, not an image")
     img = _decode(data, path, max_pixels=max_pixels)
     if img.ndim == 3 and img.shape[-1] not in (1, 2, 3, 4):
-        raise InputError(f"{path}: unsupported image layout {img.shape}")
+        raise InputError(f"{path}: an image of {img.shape[-1]} channels; give gray, gray and alpha, RGB or RGBA")
     if img.ndim not in (2, 3) or min(img.shape[:2]) < 2:
-        raise InputError(f"{path}: unsupported image shape {img.shape}")
+        size = "x".join(map(str, img.shape[1::-1])) if img.ndim >= 2 else str(img.size)
+        raise InputError(f"{path}: the image is {size} pixels: too small for a silhouette (at least 2x2)")
     if img.dtype.kind not in "biuf":
-        raise InputError(f"{path}: unsupported pixel type {img.dtype}")
-    if img.dtype.kind == "f" and not np.all(np.isfinite(img)):
-        raise InputError(f"{path}: the image holds NaN or infinite values; a silhouette needs finite pixel values")
+        raise InputError(f"{path}: pixels of type {img.dtype} (complex or other); give integer or floating-point pixels")
+    if img.dtype.kind == "f":
+        if not np.all(np.isfinite(img)):
+            raise InputError(f"{path}: the image holds NaN or infinite values; a silhouette needs finite pixel values")
+        img = _unit_range(img)
     return img
+
+
+def _unit_range(img):
+    """A floating-point image mapped onto [0, 1] (float32), so that nothing later overflows: the same
+    order of values, so the same mask (two colours stay two, Otsu's threshold is affine-invariant)."""
+    lo, hi = float(img.min()), float(img.max())
+    if hi == lo:
+        return np.zeros(img.shape, np.float32)
+    return ((img.astype(np.float64) - lo) / (hi - lo)).astype(np.float32)
+
+
+#: File signatures: what a file starts with, and the format it announces.
+SIGNATURES = ((b"\x89PNG\r\n\x1a\n", "PNG"), (b"GIF87a", "GIF"), (b"GIF89a", "GIF"), (b"\xff\xd8", "JPEG"),
+              (b"II*\x00", "TIFF"), (b"MM\x00*", "TIFF"), (b"II+\x00", "TIFF"), (b"MM\x00+", "TIFF"), (b"BM", "BMP"))
+
+
+def _format(data):
+    """The format the bytes announce, or None."""
+    return next((name for sig, name in SIGNATURES if data.startswith(sig)), None)
+
+
+def _decode(data, path, *, max_pixels):
+    """The first frame of the image in ``data``, its size checked from the header first.
+
+    TIFFs by tifffile (every pixel type: 8 to 64 bits, integers and floats, gray to RGBA), the
+    others by Pillow, as imageio's Pillow plugin gave them (what this package read through
+    before): palette images in their palette's colours, 16-bit PNGs as uint16, everything else in
+    Pillow's own mode. A file that no decoder can read is refused with the reason in words.
+    """
+    kind = _format(data)
+    try:
+        if kind == "TIFF":
+            return _tiff(data, path, max_pixels=max_pixels)
+        return _pillow(data, path, max_pixels=max_pixels)
+    except InputError:
+        raise
+    except MemoryError:
+        raise InputError(f"{path}: not enough memory to decode it") from None
+    except Exception as exc:  # noqa: BLE001 - decoders raise many types for unreadable files
+        raise InputError(f"{path}: {_reason(kind, exc)}") from None
+
+
+def _reason(kind, exc):
+    """Why a file could not be decoded, in words: 'truncated PNG (...)', 'not an image (...)'."""
+    text = _first_line(exc)
+    if kind is None:
+        return "not an image: it starts like no PNG, GIF, JPEG, TIFF or BMP file"
+    lowered = text.lower()
+    if "truncated" in lowered or "premature" in lowered or "not enough data" in lowered:
+        return f"truncated {kind}: the file ends before the image does"
+    if "cannot identify" in lowered:
+        return f"{kind} with a damaged header: its start says {kind}, its header cannot be read"
+    return f"damaged {kind}: the image data cannot be decoded ({text})"
+
+
+def _too_large(path, w, h, max_pixels):
+    if w * h > max_pixels:
+        raise InputError(
+            f"{path}: the image is {w}x{h} = {w * h} pixels, more than the {max_pixels} allowed; "
+            "raise the limit with --max-pixels (max_pixels=) or give a smaller image"
+        )
 
 
 _OPENING = threading.Lock()  # Pillow's decompression-bomb guard is a global: set and restored under it
 
 
-def _decode(data, path, *, max_pixels):
-    """The first frame of the image in ``data``, by Pillow, its size checked from the header first.
-
-    As imageio's Pillow plugin gives it (what this package read through before): palette images
-    in their palette's colours, 16-bit PNGs as uint16, everything else in Pillow's own mode.
-    """
+def _pillow(data, path, *, max_pixels):
     from PIL import Image
 
-    try:
-        with _OPENING:
-            guard, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # our own limit is checked below
-            try:
-                image = Image.open(io.BytesIO(data))  # the header only
-            finally:
-                Image.MAX_IMAGE_PIXELS = guard
-        with image:
-            w, h = image.size
-            if w * h > max_pixels:
-                raise InputError(
-                    f"{path}: the image is {w}x{h} = {w * h} pixels, more than the {max_pixels} allowed; "
-                    "raise the limit with --max-pixels (max_pixels=) or give a smaller image"
-                )
-            try:
-                image.seek(0)
-                if image.mode == "P":
-                    image = image.convert(image.palette.mode)
-                elif image.format == "PNG" and image.mode == "I":
-                    image = image.convert("I;16" if sys.byteorder == "little" else "I;16B")
-                return np.asarray(image)
-            except MemoryError:
-                raise InputError(f"{path}: not enough memory to decode a {w}x{h} image") from None
-    except InputError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - Pillow raises many types for unreadable files
-        raise InputError(f"{path}: cannot read it as an image ({_first_line(exc)})") from None
+    with _OPENING:
+        guard, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # our own limit is checked below
+        try:
+            image = Image.open(io.BytesIO(data))  # the header only
+        finally:
+            Image.MAX_IMAGE_PIXELS = guard
+    with image:
+        w, h = image.size
+        _too_large(path, w, h, max_pixels)
+        try:
+            image.seek(0)
+            if image.mode == "P":
+                image = image.convert(image.palette.mode)
+            elif image.format == "PNG" and image.mode == "I":
+                image = image.convert("I;16" if sys.byteorder == "little" else "I;16B")
+            return np.asarray(image)
+        except MemoryError:
+            raise InputError(f"{path}: not enough memory to decode a {w}x{h} image") from None
+
+
+def _tiff(data, path, *, max_pixels):
+    import tifffile
+
+    with tifffile.TiffFile(io.BytesIO(data)) as tif:
+        page = tif.pages[0]
+        h, w = page.shape[:2] if page.ndim >= 2 else (1, page.size)
+        _too_large(path, w, h, max_pixels)
+        try:
+            img = page.asarray()
+        except MemoryError:
+            raise InputError(f"{path}: not enough memory to decode a {w}x{h} image") from None
+        if page.photometric == tifffile.PHOTOMETRIC.PALETTE and page.colormap is not None:
+            img = np.moveaxis(page.colormap[:, img], 0, -1)  # the palette's colours, as for other formats
+    if img.ndim == 3 and img.shape[0] in (3, 4) and img.shape[-1] not in (1, 2, 3, 4):  # planar: channels first
+        img = np.moveaxis(img, 0, -1)
+    return img
 
 
 def _first_line(exc):

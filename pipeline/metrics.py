@@ -14,7 +14,7 @@ their crossing pairs counted, with an STRtree over the segments.
 import numpy as np
 
 from .crossings import crossings, self_intersecting
-from .geometry import align_to, extent, signed_area
+from .geometry import align_to, check_times, extent, signed_area
 
 __all__ = ["frame_figures", "report"]
 
@@ -98,7 +98,7 @@ def report(frames, source, target, *, t=None, closed=True):
                          f"({'closed' if closed else 'open'} frames)")
     step = len(src) // m
     src, tgt = src[::step], tgt[::step]  # the source and target at the frames' level
-    t = np.linspace(0, 1, len(f)) if t is None else np.asarray(t, dtype=np.float64)
+    t = np.linspace(0, 1, len(f)) if t is None else check_times(t)
     size = float(extent(np.concatenate([src, tgt])))
     per = frame_figures(f, closed=closed)
     body = f if closed else f[:, :m]

@@ -23,8 +23,8 @@ from .choices import check_choice
 from .errors import InputError
 
 __all__ = ["MorphOptions", "SweepOptions", "parse_anchors", "parse_levels", "parse_color", "parse_size", "output_kind",
-           "check_fps", "check_frames_folder", "whole", "DEFAULT_PAIR", "MAX_PIXELS", "MAX_POINTS", "MAX_SIDE", "MP4_PRESET",
-           "MP4_CRF"]
+           "check_fps", "check_frames_folder", "check_picture", "whole", "DEFAULT_PAIR", "MAX_PICTURE", "MP4_MAX_SIDE",
+           "MAX_PIXELS", "MAX_POINTS", "MAX_SIDE", "MP4_PRESET", "MP4_CRF"]
 
 #: The pair morphed when no image is given (the paper's Figure 5), shipped with the package.
 DEFAULT_PAIR = tuple(Path(__file__).resolve().parent / "data" / name for name in ("france.png", "germany.png"))
@@ -35,6 +35,12 @@ MAX_PIXELS = 40_000_000
 MAX_POINTS = 2**20
 #: Without ``size``, a picture larger than this on a side is scaled down to fit (and says so).
 MAX_SIDE = 2048
+#: The largest picture a run draws (its levels side by side): 4096 x 2048 pixels. Every output of a
+#: picture this large is written in under 1 GB (x264 keeps about 100 bytes a pixel, MP4 at 8 MP:
+#: 0.86 GB at its peak; GIF and PNG frames much less); ``--size`` beyond it is refused at once.
+MAX_PICTURE = 8_388_608
+#: The widest and tallest picture x264 takes (its sides, padded to even).
+MP4_MAX_SIDE = 16384
 #: x264 settings of the MP4 writer, chosen by measurement on France to Germany at 1024x1024, 120
 #: frames (README, Speed): near 50 dB PSNR, veryfast at crf 16 makes the smallest file but for
 #: medium's in two thirds of its time; superfast is faster still but its file is 25% larger.
@@ -165,6 +171,17 @@ def check_frames_folder(target):
             )
 
 
+def check_picture(width, height, *, kind, why="--size"):
+    """Refuse a picture of ``width`` x ``height`` pixels (its levels side by side) that is too large to
+    draw, or, for ``kind`` 'mp4', that x264 cannot take; ``why`` says where its size comes from."""
+    if width * height > MAX_PICTURE:
+        raise InputError(f"{why} makes a picture of {width}x{height} = {width * height} pixels, more than the {MAX_PICTURE} "
+                         "a run draws (4096x2048); give a smaller --size or draw fewer --levels")
+    if kind == "mp4" and max(width + width % 2, height + height % 2) > MP4_MAX_SIDE:
+        raise InputError(f"{why} makes a picture of {width}x{height} pixels; an MP4 (x264) takes at most {MP4_MAX_SIDE} "
+                         "on a side: give a smaller --size, or write a GIF or PNG frames")
+
+
 def whole(name, value, low, high=None):
     """``value`` as an int if it is a whole number from ``low`` to ``high``, else an InputError naming ``name``."""
     if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < low or (high is not None and value > high):
@@ -191,6 +208,13 @@ def _points(value, coarse):
     return int(value)
 
 
+def _path(what, value):
+    """``value`` as a Path, if it is a path (a string or os.PathLike) at all."""
+    if not isinstance(value, (str, os.PathLike)) or not str(value):
+        raise InputError(f"{what} must be a file name (a str or a Path), got {value!r}")
+    return Path(value)
+
+
 def _anchor_set(a):
     """One image's anchors as a tuple of (x, y) floats (from a string, pairs, or a flat list)."""
     if isinstance(a, str):
@@ -210,6 +234,8 @@ def _anchor_set(a):
 def _check_anchor_sets(anchors, count):
     if anchors is None:
         return None
+    if isinstance(anchors, (str, numbers.Number)) or not hasattr(anchors, "__len__"):
+        raise InputError(f"anchors must be one set of points per image, got {anchors!r}")
     if len(anchors) != count:
         raise InputError(f"--anchors was given {len(anchors)} times for {count} images: give it once per image")
     parsed = [_anchor_set(a) for a in anchors]
@@ -266,13 +292,20 @@ class MorphOptions:
         if unknown:
             raise InputError(f"{unknown[0]!r} is not an option of morph_images, must be one of {', '.join(cls.names())}")
         o = replace(cls(), **options)
-        paths = [Path(p) for p in paths]
+        if isinstance(paths, (str, bytes, os.PathLike)):
+            raise InputError(f"paths must be a list of image files, got one: {paths!r}; give [source, target, ...]")
+        paths = [_path("an image", p) for p in paths]
+        if out is not None:
+            out = _path("the output", out)
         if len(paths) < least:
             raise InputError(f"a morph needs at least {least} images, got {len(paths)}")
         checked = replace(o, **_contour_fields(o, len(paths)), **_picture_fields(o, out))
         if out is not None:
             out = Path(out)
             _check_outputs(out, output_kind(out), checked, paths)
+            if checked.size is not None:
+                panels = len(checked.levels) if checked.levels is not None else 1
+                check_picture(checked.size[0] * panels, checked.size[1], kind=output_kind(out))
         return checked
 
     def as_record(self, paths, n_points):
@@ -341,7 +374,8 @@ def _picture_fields(o, out):
         "color": parse_color(o.color), "background": parse_color(o.background),
         "size": None if o.size is None else parse_size(o.size),
         "sheet_frames": None if o.sheet is None else whole("sheet frames", o.sheet_frames or 6, 1, 64),
-        "curves": None if o.curves is None else Path(o.curves), "sheet": None if o.sheet is None else Path(o.sheet),
+        "curves": None if o.curves is None else _path("curves", o.curves),
+        "sheet": None if o.sheet is None else _path("sheet", o.sheet),
         "pingpong": bool(o.pingpong), "progress": bool(o.progress),
     }
 

@@ -201,7 +201,7 @@ def _update(cases, reference):
     reference.mkdir(exist_ok=True)
     out = []
     try:
-        with Transaction() as outputs:
+        with Transaction(final=True) as outputs:  # the run's result: committed, the run is done
             for case in cases:
                 staged = outputs.stage(reference / case["name"], folder=True)
                 summary = morph_images(case["images"], staged.path, **case["options"])

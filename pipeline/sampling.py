@@ -115,7 +115,7 @@ def resample(points, n, *, anchors=None):
     if anchors is None:
         return _resample_open(np.concatenate([p, p[:1]]), int(n))
     idx = np.asarray(anchors)
-    k = len(idx)
+    k = len(idx) if idx.ndim == 1 else 0
     if idx.ndim != 1 or k < 1 or not np.issubdtype(idx.dtype, np.integer):
         raise InputError(f"anchors must be a sequence of vertex indices, got {anchors!r}")
     if n % k:

@@ -1,15 +1,25 @@
-"""How a run stops on SIGINT and SIGTERM: at once, or at the end of a critical section.
+"""How a run stops on SIGINT and SIGTERM: at once, at the end of a critical section, or not at all once it is done.
 
-:func:`install` (the command does it first thing) makes the two signals stop a run cleanly: the
-first one raises ``KeyboardInterrupt`` (:class:`Terminated` for SIGTERM) in the main thread, so that
-every output in progress is discarded on the way out, and from then on both are ignored, so that
-another Ctrl-C can neither cut the cleanup short nor kill the process on its way out.
+A run ends one of two ways. Either it stopped before its outputs were committed: every output it
+was writing is discarded, every existing output is as it was, and the command exits with 130
+(SIGINT) or 143 (SIGTERM). Or its outputs were committed: the command exits 0, and a signal that
+came too late to stop it is said in one line.
 
-:func:`deferred` is a critical section: a stop signal that comes inside it takes effect only at its
-end (the work inside is done whole, or, with ``keep=True``, the run goes on as if the signal came
-too late). Signals are process-wide but Python handles them in the main thread, whatever thread the
-kernel delivered them to, so blocking them in one thread does not keep them out; a critical section
-does. Nothing here imports more than the standard library.
+* :func:`install` (the command does it first thing, before anything heavy is loaded) makes the
+  two signals raise ``KeyboardInterrupt`` (:class:`Terminated` for SIGTERM) in the main thread, so
+  that every output in progress is discarded on the way out; from the first one on both are
+  ignored, so that another Ctrl-C can neither cut the cleanup short nor kill the process.
+* :func:`deferred` is a critical section: a stop signal that comes inside it takes effect only at
+  its end (or, with ``keep=True``, is only recorded). Signals are process-wide but Python handles
+  them in the main thread whatever thread the kernel delivered them to, so blocking them in one
+  thread does not keep them out; a critical section does.
+* :func:`committing` is the commit of a run's outputs (:class:`pipeline.atomic.Transaction`): a
+  critical section, and for a command that :func:`hold` says is done once its outputs are
+  committed, the end of stopping: from then on a stop signal is only recorded (:func:`late`).
+* :func:`done` says the run's outcome is known (an exit status decided): later signals are only
+  recorded. :func:`ignore` is the command's last act: nothing may kill it on its way out.
+
+Nothing here imports more than the standard library.
 
 Examples
 --------
@@ -20,10 +30,9 @@ True
 """
 
 import signal
-import threading
 from contextlib import contextmanager
 
-__all__ = ["Terminated", "install", "restore", "deferred", "STOP"]
+__all__ = ["Terminated", "install", "restore", "deferred", "committing", "hold", "done", "late", "ignore", "STOP"]
 
 #: The signals that stop a run.
 STOP = (signal.SIGINT, signal.SIGTERM)
@@ -40,7 +49,12 @@ class _Late:
         self.signal = None
 
 
-_sections = []  # the open critical sections, innermost last (main thread only)
+class _State:
+    """The module's state (the main thread's: signal handlers run there)."""
+
+    sections = []  # the open critical sections, innermost last
+    recording = None  # once the run is done: the _Late that records what comes after
+    holding = False  # whether committing the outputs ends the run
 
 
 def _interruption(signum):
@@ -48,30 +62,60 @@ def _interruption(signum):
 
 
 def _handler(signum, frame):
-    for s in STOP:  # the run stops now: later signals are ignored while it does
+    for s in STOP:  # the run stops now (or is done): later signals are ignored
         signal.signal(s, signal.SIG_IGN)
-    if _sections:
-        if _sections[-1].signal is None:
-            _sections[-1].signal = signum
-        return
-    raise _interruption(signum)
+    record = _State.sections[-1] if _State.sections else _State.recording
+    if record is None:
+        raise _interruption(signum)
+    if record.signal is None:
+        record.signal = signum
 
 
-def _main_thread():
-    return threading.current_thread() is threading.main_thread()
+def _set(handlers):
+    """Set ``handlers`` ({signal: handler}); False outside the main thread, where Python allows none."""
+    try:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+    except ValueError:
+        return False
+    return True
 
 
 def install():
-    """Stop cleanly on SIGINT and SIGTERM (see the module's description): the previous handlers, for :func:`restore`."""
-    if not _main_thread():
+    """Stop cleanly on SIGINT and SIGTERM: the previous handlers, for :func:`restore` ({} if they were these)."""
+    previous = {s: signal.getsignal(s) for s in STOP}
+    if all(h is _handler for h in previous.values()):
         return {}
-    return {s: signal.signal(s, _handler) for s in STOP}
+    return previous if _set(dict.fromkeys(STOP, _handler)) else {}
 
 
 def restore(previous):
-    """Put back the handlers :func:`install` returned."""
-    for s, handler in previous.items():
-        signal.signal(s, handler)
+    """Put back the handlers :func:`install` returned, and forget that the run was done or held."""
+    if previous:
+        _set(previous)
+        _State.recording, _State.holding = None, False
+
+
+def hold(value=True):
+    """Whether committing the run's outputs ends the run (a command whose outputs are its result)."""
+    _State.holding = bool(value)
+
+
+def done():
+    """The run's outcome is known: from now on a stop signal is only recorded (:func:`late`)."""
+    if _State.recording is None:
+        _State.recording = _Late()
+
+
+def late():
+    """The stop signal that came once the run was done (or during a held commit), or None."""
+    return None if _State.recording is None else _State.recording.signal
+
+
+def ignore():
+    """Ignore the stop signals from now on (the command's last act: Python's shutdown would otherwise
+    reset its handlers to the default, which ends the process by the signal)."""
+    _set(dict.fromkeys(STOP, signal.SIG_IGN))
 
 
 @contextmanager
@@ -80,36 +124,47 @@ def deferred(*, keep=False):
 
     At the end, the signal is raised as :func:`install`'s handlers would have (``KeyboardInterrupt``
     or :class:`Terminated`), unless ``keep``: then it is only recorded in the object this yields
-    (``.signal``), for the caller to say that it came too late. Outside the command (no handlers
-    installed), the section installs them for its own duration and hands a signal to the handler
-    that was there before. Nothing is deferred outside the main thread, where no handler runs.
+    (``.signal``). Outside the command (no handlers installed), the section installs them for its
+    own duration and hands a signal to the handler that was there before. Outside the main thread,
+    where no handler runs, nothing is deferred.
     """
-    late = _Late()
-    if not _main_thread():
-        yield late
-        return
+    record = _Late()
     previous = {s: signal.getsignal(s) for s in STOP}
     ours = all(h in (_handler, signal.SIG_IGN) for h in previous.values())
-    if not ours:
-        install()
-    _sections.append(late)
+    if not ours and not _set(dict.fromkeys(STOP, _handler)):
+        yield record  # not the main thread
+        return
+    _State.sections.append(record)
     try:
-        yield late
+        yield record
     finally:
-        _sections.pop()
-        if not ours and late.signal is None:
-            restore(previous)
-    if late.signal is not None and not keep:
+        _State.sections.pop()
+        if not ours and record.signal is None:
+            _set(previous)
+    if record.signal is not None and not keep:
         if ours:
-            raise _interruption(late.signal)
-        _pass_on(late.signal, previous)  # a library's caller: the signal goes to the handler it had
+            raise _interruption(record.signal)
+        _pass_on(record.signal, previous)  # a library's caller: the signal goes to the handler it had
+
+
+@contextmanager
+def committing(*, final=False):
+    """The commit of a run's outputs: a critical section; where :func:`hold` is set (or for a ``final``
+    commit), the run is done from its start: a stop signal then is recorded (:func:`late`), not raised."""
+    ends = final or _State.holding
+    with deferred(keep=ends) as record:
+        yield record
+    if ends:
+        done()
+        if record.signal is not None and _State.recording.signal is None:
+            _State.recording.signal = record.signal
 
 
 def _pass_on(signum, previous):
     """Restore ``previous`` and give it ``signum``, as if it had come now."""
     import os
 
-    restore(previous)
+    _set(previous)
     handler = previous[signum]
     if handler is signal.default_int_handler:
         raise KeyboardInterrupt()

@@ -68,8 +68,8 @@ def _one_pixel(path):
 
 CASES = {
     "missing file": (["nope.png", BIRD], "nope.png: no such file"),
-    "not an image": (["text.png", BIRD], "text.png: cannot read it as an image"),
-    "truncated": (["cut.png", BIRD], "cut.png: cannot read it as an image"),
+    "not an image": (["text.png", BIRD], "text.png: not an image: it starts like no PNG, GIF, JPEG, TIFF or BMP file"),
+    "truncated": (["cut.png", BIRD], "cut.png: truncated PNG: the file ends before the image does"),
     "one colour": (["flat.png", BIRD], "flat.png: the image has one colour only"),
     "too small": (["dot.png", BIRD], "dot.png: the foreground is too small"),
     "unknown method": ([BAT, BIRD, "--method", "cubic"], "invalid choice: 'cubic'"),
@@ -103,6 +103,10 @@ CASES = {
                            "--coarse 4 and 3 anchors per image"),
     "sheet frames without sheet": ([BAT, BIRD, "--sheet-frames", "4"], "--sheet-frames sets the frames of the contact sheet"),
     "unknown colour syntax": ([BAT, BIRD, "--background", "1,2"], "argument --background: '1,2' is not a colour"),
+    "picture too large": ([BAT, BIRD, "--size", "16384x16384"], "16384x16384 = 268435456 pixels, more than the 8388608"),
+    "levels make it too large": ([BAT, BIRD, "--size", "2048x2048", "--levels", "5,4,3"], "6144x2048 = 12582912 pixels"),
+    "too wide for x264": ([BAT, BIRD, "--size", "8200x500", "--levels", "3,2", "-o", "m.mp4"],
+                          "an MP4 (x264) takes at most 16384 on a side"),
 }
 
 
@@ -318,6 +322,66 @@ def test_sigterm_stops_cleanly_and_leaves_no_temporary_file(tmp_path):
         assert run.wait(timeout=30) == 143
         assert run.stderr.read() == "mrmorph: terminated; no output was written\n"
     assert out.read_bytes() == b"an earlier result" and not _leftovers(tmp_path)
+
+
+# A signal at a chosen moment of the command, run as `mrmorph` is (pipeline.__main__.run): the moment
+# is a function of the package that sends the signal to the process when it is first called.
+_SIGNAL_AT = """
+import os, signal, sys
+import builtins, importlib
+import pipeline.__main__
+owner = getattr(importlib.import_module({module!r}), {owner!r}) if {owner!r} else importlib.import_module({module!r})
+real = getattr(owner, {name!r}, getattr(builtins, {name!r}, None))
+def signalling(*args, **kwargs):
+    os.kill(os.getpid(), signal.{signal})
+    return real(*args, **kwargs)
+setattr(owner, {name!r}, signalling)
+sys.argv = ["mrmorph", *{argv!r}]
+sys.exit(pipeline.__main__.run())
+"""
+
+
+def _signalled(at, sig, argv, cwd):
+    module, owner, name = at
+    code = _SIGNAL_AT.format(module=module, owner=owner, name=name, signal=sig, argv=argv)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+@pytest.mark.parametrize("sig, status", [("SIGTERM", 143), ("SIGINT", 130)])
+@pytest.mark.parametrize("at", [("pipeline.shapes", "Shape", "__init__"), ("pipeline.plan", "Plan", "frames"),
+                                ("pipeline.writers.gif", "GifWriter", "_finish"), ("pipeline.atomic", "Staged", "finish")],
+                         ids=["reading", "drawing", "closing the video", "syncing the outputs"])
+def test_a_signal_before_the_commit_writes_nothing_and_exits_by_the_command(tmp_path, at, sig, status):
+    """(b): exit 130 or 143 from the command itself (not death by the signal), one line, every earlier
+    output byte for byte as it was, no temporary file."""
+    out, curves = tmp_path / "m.gif", tmp_path / "c.npz"
+    _earlier(out)
+    curves.write_bytes(b"earlier curves")
+    run = _signalled(at, sig, ["morph", BAT, BIRD, "-o", str(out), "--curves", str(curves), "--points", "96",
+                              "--frames", "4", "-q"], tmp_path)
+    assert run.returncode == status, run.stderr
+    assert run.stderr.count("\n") == 1 and "no output was written" in run.stderr, run.stderr
+    assert out.read_bytes() == b"an earlier result" and curves.read_bytes() == b"earlier curves"
+    assert not _leftovers(tmp_path)
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+@pytest.mark.parametrize("at", [("pipeline.atomic", "Staged", "commit"), ("pipeline.cli", "", "print")],
+                         ids=["renaming the outputs", "saying what it wrote"])
+def test_a_signal_once_the_commit_has_begun_ends_the_run_done(tmp_path, at, sig):
+    """(a): the outputs are committed whole, the exit status is 0, and one line says the signal came too late."""
+    out, curves = tmp_path / "m.gif", tmp_path / "c.npz"
+    _earlier(out)
+    run = _signalled(at, sig, ["morph", BAT, BIRD, "-o", str(out), "--curves", str(curves), "--points", "96",
+                              "--frames", "4"], tmp_path)
+    assert run.returncode == 0, run.stderr
+    with Image.open(out) as im:
+        assert im.n_frames == 5
+    with np.load(curves) as z:
+        assert z["points"].shape == (5, 96, 2)
+    late = f"mrmorph: note: {sig} came after the outputs began to be committed: they are whole"
+    assert run.stderr.splitlines()[-1] == late and run.stderr.count(late) == 1, run.stderr
+    assert run.stdout.startswith("wrote ") and not _leftovers(tmp_path)
 
 
 def test_a_red_shape_on_blue_is_two_colours_not_one(tmp_path, capsys):

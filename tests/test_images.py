@@ -58,11 +58,14 @@ def test_jpeg_is_thresholded_with_a_warning(tmp_path):
     "make, message",
     [
         (lambda p: None, "no such file"),
-        (lambda p: p.write_text("hello"), "cannot read it as an image"),
-        (lambda p: p.write_bytes((DATA / "mpeg7" / "bird-1.png").read_bytes()[:300]), "cannot read it as an image"),
+        (lambda p: p.write_text("hello"), "not an image: it starts like no PNG, GIF, JPEG, TIFF or BMP file"),
+        (lambda p: p.write_bytes((DATA / "mpeg7" / "bird-1.png").read_bytes()[:300]), "truncated PNG"),
+        (lambda p: p.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(40)), "PNG with a damaged header"),
+        (lambda p: p.write_bytes(b""), "the file is empty"),
+        (lambda p: _save(p, np.zeros((1, 5), np.uint8)), "the image is 5x1 pixels: too small for a silhouette"),
         (lambda p: _save(p, np.full((20, 30), 77, np.uint8)), "one colour"),
     ],
-    ids=["missing", "text", "truncated", "one-colour"],
+    ids=["missing", "text", "truncated", "damaged-header", "empty", "a-line", "one-colour"],
 )
 def test_bad_images_name_the_file(tmp_path, make, message):
     path = tmp_path / "input.png"
@@ -70,3 +73,34 @@ def test_bad_images_name_the_file(tmp_path, make, message):
     with pytest.raises(InputError, match=message) as info:
         read_mask(path)
     assert "input.png" in str(info.value)
+
+
+@pytest.mark.parametrize("dtype", ["float16", "float32", "float64", "uint8", "uint16", "int16", "int32", "uint32"])
+@pytest.mark.parametrize("channels", [1, 3, 4])
+def test_every_tiff_pixel_type_gives_the_mask(tmp_path, dtype, channels):
+    """TIFFs of every pixel type and layout README lists (written by tifffile, an independent writer)."""
+    import tifffile
+
+    top = {"uint8": 255, "uint16": 65535}.get(dtype, 1000 if "int" in dtype else 0.75)
+    pixels = (MASK * top).astype(dtype)
+    if channels > 1:
+        pixels = np.stack([pixels] * channels, axis=-1)
+    path = tmp_path / "bird.tif"
+    tifffile.imwrite(path, pixels, photometric="minisblack" if channels == 1 else "rgb")
+    np.testing.assert_array_equal(read_mask(path), MASK)
+
+
+def test_a_float_image_of_huge_values_is_read_without_a_warning(tmp_path):
+    """Values near float32's limit: the image is brought to [0, 1] before anything squares it."""
+    import warnings
+
+    import tifffile
+
+    pixels = np.where(MASK, 3e38, -3e38).astype(np.float32)
+    pixels[0, :3] = [1e38, -1e38, 0.0]  # more than two values: the threshold is Otsu's
+    tifffile.imwrite(tmp_path / "huge.tif", pixels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a numpy overflow warning would fail here
+        warnings.simplefilter("ignore", NotBinaryWarning)
+        mask = read_mask(tmp_path / "huge.tif")
+    assert (mask & MASK).sum() / (mask | MASK).sum() > 0.99

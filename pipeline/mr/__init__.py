@@ -19,7 +19,7 @@ is interpolated by formula (5) where that is proper, or by the two-ended ratio r
 import numpy as np
 
 from ..errors import InputError
-from ..geometry import check_pair, check_times
+from ..geometry import check_pair, check_times, pin_ends
 from ..multires import check_resolution
 from .robust import FlowMorph, Paced, build, settle
 from .search import SEARCH
@@ -221,7 +221,11 @@ class MRMorph:
         Returns
         -------
         frames : ndarray of shape ``t.shape + (D * 2**level, 2)``, float64
-            Every ``2**(levels - level)``-th vertex of the finest frame, from vertex 0.
+            Every ``2**(levels - level)``-th vertex of the finest frame, from vertex 0; at t = 0 and
+            t = 1 the source and the target themselves (so subsampled), to the bit.
         """
         t = check_times(t)
-        return self._built.motion.frames(t, self.source_mr._level(level))
+        level = self.source_mr._level(level)
+        step = 2 ** (self.levels - level)
+        b = self._built
+        return pin_ends(b.motion.frames(t, level), t, b.source[::step], b.target[::step])

@@ -171,7 +171,8 @@ class Built:
 
     ``hierarchy``: the chosen hierarchy (its choice, decompositions and coarse path);
     ``motion``: what gives the frames (``frames(t, level)``): the hierarchy itself, a
-    :class:`Paced` one, or a :class:`FlowMorph`; ``tried``: choices looked at;
+    :class:`Paced` one, or a :class:`FlowMorph`; ``source``, ``target``: the inputs (the ends of
+    every frame sequence, to the bit); ``tried``: choices looked at;
     ``preview_crossings``: crossing preview frames of the chosen hierarchy (-1: not previewed);
     ``flow_defect``: on the flow path, the defects the shapes flowed to, else None;
     ``pending``: for a build not yet checked at full resolution, what :func:`settle` needs.
@@ -179,6 +180,8 @@ class Built:
 
     hierarchy: Hierarchy
     motion: object
+    source: np.ndarray
+    target: np.ndarray
     tried: int = 1
     preview_crossings: int = -1
     flow_defect: tuple = None
@@ -190,7 +193,7 @@ def build(source, target, *, coarse, shift=None, limit, robust, settle=True):
     finest = check_resolution(len(source), coarse, name="source")
     if shift is not None:
         h = Hierarchy(source, target, Choice(int(shift) % len(source)), coarse=coarse)
-        return Built(h, h)
+        return Built(h, h, source, target)
     level = min(finest, int(np.floor(np.log2(max(PREVIEW_POINTS // coarse, 1)))))
     size = float(extent(np.concatenate([source, target])))
     grid = CHECK if robust else PREVIEW
@@ -199,7 +202,7 @@ def build(source, target, *, coarse, shift=None, limit, robust, settle=True):
     found = search(previewer, limit=limit, level=level, size=size, grid=grid, whole=finest if robust else level, later=later)
     if later and found.unchecked is not None:  # a choice previews clean quickly: settle() checks it
         h = previewer.hierarchy(found.unchecked)
-        return Built(h, h, found.tried, preview_crossings=0, pending=Pending(source, target, limit, size))
+        return Built(h, h, source, target, found.tried, preview_crossings=0, pending=Pending(source, target, limit, size))
     clean = found.best is not None and found.best.score.faults == 0
     route = _flow_route(source, target, coarse=coarse, size=size) if robust and limit > 1 and not clean else None
     best = found.best
@@ -214,7 +217,8 @@ def build(source, target, *, coarse, shift=None, limit, robust, settle=True):
             route = None
     pace = checked_pace(best.frames, size) if robust and clean else None
     motion = route.path if route is not None else Paced(h, pace) if pace is not None else h
-    done = Built(h, motion, found.tried, -1 if best is None else best.score.faults, None if route is None else route.rungs)
+    done = Built(h, motion, source, target, found.tried, -1 if best is None else best.score.faults,
+                 None if route is None else route.rungs)
     _say(done, None if route is None else route.faults.crossing)
     return done
 
