@@ -15,8 +15,6 @@ geometry core (``geometry``, ``sampling``, ``correspondence``, ``multires``, ``a
 without an explicit import too: ``pipeline.metrics.report``.
 """
 
-import importlib
-
 #: Every public name, and the module that defines it.
 _PUBLIC = {
     "InputError": "errors",
@@ -55,6 +53,8 @@ __all__ = list(_PUBLIC)
 
 
 def __getattr__(name):
+    import importlib  # here, not at the top: the command's first act (pipeline.__main__) loads only what it needs
+
     if name in _PUBLIC:
         value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
         globals()[name] = value

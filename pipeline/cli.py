@@ -419,7 +419,7 @@ def stopped(exc, *, command):
         print(f"mrmorph: {what}; the reference frames are as they were", file=sys.stderr)
     else:
         print(f"mrmorph: {what}; no output was written", file=sys.stderr)
-    return 143 if isinstance(exc, signals.Terminated) else 130
+    return signals.status(exc)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,8 @@ came too late to stop it is said in one line.
 * :func:`done` says the run's outcome is known (an exit status decided): later signals are only
   recorded. :func:`ignore` is the command's last act: nothing may kill it on its way out.
 
-Nothing here imports more than the standard library.
+Nothing here imports more than the standard library's C half of :mod:`signal`, so that the command's
+handlers are in place a few milliseconds after the interpreter has started.
 
 Examples
 --------
@@ -29,10 +30,13 @@ Examples
 True
 """
 
-import signal
-from contextlib import contextmanager
+try:  # signal's C half: the same functions and numbers, without the enum wrappers, whose import (enum,
+    # functools, collections: 8 ms) would come before the command's handlers are in place
+    import _signal as signal
+except ImportError:  # pragma: no cover - an interpreter without it
+    import signal
 
-__all__ = ["Terminated", "install", "restore", "deferred", "committing", "hold", "done", "late", "ignore", "STOP"]
+__all__ = ["Terminated", "status", "install", "restore", "deferred", "committing", "hold", "done", "late", "ignore", "STOP"]
 
 #: The signals that stop a run.
 STOP = (signal.SIGINT, signal.SIGTERM)
@@ -55,6 +59,12 @@ class _State:
     sections = []  # the open critical sections, innermost last
     recording = None  # once the run is done: the _Late that records what comes after
     holding = False  # whether committing the outputs ends the run
+
+
+def status(stop):
+    """The exit status of a run ``stop`` (a ``KeyboardInterrupt``) stopped: 143 for SIGTERM, 130 for SIGINT
+    (128 and the signal's number, as a shell reports a process the signal ended)."""
+    return 143 if isinstance(stop, Terminated) else 130
 
 
 def _interruption(signum):
@@ -118,46 +128,57 @@ def ignore():
     _set(dict.fromkeys(STOP, signal.SIG_IGN))
 
 
-@contextmanager
-def deferred(*, keep=False):
+class deferred:  # noqa: N801 - used as a function, like contextlib.suppress
     """A critical section: a stop signal inside it takes effect at its end.
 
     At the end, the signal is raised as :func:`install`'s handlers would have (``KeyboardInterrupt``
     or :class:`Terminated`), unless ``keep``: then it is only recorded in the object this yields
     (``.signal``). Outside the command (no handlers installed), the section installs them for its
     own duration and hands a signal to the handler that was there before. Outside the main thread,
-    where no handler runs, nothing is deferred.
+    where no handler runs, nothing is deferred. An exception from inside the section goes on as it
+    came (the run is stopping anyway).
     """
-    record = _Late()
-    previous = {s: signal.getsignal(s) for s in STOP}
-    ours = all(h in (_handler, signal.SIG_IGN) for h in previous.values())
-    if not ours and not _set(dict.fromkeys(STOP, _handler)):
-        yield record  # not the main thread
-        return
-    _State.sections.append(record)
-    try:
-        yield record
-    finally:
+
+    def __init__(self, *, keep=False):
+        self.keep = keep
+        self.record = _Late()
+
+    def __enter__(self):
+        self._previous = {s: signal.getsignal(s) for s in STOP}
+        self._ours = all(h is _handler or h == signal.SIG_IGN for h in self._previous.values())
+        self._active = self._ours or _set(dict.fromkeys(STOP, _handler))  # False: not the main thread
+        if self._active:
+            _State.sections.append(self.record)
+        return self.record
+
+    def __exit__(self, kind, value, traceback):
+        if not self._active:
+            return False
         _State.sections.pop()
-        if not ours and record.signal is None:
-            _set(previous)
-    if record.signal is not None and not keep:
-        if ours:
-            raise _interruption(record.signal)
-        _pass_on(record.signal, previous)  # a library's caller: the signal goes to the handler it had
+        if not self._ours and self.record.signal is None:
+            _set(self._previous)
+        if kind is None and self.record.signal is not None and not self.keep:
+            if self._ours:
+                raise _interruption(self.record.signal)
+            _pass_on(self.record.signal, self._previous)  # a library's caller: the signal goes to the handler it had
+        return False
 
 
-@contextmanager
-def committing(*, final=False):
+class committing(deferred):  # noqa: N801
     """The commit of a run's outputs: a critical section; where :func:`hold` is set (or for a ``final``
     commit), the run is done from its start: a stop signal then is recorded (:func:`late`), not raised."""
-    ends = final or _State.holding
-    with deferred(keep=ends) as record:
-        yield record
-    if ends:
-        done()
-        if record.signal is not None and _State.recording.signal is None:
-            _State.recording.signal = record.signal
+
+    def __init__(self, *, final=False):
+        self._ends = final or _State.holding
+        super().__init__(keep=self._ends)
+
+    def __exit__(self, kind, value, traceback):
+        super().__exit__(kind, value, traceback)
+        if kind is None and self._ends:
+            done()
+            if self.record.signal is not None and _State.recording.signal is None:
+                _State.recording.signal = self.record.signal
+        return False
 
 
 def _pass_on(signum, previous):

@@ -1,6 +1,7 @@
 """A hostile trial of the command: signals at random moments, double Ctrl-C on sweeps, broken images, sizes.
 
     python scripts/hostile.py signals [--runs 60] [--output gif|mp4|frames] [--seed 1]
+    python scripts/hostile.py early [--runs 20]
     python scripts/hostile.py sweeps [--runs 20]
     python scripts/hostile.py images [--count 300]
     python scripts/hostile.py sizes
@@ -12,7 +13,10 @@ Every run must end one of the two ways README promises:
   stderr, every earlier output byte for byte as it was, no temporary file left.
 
 ``signals``: ``mrmorph morph`` (France to Germany, ``--curves``) over existing outputs, SIGINT or
-SIGTERM at a random moment from 0.01 s to past the run's end. ``sweeps``: Ctrl-C twice, 50 ms
+SIGTERM at a random moment from 0.01 s to past the run's end. ``early``: the same signals at fixed
+moments of the first 0.1 s, beside the floor, a Python program whose first line installs a handler:
+from which moment on each ends as (b) every time (before it, a signal ends the interpreter as its
+default does, before anything was read or written). ``sweeps``: Ctrl-C twice, 50 ms
 apart, to the process group of a running sweep: exit 130, one line, no worker alive 5 s later, and
 its rerun ends with the rows of an uninterrupted sweep. ``images``: damaged, truncated and odd
 files of every format the command reads: every refusal is exactly one line. ``sizes``: a picture
@@ -34,7 +38,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 PAIR = [str(ROOT / "data" / "maps" / "france.png"), str(ROOT / "data" / "maps" / "germany.png")]
-MRMORPH = [sys.executable, "-m", "pipeline"]
+#: The command as a user runs it: the console script beside this interpreter (python -m pipeline otherwise).
+MRMORPH = ([str(Path(sys.executable).with_name("mrmorph"))] if Path(sys.executable).with_name("mrmorph").exists()
+           else [sys.executable, "-m", "pipeline"])
 
 
 def _files(folder):
@@ -101,6 +107,44 @@ def signals_trial(runs, output, seed):
     for b in tally["broken"]:
         print(f"  broken: {b}")
     return not tally["broken"]
+
+
+#: The floor: a Python program whose first line installs a handler that exits as the command does.
+FLOOR = ("import _signal, os; _signal.signal(2, lambda *a: os._exit(130)); _signal.signal(15, lambda *a: os._exit(143)); "
+         "import time; time.sleep(5)")
+
+
+def early_trial(runs, seed):
+    rng = random.Random(seed)
+    work = Path(tempfile.mkdtemp(prefix="hostile-early-"))
+    out, curves = work / "m.gif", work / "c.npz"
+    base = [*MRMORPH, "morph", *PAIR, "-o", str(out), "--curves", str(curves), "-q"]
+    subprocess.run(base + ["--frames", "20"], check=True)
+    before = _files(work)
+    moments = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.04, 0.06, 0.1)
+    handled = {(who, m): 0 for who in ("mrmorph", "floor") for m in moments}
+    broken = []
+    for _ in range(runs):
+        for moment in moments:
+            for who, argv in (("mrmorph", base), ("floor", [sys.executable, "-c", FLOOR])):
+                sig = rng.choice([signal.SIGINT, signal.SIGTERM])
+                with subprocess.Popen(argv, stderr=subprocess.PIPE, text=True) as run:
+                    time.sleep(moment)
+                    run.send_signal(sig)
+                    err = run.stderr.read()
+                    code = run.wait()
+                lines = [line for line in err.splitlines() if line.strip()]
+                handled[who, moment] += code == 128 + sig and len(lines) <= 1
+                if who == "mrmorph" and (_files(work) != before or _leftovers(work)
+                                         or not (code == 128 + sig and len(lines) == 1 or code == -sig)):
+                    broken.append(f"{sig.name} at {moment:.3f} s: exit {code}, {len(lines)} lines: {' / '.join(lines)[:200]}")
+    shutil.rmtree(work, ignore_errors=True)
+    figures = ", ".join(f"{1000 * m:g} ms {handled['mrmorph', m]}/{handled['floor', m]}" for m in moments)
+    print(f"| early signals | {runs * len(moments)} | | {sum(handled[('mrmorph', m)] for m in moments)} | {len(broken)} | "
+          f"ended as (b) at each moment, the command / the floor, of {runs}: {figures}; the rest died by the signal |")
+    for b in broken:
+        print(f"  broken: {b}")
+    return not broken
 
 
 def _children(pid):
@@ -184,8 +228,18 @@ def _hostile_images(folder, count, seed):
         Image.fromarray(mask).save(buf, format=fmt)
         sources[ext] = buf.getvalue()
     made = []
+    png, gif = sources[".png"], sources[".gif"]
+    ihdr = png.index(b"IHDR")
+    bad_crc = bytearray(png)
+    bad_crc[ihdr + 17] ^= 0xFF  # the header's checksum
+    zero_width = bytearray(png)
+    zero_width[ihdr + 4 : ihdr + 8] = bytes(4)
+    for name, data in [("bad-crc.png", bad_crc), ("zero-width.png", zero_width)] + [
+            (f"gif-cut-at-{n}.gif", gif[:n]) for n in (77, 119, 177)]:  # the kinds the first trial found noisy
+        (folder / name).write_bytes(bytes(data))
+        made.append(folder / name)
     kinds = ("truncated", "flipped", "header", "empty", "noise", "tiny", "one colour")
-    for k in range(count):
+    for k in range(count - len(made)):
         ext = list(sources)[k % len(sources)]
         data = bytearray(sources[ext])
         kind = kinds[(k // len(sources)) % len(kinds)]
@@ -264,7 +318,7 @@ def sizes_trial():
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("trial", choices=("signals", "sweeps", "images", "sizes"))
+    ap.add_argument("trial", choices=("signals", "early", "sweeps", "images", "sizes"))
     ap.add_argument("--runs", type=int, default=None)
     ap.add_argument("--count", type=int, default=300)
     ap.add_argument("--output", choices=("gif", "mp4", "frames"), default="gif")
@@ -274,6 +328,8 @@ def main():
     print("| trial | runs | (a) / ok | (b) | broken | notes |\n|---|---|---|---|---|---|")
     if args.trial == "signals":
         good = signals_trial(args.runs or 60, args.output, args.seed)
+    elif args.trial == "early":
+        good = early_trial(args.runs or 20, args.seed)
     elif args.trial == "sweeps":
         good = sweeps_trial(args.runs or 20, args.seed)
     elif args.trial == "images":

@@ -365,6 +365,33 @@ def test_a_signal_before_the_commit_writes_nothing_and_exits_by_the_command(tmp_
     assert not _leftovers(tmp_path)
 
 
+# The signal comes while the entry point loads the command (the import of pipeline.cli, which brings
+# argparse and the options), before pipeline.cli could catch anything itself.
+_SIGNAL_LOADING = """
+import os, signal, sys
+import pipeline.__main__
+class Signalling:
+    def find_spec(self, name, path=None, target=None):
+        if name == "pipeline.cli":
+            os.kill(os.getpid(), signal.{signal})
+        return None
+sys.meta_path.insert(0, Signalling())
+sys.argv = ["mrmorph", *{argv!r}]
+sys.exit(pipeline.__main__.run())
+"""
+
+
+@pytest.mark.parametrize("sig, status", [("SIGTERM", 143), ("SIGINT", 130)])
+def test_a_signal_while_the_command_loads_ends_it_by_its_status(tmp_path, sig, status):
+    out = tmp_path / "m.gif"
+    _earlier(out)
+    code = _SIGNAL_LOADING.format(signal=sig, argv=["morph", BAT, BIRD, "-o", str(out), "-q"])
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert run.returncode == status, run.stderr
+    assert run.stderr == f"mrmorph: {'terminated' if sig == 'SIGTERM' else 'interrupted'}; no output was written\n"
+    assert out.read_bytes() == b"an earlier result" and not _leftovers(tmp_path)
+
+
 @pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
 @pytest.mark.parametrize("at", [("pipeline.atomic", "Staged", "commit"), ("pipeline.cli", "", "print")],
                          ids=["renaming the outputs", "saying what it wrote"])

@@ -157,7 +157,7 @@ def test_the_report_in_a_real_browser(swept):
         failed = driver.find_elements(By.CSS_SELECTOR, "#rows tbody tr[data-status='failed']")
         messages = {r["status"] for r in rows if r["status"] != "ok"}
         assert len(failed) == 2 and all(any(m in f.text for m in messages) for f in failed)
-        assert all("cannot read it as an image" in m for m in messages)
+        assert all("not an image: it starts like no PNG" in m for m in messages)
         Select(driver.find_element(By.ID, "method")).select_by_visible_text("linear")
         shown = [r for r in driver.find_elements(By.CSS_SELECTOR, "#rows tbody tr") if r.is_displayed()]
         assert len(shown) == sum(r["method"] == "linear" for r in rows)

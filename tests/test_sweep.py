@@ -106,7 +106,7 @@ def test_sweep_writes_rows_summary_and_sheets_and_fails_only_bad_rows(tmp_path):
     good = [r for r in rows if r["status"] == "ok"]
     assert len(good) == 4  # bat-bird, bird-ray by two methods
     failed = [r for r in rows if r["status"] != "ok"]
-    assert all(r["target"].endswith("bad.png") and "cannot read it as an image" in r["status"] for r in failed)
+    assert all(r["target"].endswith("bad.png") and "not an image: it starts like no PNG" in r["status"] for r in failed)
     assert all(float(r["end_error"]) < 1e-9 for r in good)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["methods"]["mr"]["ok"] == 2 and summary["methods"]["mr"]["failed"] == 1
