@@ -11,7 +11,7 @@ runs in a fresh Python process, best of ``--repeat``:
   arguments, in a process whose libraries are imported first, as the encoder's are: reading,
   contours, morph, rendering, encoding, writing; and its seconds per stage (the encoders run in
   their own processes beside the rendering, so stages overlap);
-* ``command``: the whole ``mrmorph`` command in a fresh interpreter, its start and imports
+* ``command``: the whole ``mrmorph`` command (its console script) in a fresh interpreter, its start and imports
   included (a fixed cost, whatever the number of frames);
 * ``encoder alone``: the very same frames, decoded beforehand from the pipeline's own PNG frames
   into memory, encoded the way a user would without this project, with the same settings: raw
@@ -37,6 +37,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PAIR = [str(ROOT / "data" / "maps" / "france.png"), str(ROOT / "data" / "maps" / "germany.png")]
 ARGS = ["--points", "8192", "--coarse", "4"]
+#: The command as a user runs it: the console script beside this interpreter (python -m pipeline otherwise).
+MRMORPH = ([str(Path(sys.executable).with_name("mrmorph"))] if Path(sys.executable).with_name("mrmorph").exists()
+           else [sys.executable, "-m", "pipeline"])
 
 
 def _warm():
@@ -158,7 +161,7 @@ def presets(frames, settings=(("ultrafast", 18), ("superfast", 18), ("superfast"
 
 def command(args, folder):
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "pipeline", "-q", *args], check=True, cwd=folder)
+    subprocess.run([*MRMORPH, "-q", *args], check=True, cwd=folder)
     return time.perf_counter() - start
 
 
