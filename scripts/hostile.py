@@ -13,7 +13,7 @@ Every run must end one of the two ways README promises:
   stderr, every earlier output byte for byte as it was, no temporary file left.
 
 ``signals``: ``mrmorph morph`` (France to Germany, ``--curves``) over existing outputs, SIGINT or
-SIGTERM at a random moment from 0.01 s to past the run's end. ``early``: the same signals at fixed
+SIGTERM at a random moment from 0.01 s to half as long again as an undisturbed run. ``early``: the same signals at fixed
 moments of the first 0.1 s, beside the floor, a Python program whose first line installs a handler:
 from which moment on each ends as (b) every time (before it, a signal ends the interpreter as its
 default does, before anything was read or written). ``sweeps``: Ctrl-C twice, 50 ms
@@ -67,6 +67,11 @@ def _whole(out, curves):
         return False
 
 
+#: How far past the length of an undisturbed run the signals reach: a loaded machine runs longer
+#: than the two runs that measured the length, and the trial must see runs signalled after their end.
+REACH = 1.5
+
+
 def signals_trial(runs, output, seed):
     rng = random.Random(seed)
     work = Path(tempfile.mkdtemp(prefix="hostile-"))
@@ -84,7 +89,7 @@ def signals_trial(runs, output, seed):
     tally = {"a": 0, "b": 0, "broken": []}
     for _ in range(runs):
         before, sig = _files(work), rng.choice([signal.SIGINT, signal.SIGTERM])
-        moment = 0.01 + rng.random() * 1.1 * length
+        moment = 0.01 + rng.random() * REACH * length
         with subprocess.Popen(base, stderr=subprocess.PIPE, text=True) as run:
             time.sleep(moment)
             run.send_signal(sig)
