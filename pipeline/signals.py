@@ -8,7 +8,8 @@ came too late to stop it is said in one line.
 * :func:`install` (the command does it first thing, before anything heavy is loaded) makes the
   two signals raise ``KeyboardInterrupt`` (:class:`Terminated` for SIGTERM) in the main thread, so
   that every output in progress is discarded on the way out; from the first one on both are
-  ignored, so that another Ctrl-C can neither cut the cleanup short nor kill the process.
+  ignored, so that another Ctrl-C can neither cut the cleanup short nor kill the process. A signal
+  the process was started with ignored stays ignored.
 * :func:`deferred` is a critical section: a stop signal that comes inside it takes effect only at
   its end (or, with ``keep=True``, is only recorded). Signals are process-wide but Python handles
   them in the main thread whatever thread the kernel delivered them to, so blocking them in one
@@ -92,11 +93,17 @@ def _set(handlers):
 
 
 def install():
-    """Stop cleanly on SIGINT and SIGTERM: the previous handlers, for :func:`restore` ({} if they were these)."""
+    """Stop cleanly on SIGINT and SIGTERM: the previous handlers, for :func:`restore` ({} if they were these).
+
+    A signal already ignored stays ignored: a shell starts the background commands of a script with
+    SIGINT ignored (and ``nohup``-like wrappers ignore what they are told to), so that a Ctrl-C meant
+    for the foreground does not stop them; Python itself leaves such a SIGINT alone.
+    """
     previous = {s: signal.getsignal(s) for s in STOP}
-    if all(h is _handler for h in previous.values()):
+    ours = {s: _handler for s, h in previous.items() if h != signal.SIG_IGN}
+    if all(previous[s] is _handler for s in ours):
         return {}
-    return previous if _set(dict.fromkeys(STOP, _handler)) else {}
+    return previous if _set(ours) else {}
 
 
 def restore(previous):

@@ -143,6 +143,9 @@ def early_trial(runs, seed):
                 if who == "mrmorph" and (_files(work) != before or _leftovers(work)
                                          or not (code == 128 + sig and len(lines) == 1 or code == -sig)):
                     broken.append(f"{sig.name} at {moment:.3f} s: exit {code}, {len(lines)} lines: {' / '.join(lines)[:200]}")
+                if who == "mrmorph" and code == 0:  # it ran to the end (broken: the signal was lost): back to the earlier outputs
+                    subprocess.run(base + ["--frames", "20"], check=True)
+                    before = _files(work)
     shutil.rmtree(work, ignore_errors=True)
     figures = ", ".join(f"{1000 * m:g} ms {handled['mrmorph', m]}/{handled['floor', m]}" for m in moments)
     print(f"| early signals | {runs * len(moments)} | | {sum(handled[('mrmorph', m)] for m in moments)} | {len(broken)} | "
@@ -330,6 +333,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:  # started in a script's background (`... &`): the
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # commands tried must not inherit SIGINT ignored
     print("| trial | runs | (a) / ok | (b) | broken | notes |\n|---|---|---|---|---|---|")
     if args.trial == "signals":
         good = signals_trial(args.runs or 60, args.output, args.seed)

@@ -1,11 +1,18 @@
 """Fixtures shared by the tests (the shapes themselves are in shapes.py)."""
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
 from hypothesis import settings
 from shapes import DATA_PAIRS, data_contour
+
+# The tests send SIGINT to the command and expect it stopped; a command started with SIGINT ignored
+# keeps ignoring it (pipeline.signals.install), as the children of a suite run in a script's
+# background (`pytest &`) would be. Their SIGINT is the default whatever the suite was started with.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # CI runs the property tests on a fixed sequence of examples: a submission must not fail by the
 # luck of the draw (locally they stay random, and find new cases).

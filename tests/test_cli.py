@@ -411,6 +411,25 @@ def test_a_signal_once_the_commit_has_begun_ends_the_run_done(tmp_path, at, sig)
     assert run.stdout.startswith("wrote ") and not _leftovers(tmp_path)
 
 
+@pytest.mark.parametrize("sig, status", [("SIGINT", 0), ("SIGTERM", 143)])
+def test_a_signal_the_command_was_started_ignoring_stays_ignored(tmp_path, sig, status):
+    """Started with SIGINT ignored (a script's background command), a Ctrl-C does not stop the run; SIGTERM still does."""
+    import signal
+
+    out = tmp_path / "m.gif"
+    _earlier(out)
+    code = _SIGNAL_AT.format(module="pipeline.plan", owner="Plan", name="frames", signal=sig,
+                             argv=["morph", BAT, BIRD, "-o", str(out), "--points", "96", "--frames", "4", "-q"])
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert run.returncode == status, run.stderr
+    if status == 0:
+        assert run.stderr == "" and out.read_bytes()[:6] == b"GIF89a"
+    else:
+        assert run.stderr == "mrmorph: terminated; no output was written\n" and out.read_bytes() == b"an earlier result"
+    assert not _leftovers(tmp_path)
+
+
 def test_a_red_shape_on_blue_is_two_colours_not_one(tmp_path, capsys):
     a = np.zeros((60, 80, 3), np.uint8)
     a[:] = (0, 0, 255)
