@@ -189,13 +189,15 @@ def sweeps_trial(runs, seed):
     images = sorted((ROOT / "data" / "mpeg7").glob("*.png"))[:12]
     command = [*MRMORPH, "sweep", *map(str, images), "--methods", "mr,linear", "--points", "768", "--workers", "2",
                "-q", "-o"]
+    start = time.perf_counter()
     subprocess.run(command + [str(work / "clean")], check=True)
+    length = time.perf_counter() - start  # the Ctrl-C come while a sweep runs: from 0.3 s to 80% of this
     expected = _rows(work / "clean" / "results.csv")
     tally = {"ok": 0, "broken": []}
     for k in range(runs):
         out = work / f"run{k}"
         with subprocess.Popen(command + [str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True) as run:
-            time.sleep(rng.uniform(0.3, 3.0))
+            time.sleep(rng.uniform(0.3, max(0.4, 0.8 * length)))
             workers = _children(run.pid)
             for _ in range(2):
                 os.killpg(run.pid, signal.SIGINT)
@@ -214,7 +216,7 @@ def sweeps_trial(runs, seed):
                                    f"{' / '.join(lines)[:200]}")
     shutil.rmtree(work, ignore_errors=True)
     print(f"| double Ctrl-C on a sweep | {runs} | {tally['ok']} | - | {len(tally['broken'])} | to the process group, "
-          "50 ms apart |")
+          f"50 ms apart, from 0.3 s to 80% of an undisturbed sweep ({length:.1f} s) |")
     for b in tally["broken"]:
         print(f"  broken: {b}")
     return not tally["broken"]
