@@ -169,10 +169,32 @@ def _pillow(data, path, *, max_pixels):
             raise InputError(f"{path}: not enough memory to decode a {w}x{h} image") from None
 
 
+class _Said:
+    """What a library logs while it decodes (tifffile warns through :mod:`logging` about a damaged
+    file, which Python prints on stderr when nothing else handles it): kept, not printed."""
+
+    def __init__(self, name):
+        import logging
+
+        self.logger, self.messages = logging.getLogger(name), []
+        self.handler = logging.Handler()
+        self.handler.emit = lambda record: self.messages.append(record.getMessage())
+
+    def __enter__(self):
+        self.propagate, self.logger.propagate = self.logger.propagate, False
+        self.logger.addHandler(self.handler)
+        return self.messages
+
+    def __exit__(self, *exc):
+        self.logger.removeHandler(self.handler)
+        self.logger.propagate = self.propagate
+        return False
+
+
 def _tiff(data, path, *, max_pixels):
     import tifffile
 
-    with tifffile.TiffFile(io.BytesIO(data)) as tif:
+    with _Said("tifffile") as said, tifffile.TiffFile(io.BytesIO(data)) as tif:
         page = tif.pages[0]
         h, w = page.shape[:2] if page.ndim >= 2 else (1, page.size)
         _too_large(path, w, h, max_pixels)
@@ -182,6 +204,8 @@ def _tiff(data, path, *, max_pixels):
             raise InputError(f"{path}: not enough memory to decode a {w}x{h} image") from None
         if page.photometric == tifffile.PHOTOMETRIC.PALETTE and page.colormap is not None:
             img = np.moveaxis(page.colormap[:, img], 0, -1)  # the palette's colours, as for other formats
+    if said and img.size == 0:  # tifffile skipped what it could not read, and nothing was left
+        raise InputError(f"{path}: damaged TIFF: the image data cannot be decoded ({said[0].splitlines()[0]})")
     if img.ndim == 3 and img.shape[0] in (3, 4) and img.shape[-1] not in (1, 2, 3, 4):  # planar: channels first
         img = np.moveaxis(img, 0, -1)
     return img

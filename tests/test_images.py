@@ -104,3 +104,21 @@ def test_a_float_image_of_huge_values_is_read_without_a_warning(tmp_path):
         warnings.simplefilter("ignore", NotBinaryWarning)
         mask = read_mask(tmp_path / "huge.tif")
     assert (mask & MASK).sum() / (mask | MASK).sum() > 0.99
+
+
+def test_a_tiff_with_a_damaged_tag_is_one_reason_and_nothing_logged(tmp_path, caplog, capsys):
+    """tifffile logs a tag it cannot read (which Python prints on stderr) and returns no pixels: one reason, nothing else."""
+    import io
+
+    buf = io.BytesIO()
+    Image.fromarray(MASK.astype(np.uint8) * 255).save(buf, format="TIFF")
+    data = bytearray(buf.getvalue())
+    assert data[:4] == b"II*\x00"
+    first = int.from_bytes(data[4:8], "little")  # the first directory: its count, then 12-byte entries
+    entries = [first + 2 + 12 * k for k in range(int.from_bytes(data[first:first + 2], "little"))]
+    height = next(e for e in entries if int.from_bytes(data[e:e + 2], "little") == 257)  # ImageLength
+    data[height + 2:height + 4] = (0xFF04).to_bytes(2, "little")  # a data type that does not exist
+    (tmp_path / "damaged.tif").write_bytes(bytes(data))
+    with pytest.raises(InputError, match="damaged.tif: damaged TIFF: the image data cannot be decoded"):
+        read_mask(tmp_path / "damaged.tif")
+    assert not caplog.records and capsys.readouterr().err == ""
