@@ -119,6 +119,13 @@ FLOOR = ("import _signal, os; _signal.signal(2, lambda *a: os._exit(130)); _sign
          "import time; time.sleep(5)")
 
 
+def _interpreters_own(code, sig, err):
+    """Whether a run ended as CPython ends a signal that comes while it starts, before any line of the
+    command's: killed by it, or CPython's own KeyboardInterrupt (a traceback of its start-up, exit 1;
+    now and then it prints one and goes on, and the run ends as (a))."""
+    return "pipeline" not in err and (code == -sig or (code in (0, 1) and "KeyboardInterrupt" in err))
+
+
 def early_trial(runs, seed):
     rng = random.Random(seed)
     work = Path(tempfile.mkdtemp(prefix="hostile-early-"))
@@ -128,7 +135,7 @@ def early_trial(runs, seed):
     before = _files(work)
     moments = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.04, 0.06, 0.1)
     handled = {(who, m): 0 for who in ("mrmorph", "floor") for m in moments}
-    broken = []
+    own, broken = 0, []
     for _ in range(runs):
         for moment in moments:
             for who, argv in (("mrmorph", base), ("floor", [sys.executable, "-c", FLOOR])):
@@ -140,16 +147,25 @@ def early_trial(runs, seed):
                     code = run.wait()
                 lines = [line for line in err.splitlines() if line.strip()]
                 handled[who, moment] += code == 128 + sig and len(lines) <= 1
-                if who == "mrmorph" and (_files(work) != before or _leftovers(work)
-                                         or not (code == 128 + sig and len(lines) == 1 or code == -sig)):
-                    broken.append(f"{sig.name} at {moment:.3f} s: exit {code}, {len(lines)} lines: {' / '.join(lines)[:200]}")
-                if who == "mrmorph" and code == 0:  # it ran to the end (broken: the signal was lost): back to the earlier outputs
+                if who != "mrmorph":
+                    continue
+                whole = code == 0 and _whole(out, curves)
+                if _leftovers(work) or (_files(work) != before and not whole):
+                    broken.append(f"{sig.name} at {moment:.3f} s: exit {code}: outputs damaged or left over")
+                elif not (code == 128 + sig and len(lines) == 1):
+                    if _interpreters_own(code, sig, err):
+                        own += 1
+                    else:
+                        broken.append(f"{sig.name} at {moment:.3f} s: exit {code}, {len(lines)} lines: "
+                                      f"{' / '.join(lines)[:200]}")
+                if code == 0:  # it went on to the end: back to the earlier outputs
                     subprocess.run(base + ["--frames", "20"], check=True)
                     before = _files(work)
     shutil.rmtree(work, ignore_errors=True)
     figures = ", ".join(f"{1000 * m:g} ms {handled['mrmorph', m]}/{handled['floor', m]}" for m in moments)
     print(f"| early signals | {runs * len(moments)} | | {sum(handled[('mrmorph', m)] for m in moments)} | {len(broken)} | "
-          f"ended as (b) at each moment, the command / the floor, of {runs}: {figures}; the rest died by the signal |")
+          f"ended as (b) at each moment, the command / the floor, of {runs}: {figures}; the other {own} ended as "
+          "CPython ends a signal while it starts (killed, or its own KeyboardInterrupt), outputs untouched |")
     for b in broken:
         print(f"  broken: {b}")
     return not broken
