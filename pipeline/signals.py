@@ -9,7 +9,9 @@ came too late to stop it is said in one line.
   two signals raise ``KeyboardInterrupt`` (:class:`Terminated` for SIGTERM) in the main thread, so
   that every output in progress is discarded on the way out; from the first one on both are
   ignored, so that another Ctrl-C can neither cut the cleanup short nor kill the process. A signal
-  the process was started with ignored stays ignored.
+  the process was started with ignored stays ignored. A signal that comes while a module is being
+  imported takes effect once the import is over (a C extension's initialisation may turn the
+  ``KeyboardInterrupt`` into another error).
 * :func:`deferred` is a critical section: a stop signal that comes inside it takes effect only at
   its end (or, with ``keep=True``, is only recorded). Signals are process-wide but Python handles
   them in the main thread whatever thread the kernel delivered them to, so blocking them in one
@@ -72,10 +74,39 @@ def _interruption(signum):
     return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
+#: While a module is being imported, a stop signal is sent again this many seconds later, until the
+#: import is over (see :func:`_handler`).
+AGAIN = 0.005
+
+
+def _importing(frame):
+    """Whether ``frame`` or a caller of it is the import machinery's: a module is being imported."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _again(signum):
+    """Send ``signum`` to this process again in :data:`AGAIN` seconds (from a thread of its own)."""
+    import _thread
+    import os
+    import time
+
+    _thread.start_new_thread(lambda: (time.sleep(AGAIN), os.kill(os.getpid(), signum)), ())
+
+
 def _handler(signum, frame):
+    record = _State.sections[-1] if _State.sections else _State.recording
+    if record is None and _importing(frame):
+        # Not now: an exception raised inside an import can reach the initialisation of a C extension,
+        # which reports it as another error (numpy's: an ImportError, "PyCapsule_Import could not import
+        # module datetime", and its advice on a broken install). The signal comes back once it is over.
+        _again(signum)
+        return
     for s in STOP:  # the run stops now (or is done): later signals are ignored
         signal.signal(s, signal.SIG_IGN)
-    record = _State.sections[-1] if _State.sections else _State.recording
     if record is None:
         raise _interruption(signum)
     if record.signal is None:

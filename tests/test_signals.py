@@ -63,3 +63,32 @@ def test_outside_the_command_a_section_hands_the_signal_to_the_handler_that_was_
     with signals.deferred() as late:  # nothing came: nothing happens
         pass
     assert late.signal is None and signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_signal_during_an_import_takes_effect_once_the_import_is_over(tmp_path, monkeypatch):
+    """An exception raised inside an import may reach a C extension's initialisation, which turns it into
+    another error (numpy: an ImportError); so the module is imported whole, and the run stops after."""
+    (tmp_path / "slow_module.py").write_text(
+        "import os, signal, time\n"
+        "os.kill(os.getpid(), signal.SIGTERM)\n"
+        "end = time.monotonic() + 0.1\n"
+        "while time.monotonic() < end:  # bytecodes at which a raising handler would have raised\n"
+        "    pass\n"
+        "WHOLE = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    previous = signals.install()
+    try:
+        with pytest.raises(signals.Terminated):
+            try:
+                import slow_module  # noqa: F401
+            finally:
+                import sys
+
+                imported = getattr(sys.modules.get("slow_module"), "WHOLE", False)
+            time.sleep(1)  # the signal comes back a few ms after the import
+        assert imported
+    finally:
+        signals.restore(previous)
+        import sys
+
+        sys.modules.pop("slow_module", None)
