@@ -119,11 +119,12 @@ FLOOR = ("import _signal, os; _signal.signal(2, lambda *a: os._exit(130)); _sign
          "import time; time.sleep(5)")
 
 
-def _interpreters_own(code, sig, err):
-    """Whether a run ended as CPython ends a signal that comes while it starts, before any line of the
-    command's: killed by it, or CPython's own KeyboardInterrupt (a traceback of its start-up, exit 1;
-    now and then it prints one and goes on, and the run ends as (a))."""
-    return "pipeline" not in err and (code == -sig or (code in (0, 1) and "KeyboardInterrupt" in err))
+def _before_the_handlers(code, sig, err):
+    """Whether a run ended as Python ends a signal that comes before the command's handlers are in
+    place (while the interpreter starts, or while it imports the entry point, before calling it):
+    killed by it, or Python's own KeyboardInterrupt (a traceback, exit 1 or -2; now and then, during
+    the interpreter's start, it prints one and goes on, and the run ends as (a))."""
+    return "sys.exit(run())" not in err and (code == -sig or (code in (0, 1) and "KeyboardInterrupt" in err))
 
 
 def early_trial(runs, seed):
@@ -150,10 +151,13 @@ def early_trial(runs, seed):
                 if who != "mrmorph":
                     continue
                 whole = code == 0 and _whole(out, curves)
-                if _leftovers(work) or (_files(work) != before and not whole):
-                    broken.append(f"{sig.name} at {moment:.3f} s: exit {code}: outputs damaged or left over")
+                now = _files(work)
+                if _leftovers(work) or (now != before and not whole):
+                    changed = sorted(k for k in set(now) | set(before) if now.get(k) != before.get(k))
+                    broken.append(f"{sig.name} at {moment:.3f} s: exit {code}: changed {changed}, left {_leftovers(work)}")
+                    before = now
                 elif not (code == 128 + sig and len(lines) == 1):
-                    if _interpreters_own(code, sig, err):
+                    if _before_the_handlers(code, sig, err):
                         own += 1
                     else:
                         broken.append(f"{sig.name} at {moment:.3f} s: exit {code}, {len(lines)} lines: "
@@ -164,8 +168,8 @@ def early_trial(runs, seed):
     shutil.rmtree(work, ignore_errors=True)
     figures = ", ".join(f"{1000 * m:g} ms {handled['mrmorph', m]}/{handled['floor', m]}" for m in moments)
     print(f"| early signals | {runs * len(moments)} | | {sum(handled[('mrmorph', m)] for m in moments)} | {len(broken)} | "
-          f"ended as (b) at each moment, the command / the floor, of {runs}: {figures}; the other {own} ended as "
-          "CPython ends a signal while it starts (killed, or its own KeyboardInterrupt), outputs untouched |")
+          f"ended as (b) at each moment, the command / the floor, of {runs}: {figures}; the other {own} came before "
+          "the handlers and ended as Python ends them (killed, or its own KeyboardInterrupt), outputs untouched |")
     for b in broken:
         print(f"  broken: {b}")
     return not broken
