@@ -230,9 +230,14 @@ class Transaction:
         self.final = final  # committing it ends the run, whatever the command (see pipeline.signals)
 
     def stage(self, target, *, folder=False):
-        """A :class:`Staged` output of this transaction."""
-        staged = Staged(target, folder=folder)
-        self.staged.append(staged)
+        """A :class:`Staged` output of this transaction.
+
+        Its temporary path is made and recorded in one critical section: a stop signal between the
+        two would leave a temporary file that :meth:`discard` does not know of.
+        """
+        with signals.deferred():
+            staged = Staged(target, folder=folder)
+            self.staged.append(staged)
         return staged
 
     def commit(self):

@@ -90,6 +90,32 @@ def test_an_exception_discards_every_temporary_path(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("folder", [False, True], ids=["file", "folder"])
+def test_a_signal_just_after_the_temporary_path_is_made_leaves_nothing(tmp_path, monkeypatch, folder):
+    """The stop signal comes the moment the temporary file or folder exists, before it is recorded."""
+    import signal
+    import tempfile
+
+    from pipeline import signals
+
+    def signalled(real):
+        def make(*args, **kwargs):
+            made = real(*args, **kwargs)
+            os.kill(os.getpid(), signal.SIGTERM)  # the handler raises at the next bytecode, here
+            return made
+        return make
+
+    monkeypatch.setattr(tempfile, "mkstemp", signalled(tempfile.mkstemp))
+    monkeypatch.setattr(tempfile, "mkdtemp", signalled(tempfile.mkdtemp))
+    previous = signals.install()
+    try:
+        with pytest.raises(signals.Terminated), Transaction() as outputs:
+            outputs.stage(tmp_path / ("frames" if folder else "a.gif"), folder=folder)
+    finally:
+        signals.restore(previous)
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize(
     "make, folder, message",
     [
