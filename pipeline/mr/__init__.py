@@ -120,13 +120,10 @@ class MRMorph:
     def settle(self):
         """The final morph: this one when it is settled, else a new one, checked at full resolution.
 
-        For a morph made with ``settle=False``: its choice of coarse vertices is checked on the
-        frames of the robust check, as the constructor would have. Clean and evenly paced, the new
-        morph gives the very frames of this one (:meth:`same_frames`); clean but uneven, it is
-        re-timed; not clean, it is the whole construction run again (the search goes on, and the
-        flow path may be taken). Either way it equals ``MRMorph(source, target, coarse=coarse)``.
-        This morph is never changed, so that frames may be drawn from it meanwhile.
-        """
+        Made with ``settle=False``, its choice of coarse vertices is checked as the constructor would
+        have: clean and even, the new morph gives the very frames of this one (:meth:`same_frames`);
+        uneven, it is re-timed; not clean, the search goes on (and may take the flow path). Either
+        way it equals ``MRMorph(source, target, coarse=coarse)``; this morph is never changed."""
         return self if self.settled else MRMorph._of(settle(self._built))
 
     def same_frames(self, other):
