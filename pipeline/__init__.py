@@ -45,9 +45,9 @@ _PUBLIC = {
     "open_writer": "writers",
 }
 #: The submodules, loaded on first use (``pipeline.metrics`` and so on).
-_SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "crossings", "errors",
-               "flow", "geometry", "images", "methods", "metrics", "mr", "multires", "options", "plan", "regress", "render",
-               "sampling", "shapes", "sinks", "stopwatch", "stream", "sweep", "testing", "writers")
+_SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage", "crossings",
+               "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires", "options", "plan", "regress",
+               "render", "sampling", "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "writers")
 
 __all__ = list(_PUBLIC)
 

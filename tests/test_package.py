@@ -120,3 +120,13 @@ def test_every_python_example_of_the_readme_runs_and_its_shapes_hold(tmp_path):
         out = subprocess.run([sys.executable, "-c", block + checks], capture_output=True, text=True, cwd=tmp_path)
         assert out.returncode == 0, out.stderr
     assert (tmp_path / "france.npz").is_file()  # the example's level-of-detail compression wrote its file
+
+
+def test_every_submodule_is_reachable_from_the_package():
+    """`pipeline.<module>` loads on first use for every module and subpackage of the package."""
+    import pipeline
+
+    names = sorted(p.stem if p.is_file() else p.name for p in (ROOT / "pipeline").iterdir()
+                   if (p.suffix == ".py" and not p.stem.startswith("_")) or (p / "__init__.py").exists())
+    assert "coverage" in names and "mr" in names
+    assert sorted(pipeline._SUBMODULES) == names
