@@ -12,7 +12,7 @@ runs in a fresh Python process, best of ``--repeat``:
   contours, morph, rendering, encoding, writing; and its seconds per stage (the encoders run in
   their own processes beside the rendering, so stages overlap);
 * ``command``: the whole ``mrmorph`` command (its console script) in a fresh interpreter, its start and imports
-  included (a fixed cost, whatever the number of frames);
+  included (a fixed cost, whatever the number of frames), with the package's bytecode caches, as installed;
 * ``encoder alone``: the very same frames, decoded beforehand from the pipeline's own PNG frames
   into memory, encoded the way a user would without this project, with the same settings: raw
   ``imageio_ffmpeg.write_frames`` (gray frames, libx264 with the same preset and crf, yuv420p) for
@@ -27,6 +27,7 @@ points, 61 frames to GIF) is timed with each ``--match``. Prints Markdown tables
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -160,8 +161,16 @@ def presets(frames, settings=(("ultrafast", 18), ("superfast", 18), ("superfast"
 
 
 def command(args, folder):
+    """Seconds of the whole command, with the bytecode caches an installed package has (written to
+    ``folder`` by the first run, whatever ``PYTHONDONTWRITEBYTECODE`` says: an editable install
+    under it compiles the package's modules at every start, which no user's install does)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(Path(folder) / "pycache")
+    if not (Path(folder) / "pycache").exists():
+        subprocess.run([*MRMORPH, "--help"], check=True, cwd=folder, env=env, capture_output=True)
+        subprocess.run([*MRMORPH, "-q", *args], check=True, cwd=folder, env=env)
     start = time.perf_counter()
-    subprocess.run([*MRMORPH, "-q", *args], check=True, cwd=folder)
+    subprocess.run([*MRMORPH, "-q", *args], check=True, cwd=folder, env=env)
     return time.perf_counter() - start
 
 

@@ -13,7 +13,7 @@ Every run must end one of the two ways README promises:
   stderr, every earlier output byte for byte as it was, no temporary file left.
 
 ``signals``: ``mrmorph morph`` (France to Germany, ``--curves``) over existing outputs, SIGINT or
-SIGTERM at a random moment from 0.01 s to half as long again as an undisturbed run. ``early``: the same signals at fixed
+SIGTERM at a random moment from 0.01 s to half as long again as a run measured first. ``early``: the same signals at fixed
 moments of the first 0.1 s, beside the floor, a Python program whose first line installs a handler:
 from which moment on each ends as (b) every time (before it, a signal ends the interpreter as its
 default does, before anything was read or written). ``sweeps``: Ctrl-C twice, 50 ms
