@@ -94,7 +94,11 @@ def _again(signum):
     import os
     import time
 
-    _thread.start_new_thread(lambda: (time.sleep(AGAIN), os.kill(os.getpid(), signum)), ())
+    def later():
+        time.sleep(AGAIN)
+        os.kill(os.getpid(), signum)
+
+    _thread.start_new_thread(later, ())
 
 
 def _handler(signum, frame):

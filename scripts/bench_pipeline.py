@@ -166,8 +166,7 @@ def command(args, folder):
     under it compiles the package's modules at every start, which no user's install does)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     env["PYTHONPYCACHEPREFIX"] = str(Path(folder) / "pycache")
-    if not (Path(folder) / "pycache").exists():
-        subprocess.run([*MRMORPH, "--help"], check=True, cwd=folder, env=env, capture_output=True)
+    if not (Path(folder) / "pycache").exists():  # the first run writes the caches
         subprocess.run([*MRMORPH, "-q", *args], check=True, cwd=folder, env=env)
     start = time.perf_counter()
     subprocess.run([*MRMORPH, "-q", *args], check=True, cwd=folder, env=env)

@@ -2,6 +2,7 @@
 
 import os
 import signal
+import sys
 import time
 
 import pytest
@@ -82,13 +83,9 @@ def test_a_signal_during_an_import_takes_effect_once_the_import_is_over(tmp_path
             try:
                 import slow_module  # noqa: F401
             finally:
-                import sys
-
                 imported = getattr(sys.modules.get("slow_module"), "WHOLE", False)
             time.sleep(1)  # the signal comes back a few ms after the import
         assert imported
     finally:
         signals.restore(previous)
-        import sys
-
         sys.modules.pop("slow_module", None)
