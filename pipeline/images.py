@@ -110,6 +110,9 @@ def _decode(data, path, *, max_pixels):
     Pillow's own mode. A file that no decoder can read is refused with the reason in words.
     """
     kind = _format(data)
+    if kind is None and b"<svg" in data[:1024].lower():
+        raise InputError(f"{path}: an SVG drawing: only raster images are read (PNG, GIF, JPEG, TIFF, BMP); "
+                         "save it as a PNG first (for example: rsvg-convert -o shape.png shape.svg)")
     try:
         if kind == "TIFF":
             return _tiff(data, path, max_pixels=max_pixels)

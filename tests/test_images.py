@@ -59,13 +59,15 @@ def test_jpeg_is_thresholded_with_a_warning(tmp_path):
     [
         (lambda p: None, "no such file"),
         (lambda p: p.write_text("hello"), "not an image: it starts like no PNG, GIF, JPEG, TIFF or BMP file"),
+        (lambda p: p.write_text('<?xml version="1.0"?>\n<svg xmlns="http://www.w3.org/2000/svg"/>'),
+         "an SVG drawing: only raster images are read"),
         (lambda p: p.write_bytes((DATA / "mpeg7" / "bird-1.png").read_bytes()[:300]), "truncated PNG"),
         (lambda p: p.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(40)), "PNG with a damaged header"),
         (lambda p: p.write_bytes(b""), "the file is empty"),
         (lambda p: _save(p, np.zeros((1, 5), np.uint8)), "the image is 5x1 pixels: too small for a silhouette"),
         (lambda p: _save(p, np.full((20, 30), 77, np.uint8)), "one colour"),
     ],
-    ids=["missing", "text", "truncated", "damaged-header", "empty", "a-line", "one-colour"],
+    ids=["missing", "text", "svg", "truncated", "damaged-header", "empty", "a-line", "one-colour"],
 )
 def test_bad_images_name_the_file(tmp_path, make, message):
     path = tmp_path / "input.png"
