@@ -5,7 +5,9 @@ morphing for planar curves", Computing 79(2-4):197-209, 2007.
 
 Contour convention, everywhere in the package: ``points : ndarray of shape (N, 2), float64``,
 (x, y), closed, last vertex not repeated, counterclockwise = positive shoelace area in the
-coordinates given (in image coordinates, y down, that is clockwise on the screen).
+coordinates given (in image coordinates, y down, that is clockwise on the screen). A shape of
+several rings (``--parts all``, :mod:`pipeline.rings`) has its parts so and its holes the other way
+(clockwise), each hole with its part.
 
 The public names below are loaded on first use, each from the one module that defines it, so that
 ``import pipeline`` costs nothing and the command answers ``--help`` before numpy is loaded. The
@@ -20,6 +22,7 @@ _PUBLIC = {
     "InputError": "errors",
     "METHODS": "choices",
     "MATCHES": "choices",
+    "PARTS": "choices",
     "extent": "geometry",
     "orient_ccw": "geometry",
     "signed_area": "geometry",
@@ -39,6 +42,10 @@ _PUBLIC = {
     "morph_sequence": "methods",
     "largest_contour": "contour",
     "load_contour": "shapes",
+    "load_rings": "shapes",
+    "trace_rings": "rings",
+    "Rings": "rings",
+    "PartsMorph": "parts",
     "morph_images": "compose",
     "NotBinaryWarning": "images",
     "read_mask": "images",
@@ -46,8 +53,9 @@ _PUBLIC = {
 }
 #: The submodules, loaded on first use (``pipeline.metrics`` and so on).
 _SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage", "crossings",
-               "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires", "options", "plan", "regress",
-               "render", "sampling", "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "writers")
+               "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires", "options", "parts", "partsfix",
+               "plan", "regress", "render", "ringmatch", "rings", "sampling", "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "validity",
+               "writers")
 
 __all__ = list(_PUBLIC)
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from .errors import InputError
 
-__all__ = ["Method", "METHODS", "MATCHES", "EASES", "FOREGROUNDS", "MP4_PRESETS", "SCATTER_FIGURES", "check_choice"]
+__all__ = ["Method", "METHODS", "MATCHES", "PARTS", "EASES", "FOREGROUNDS", "MP4_PRESETS", "SCATTER_FIGURES", "check_choice"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,8 @@ METHODS = {m.name: m for m in (
 )}
 #: Which target point each source vertex meets (:func:`pipeline.correspond`).
 MATCHES = ("minx", "shift", "elastic")
+#: Which rings of an image the morph follows: the outer boundary of the largest part, or every part and hole.
+PARTS = ("largest", "all")
 #: Time easings within a transition.
 EASES = ("linear", "smooth")
 #: Which side of a binary image is the shape.
@@ -59,13 +61,13 @@ MP4_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium",
 SCATTER_FIGURES = ("area_deviation", "self_intersecting_frames", "max_jump", "extent_ratio", "travel", "morph_seconds")
 
 _CHOICES = {"method": tuple(METHODS), "match": MATCHES, "ease": EASES, "foreground": FOREGROUNDS, "preset": MP4_PRESETS,
-            "figure": SCATTER_FIGURES}
+            "figure": SCATTER_FIGURES, "parts": PARTS}
 _NOUNS = {"preset": "an x264 preset"}
 
 
 def check_choice(kind, value):
     """``value`` if it is one of the choices of ``kind`` ('method', 'match', 'ease', 'foreground',
-    'preset'), else an InputError that names the valid ones."""
+    'preset', 'parts'), else an InputError that names the valid ones."""
     valid = _CHOICES[kind]
     if not isinstance(value, str) or value not in valid:
         noun = _NOUNS.get(kind, f"a valid {kind}")

@@ -17,7 +17,7 @@ import sys
 import warnings
 
 from . import signals
-from .choices import EASES, FOREGROUNDS, MATCHES, METHODS, MP4_PRESETS, SCATTER_FIGURES, check_choice
+from .choices import EASES, FOREGROUNDS, MATCHES, METHODS, MP4_PRESETS, PARTS, SCATTER_FIGURES, check_choice
 from .errors import InputError, one_line
 from .options import (
     DEFAULT_PAIR,
@@ -48,6 +48,7 @@ examples:
   mrmorph morph a.png b.png -o out/ --levels 8,6,4 --sheet sheet.png
   mrmorph morph a.png b.png --points 1536 --method intrinsic-affine
   mrmorph morph a.png b.png --match elastic    features meet features (nose to nose)
+  mrmorph morph A.png B.png --parts all        every part and hole: letters, islands, lakes
   mrmorph morph a.png b.png --anchors "10,40 200,35 120,300" --anchors "5,60 180,20 90,250"
   mrmorph sweep data/mpeg7 -o results --pairs random:40 --methods mr,linear
   mrmorph report results                      rebuild results/report.html (open it in a browser)
@@ -158,6 +159,12 @@ def _contour_options(m):
     g.add_argument("--anchors", action="append", metavar='"x,y x,y x,y"', type=_parsed(parse_anchors),
                    help="3 to 8 corresponding points on the outline, in pixels, clockwise on the screen; give it once per image")
     g.add_argument("--smooth", type=float, metavar="SIGMA", help="blur the mask by SIGMA pixels first")
+    g.add_argument("--parts", choices=PARTS,
+                   help="largest (default): the outer boundary of the largest part; all: every part and every hole "
+                        "(letters, logos, countries with islands), rings matched to rings, the others born or vanishing")
+    g.add_argument("--min-area", type=float, metavar="PX",
+                   help="with --parts all, leave out parts and holes smaller than PX square pixels "
+                        "(default: 0.1%% of the largest part)")
     g.add_argument("--foreground", choices=FOREGROUNDS,
                    help="which side is the shape (default: the one not dominating the image border)")
     g.add_argument("--match", choices=MATCHES, help=MATCH_HELP)

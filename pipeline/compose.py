@@ -32,7 +32,7 @@ from .options import MorphOptions, check_picture, output_kind
 from .plan import morph_notes, plan_morph
 from .render import choose_canvas
 from .shapes import prepare_shapes
-from .sinks import Sinks
+from .sinks import Sinks, plan_points
 from .stopwatch import Stopwatch
 from .stream import FrameStore, stream
 
@@ -111,7 +111,8 @@ def _run(paths, out, o):
         sinks = Sinks(outputs, Path(out), o)
         try:
             shapes, notes = prepare_shapes(paths, points=o.points, coarse=o.coarse, anchors=o.anchors, smooth=o.smooth,
-                                           foreground=o.foreground, match=o.match, max_pixels=o.max_pixels, watch=watch)
+                                           foreground=o.foreground, match=o.match, max_pixels=o.max_pixels,
+                                           parts=o.parts, min_area=o.min_area, watch=watch)
             images = [s.image_shape for s in shapes]
             canvas, _ = choose_canvas(images, np.full(2, np.inf), np.full(2, -np.inf), size=o.size)  # the inputs' view
             panels = len(o.levels) if o.levels is not None else 1
@@ -127,7 +128,7 @@ def _run(paths, out, o):
     multires = METHODS[o.method].multires
     return {
         "output": str(out), "frames": len(plan.t), "size": (canvas.width * len(plan.drawn), canvas.height),
-        "points": len(shapes[0].points), "method": o.method, "levels": list(plan.drawn), "notes": notes,
+        "points": plan_points(plan), "method": o.method, "levels": list(plan.drawn), "notes": notes,
         "shifts": [m.shift for m in plan.morphers] if multires else [],
         "paths": [m.path for m in plan.morphers] if multires else [], "canvas": canvas, "seconds": watch.seconds,
     }

@@ -163,17 +163,27 @@ def _binary_outline(field):
     """The iso-line of a binary ``field`` (H, W) bool as (row, col) vertices in order, not closed, or None.
 
     The field must be background on its border. None when the iso-line is not one closed curve
-    (the component's holes must be filled first). Vertex ids: the horizontal pixel edge between
+    (the component's holes must be filled first).
+    """
+    cycles = _binary_cycles(field, first_only=True)
+    return cycles[0] if len(cycles) == 1 else None
+
+
+def _binary_cycles(field, *, first_only=False):
+    """Every closed iso-line of a binary ``field`` (H, W) bool: a list of (row, col) vertex arrays, not closed.
+
+    The field must be background on its border. Vertex ids: the horizontal pixel edge between
     (r, c) and (r, c + 1) is ``r (W - 1) + c``, the vertical one between (r, c) and (r + 1, c) is
     ``H (W - 1) + r W + c``; each crossed edge is left by exactly one segment, so following the
-    segments from edge to edge visits the curve in order.
+    segments from edge to edge visits each curve in order. With ``first_only``, a field of more
+    than one curve gives two lists' worth of nothing: ``[None, None]`` (the caller wanted one curve).
     """
     f = np.ascontiguousarray(field, dtype=bool).view(np.uint8)
     h, w = f.shape
     case = f[:-1, :-1] | (f[:-1, 1:] << 1) | (f[1:, 1:] << 2) | (f[1:, :-1] << 3)
     cells = np.flatnonzero((case != 0) & (case != 15))
     if len(cells) == 0:
-        return None
+        return []
     i, j = np.divmod(cells, w - 1)
     across = h * (w - 1)  # the first vertical edge's id
     edges = np.stack([i * (w - 1) + j, across + i * w + j + 1, (i + 1) * (w - 1) + j, across + i * w + j], axis=1)
@@ -187,17 +197,28 @@ def _binary_outline(field):
     by_start = np.argsort(start)
     found = np.minimum(np.searchsorted(start[by_start], end), len(start) - 1)
     if not np.array_equal(start[by_start][found], end):
-        return None
+        return [None, None]
     following = by_start[found].tolist()  # the segment that starts where each one ends
     # following a linked cycle is sequential: this list walk takes 0.3 ms for 7000 vertices, half
     # the time of ranking the cycle by pointer doubling in numpy
-    walk, s = [0] * len(start), 0
-    for k in range(len(start)):
-        walk[k] = s
-        s = following[s]
-    if 0 in walk[1:]:  # back at the first segment too early: more than one curve
-        return None
-    e = start[walk]
+    seen, cycles = bytearray(len(start)), []
+    for first in range(len(start)):
+        if seen[first]:
+            continue
+        walk, s = [], first
+        while not seen[s]:
+            seen[s] = 1
+            walk.append(s)
+            s = following[s]
+        if first_only and len(walk) < len(start):  # back at the first segment too early: more than one curve
+            return [None, None]
+        cycles.append(_edge_points(start[walk], h, w))
+    return cycles
+
+
+def _edge_points(e, h, w):
+    """(row, col) of the midpoints of the pixel edges with ids ``e`` (see :func:`_binary_cycles`)."""
+    across = h * (w - 1)
     out = np.empty((len(e), 2))
     flat = e < across
     out[flat, 0], out[flat, 1] = np.divmod(e[flat], w - 1)

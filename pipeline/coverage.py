@@ -78,7 +78,7 @@ def _clip(a, b, lo, hi):
     return np.clip(out_a, lo, hi), out_b
 
 
-def fill_coverage(xy, width, height):
+def fill_coverage(xy, width, height, *, rings=None):
     """The coverage image (height, width) uint8 of the filled polygon ``xy``: 255 times each pixel's area inside it.
 
     Parameters
@@ -87,25 +87,30 @@ def fill_coverage(xy, width, height):
         A closed polygon in the picture's pixel coordinates (see the module's description); any
         part of it outside the picture is clipped.
     width, height : int
+    rings : ndarray of shape (R + 1,), int, optional, keyword-only
+        Several closed rings in ``xy``: ring i is ``xy[rings[i]:rings[i + 1]]``. Their windings add
+        up, so holes that run the other way stay empty (the nonzero rule, on the winding's magnitude).
 
     Returns
     -------
     ndarray of shape (height, width), uint8
+
+    Examples
+    --------
+    A 6 x 6 square with a 2 x 2 hole that runs the other way:
+
+    >>> sq = np.array([[0., 0.], [6., 0.], [6., 6.], [0., 6.]]) - 0.5
+    >>> hole = (np.array([[2., 2.], [2., 4.], [4., 4.], [4., 2.]]) - 0.5)
+    >>> img = fill_coverage(np.concatenate([sq, hole]), 8, 8, rings=np.array([0, 4, 8]))
+    >>> img[3, :7].tolist()
+    [255, 255, 0, 0, 255, 255, 0]
     """
     out = np.zeros((height, width), np.uint8)
-    u, v = xy[:, 0] + 0.5, xy[:, 1] + 0.5  # pixel (r, c) spans [c, c + 1) x [r, r + 1) here
-    if u.min() < 0 or u.max() > width:
-        u, v = _clip(u, v, 0, width)
-    if v.min() < 0 or v.max() > height:
-        v, u = _clip(v, u, 0, height)
-    v, u = _refine(v, u)  # cut at every row,
-    u, v = _refine(u, v)  # then at every column: each piece lies in one pixel
-    un, vn = _next(u), _next(v)
-    d = vn - v
-    keep = d != 0
-    if not keep.any():
+    bounds = [(0, len(xy))] if rings is None else list(zip(rings[:-1], rings[1:]))
+    pieces = [_pieces(xy[a:b], width, height) for a, b in bounds if b > a]
+    d, um, vm = (np.concatenate([p[k] for p in pieces]) for k in range(3))
+    if not len(d):
         return out
-    d, um, vm = d[keep], 0.5 * (u + un)[keep], 0.5 * (v + vn)[keep]
     r, c = vm.astype(np.int64), um.astype(np.int64)  # both are at least 0
     right = d * (um - c)  # what the piece adds to the pixels right of its own; its own gets the rest
     r0, c0 = int(r.min()), int(c.min())
@@ -123,3 +128,18 @@ def fill_coverage(xy, width, height):
     shown = min(cols, width - c0)
     cv2.convertScaleAbs(sums[1 : rows + 1, 1 : shown + 1], dst=out[r0 : r0 + rows, c0 : c0 + shown], alpha=255.0)
     return out
+
+
+def _pieces(xy, width, height):
+    """The pieces of a closed ring cut at every pixel edge: their drop d, and their midpoints (u, v)."""
+    u, v = xy[:, 0] + 0.5, xy[:, 1] + 0.5  # pixel (r, c) spans [c, c + 1) x [r, r + 1) here
+    if u.min() < 0 or u.max() > width:
+        u, v = _clip(u, v, 0, width)
+    if v.min() < 0 or v.max() > height:
+        v, u = _clip(v, u, 0, height)
+    v, u = _refine(v, u)  # cut at every row,
+    u, v = _refine(u, v)  # then at every column: each piece lies in one pixel
+    un, vn = _next(u), _next(v)
+    d = vn - v
+    keep = d != 0
+    return d[keep], 0.5 * (u + un)[keep], 0.5 * (v + vn)[keep]

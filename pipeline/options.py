@@ -258,6 +258,8 @@ class MorphOptions:
     smooth: float = 0.0
     foreground: str = "auto"
     match: str = "minx"
+    parts: str = "largest"
+    min_area: float = None
     max_pixels: int = None
     frames: int = 60
     fps: float = 30.0
@@ -344,9 +346,32 @@ def _contour_fields(o, count):
                              "coarse vertices, so give one or the other")
         coarse = len(anchors[0])
     coarse = 3 if coarse is None else whole("coarse", coarse, 3, 64)
-    return {"coarse": coarse, "anchors": anchors, "points": _points(o.points, coarse),
+    _check_parts(o, count, anchors)
+    min_area = None if o.min_area is None else _number("min_area", o.min_area, 0, 1e12)
+    return {"coarse": coarse, "min_area": min_area, "anchors": anchors, "points": _points(o.points, coarse),
             "smooth": _number("smooth", o.smooth, 0, 50),
             "max_pixels": MAX_PIXELS if o.max_pixels is None else whole("max_pixels", o.max_pixels, 1)}
+
+
+def _check_parts(o, count, anchors):
+    """Refuse what ``parts='all'`` does not go with: anchors, a sequence, open chains."""
+    check_choice("parts", o.parts)
+    if o.parts != "all":
+        if o.min_area is not None:
+            raise InputError("--min-area goes with --parts all (with the default --parts largest there is only one ring)")
+        return
+    if anchors is not None:
+        raise InputError("--anchors place the coarse vertices of one outline; with --parts all there are several: "
+                         "give one or the other")
+    if count > 2:
+        raise InputError(f"--parts all morphs two images, got {count}: a sequence of shapes of several rings is not "
+                         "supported yet (morph each pair on its own)")
+    if o.smooth:
+        raise InputError("--smooth blurs one outline; with --parts all the rings are traced from the mask as it is: "
+                         "give one or the other")
+    if o.method == "intrinsic":
+        raise InputError("--method intrinsic gives open chains, which cannot hold holes: with --parts all choose "
+                         "another method")
 
 
 def _picture_fields(o, out):

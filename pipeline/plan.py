@@ -43,10 +43,29 @@ class Plan:
         """Frames of one transition at times ``t``, at the finest level drawn: (len(t), M, 2)."""
         return self.morphers[transition].frames(t, level=max(self.drawn))
 
+    @property
+    def layout(self):
+        """The morph of several rings (``--parts all``) or None: :class:`pipeline.parts.PartsMorph`."""
+        m = self.morphers[0]
+        return m if hasattr(m, "layout") else None
+
     def level_views(self, frames):
-        """The frames at every drawn level: every level is the finest drawn one subsampled from vertex 0."""
+        """The frames at every drawn level: every level (every ring's, for several rings) is the finest
+        drawn one subsampled from vertex 0."""
         top = max(self.drawn)
-        return [frames[:, :: 2 ** (top - lv)] for lv in self.drawn]
+        if self.layout is None:
+            return [frames[:, :: 2 ** (top - lv)] for lv in self.drawn]
+        start, counts = self.layout.layout(top)[:-1], np.diff(self.layout.layout(top))
+        views = []
+        for lv in self.drawn:
+            keep = np.concatenate([a + np.arange(0, n, n // np.diff(self.layout.layout(lv))[k])
+                                   for k, (a, n) in enumerate(zip(start, counts))])
+            views.append(frames[:, keep])
+        return views
+
+    def level_rings(self):
+        """The ring offsets of the frames at every drawn level (None for one ring each)."""
+        return [None if self.layout is None else self.layout.layout(lv) for lv in self.drawn]
 
     def chunks(self):
         """Runs of at most CHUNK consecutive output frames of one transition (FIRST_CHUNK for the very
@@ -72,16 +91,27 @@ def plan_morph(shapes, options, *, watch, settle=True):
     :meth:`pipeline.MRMorph.settle`). What the user should know of the final morphs is
     :func:`morph_notes`.
     """
-    n_points = len(shapes[0].points)
-    finest = (n_points // options.coarse).bit_length() - 1
-    drawn = tuple(options.levels) if options.levels is not None else (finest if options.level is None else options.level,)
+    seg, ts = timeline(len(shapes), options.frames, hold=options.hold, pingpong=options.pingpong, ease=options.ease)
+    asked = options.levels if options.levels is not None else (None if options.level is None else (options.level,))
+    if shapes[0].rings is not None:
+        from .parts import PartsMorph
+
+        with watch("morph"):
+            m = PartsMorph(shapes[0].rings, shapes[1].rings, coarse=options.coarse, points=options.points,
+                           match=options.match, method=options.method, times=ts,
+                           level=None if asked is None else max(asked))
+        n_points, finest, morphers = int(m.layout()[-1]), m.finest, (m,)
+    else:
+        n_points = len(shapes[0].points)
+        finest = (n_points // options.coarse).bit_length() - 1
+    drawn = tuple(asked) if asked is not None else (finest,)
     for lv in drawn:
         if lv > finest:
             raise InputError(f"level {lv} is out of range: {n_points} points give levels 0 to {finest}")
-    seg, ts = timeline(len(shapes), options.frames, hold=options.hold, pingpong=options.pingpong, ease=options.ease)
-    with watch("morph"):
-        morphers = tuple(morpher(options.method, a.points, b.points, coarse=options.coarse, settle=settle)
-                         for a, b in zip(shapes[:-1], shapes[1:]))
+    if shapes[0].rings is None:
+        with watch("morph"):
+            morphers = tuple(morpher(options.method, a.points, b.points, coarse=options.coarse, settle=settle)
+                             for a, b in zip(shapes[:-1], shapes[1:]))
     return Plan(shapes, options, seg, ts, drawn, morphers)
 
 
@@ -91,6 +121,7 @@ def morph_notes(plan):
         return []
     notes = []
     for i, m in enumerate(plan.morphers):
+        notes += [f"transition {i + 1}: {note}" for note in getattr(m, "notes", ())]
         if m.path == "flow":
             notes.append(f"transition {i + 1}: the MR morph would cross itself, so both shapes flow towards convex "
                          f"first (to convexity defects {m.flow_defect[0]:g} and {m.flow_defect[1]:g}; see pipeline.flow)")

@@ -35,6 +35,16 @@ class Canvas:
         """Points (..., 2) in contour coordinates to output pixel coordinates."""
         return (np.asarray(points, dtype=np.float64) - np.asarray(self.origin)) * self.scale
 
+    @property
+    def affine(self):
+        """(2, 3): the affine map of :meth:`to_pixels`, ``pixels = affine[:, :2] @ p + affine[:, 2]``.
+
+        >>> Canvas(10, 10, 2.0, (1.0, 3.0)).affine.tolist()
+        [[2.0, 0.0, -2.0], [0.0, 2.0, -6.0]]
+        """
+        s = float(self.scale)
+        return np.array([[s, 0.0, -s * self.origin[0]], [0.0, s, -s * self.origin[1]]])
+
     def view(self):
         """The box (lower, upper) of contour coordinates that the canvas shows, edge to edge."""
         lo = np.asarray(self.origin) - 0.5 / self.scale
@@ -108,7 +118,7 @@ def choose_canvas(image_shapes, lower, upper, *, size=None, max_side=MAX_SIDE):
     return canvas, ("; ".join(notes) or None)
 
 
-def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
+def rasterize(points, canvas, *, outline=False, thickness=1, closed=True, rings=None):
     """Anti-aliased coverage image of a polygon: each pixel's grey is the area of it inside the shape.
 
     Fills are exact (:func:`pipeline.coverage.fill_coverage`): each pixel's area inside the shape to
@@ -128,6 +138,10 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     closed : bool, keyword-only
         False: an open chain (the frames of the ``'intrinsic'`` baseline); with ``outline`` it is
         drawn open, so its closing gap shows (a fill closes it).
+    rings : ndarray of shape (R + 1,), int, optional, keyword-only
+        Several closed rings in ``points`` (ring i is ``points[rings[i]:rings[i + 1]]``, holes running
+        the other way, as :mod:`pipeline.rings` makes them): filled together, so holes stay
+        empty, or each outlined.
 
     Returns
     -------
@@ -144,30 +158,34 @@ def rasterize(points, canvas, *, outline=False, thickness=1, closed=True):
     """
     xy = canvas.to_pixels(points)
     if not outline:
-        return fill_coverage(xy, canvas.width, canvas.height)
-    return _stroke(xy, canvas, thickness=thickness, closed=closed)
+        return fill_coverage(xy, canvas.width, canvas.height, rings=rings)
+    return _stroke(xy, canvas, thickness=thickness, closed=closed, rings=rings)
 
 
-def _stroke(xy, canvas, *, thickness, closed):
-    """The outline of ``xy`` (canvas pixels) stroked by Agg: its coverage image."""
+def _stroke(xy, canvas, *, thickness, closed, rings=None):
+    """The outline of ``xy`` (canvas pixels), every ring of it, stroked by Agg: its coverage image."""
     import cv2
     from matplotlib.path import Path
     from matplotlib.transforms import IdentityTransform
 
     renderer, gc = _agg(canvas.width, canvas.height)
-    # Agg's device space: x right from the left edge, y up from the bottom edge
-    v = np.empty((len(xy) + 1, 2))
-    v[:-1, 0] = xy[:, 0] + 0.5
-    v[:-1, 1] = canvas.height - 0.5 - xy[:, 1]
-    v[-1] = v[0]
-    codes = np.full(len(v), Path.LINETO, dtype=Path.code_type)
-    codes[0] = Path.MOVETO
-    if closed:
-        codes[-1] = Path.CLOSEPOLY
-    else:
-        v, codes = v[:-1], codes[:-1]
+    vertices, kinds = [], []
+    for a, b in [(0, len(xy))] if rings is None else zip(rings[:-1], rings[1:]):
+        # Agg's device space: x right from the left edge, y up from the bottom edge
+        v = np.empty((b - a + 1, 2))
+        v[:-1, 0] = xy[a:b, 0] + 0.5
+        v[:-1, 1] = canvas.height - 0.5 - xy[a:b, 1]
+        v[-1] = v[0]
+        codes = np.full(len(v), Path.LINETO, dtype=Path.code_type)
+        codes[0] = Path.MOVETO
+        if closed:
+            codes[-1] = Path.CLOSEPOLY
+        else:
+            v, codes = v[:-1], codes[:-1]
+        vertices.append(v)
+        kinds.append(codes)
     gc.set_linewidth(float(thickness))  # points at 72 dpi: pixels
-    renderer.draw_path(gc, Path(v, codes), IdentityTransform(), None)
+    renderer.draw_path(gc, Path(np.concatenate(vertices), np.concatenate(kinds)), IdentityTransform(), None)
     return cv2.extractChannel(np.asarray(renderer.buffer_rgba()), 3)  # the coverage is the alpha
 
 

@@ -23,7 +23,7 @@ from .options import MAX_PIXELS, MAX_POINTS, MorphOptions
 from .sampling import resample
 from .stopwatch import Stopwatch
 
-__all__ = ["Shape", "load_contour", "prepare_shapes", "choose_points", "DEFAULT_POINTS_CAP"]
+__all__ = ["Shape", "load_contour", "load_rings", "prepare_shapes", "choose_points", "DEFAULT_POINTS_CAP"]
 
 log = logging.getLogger("pipeline")
 
@@ -81,15 +81,25 @@ class Shape:
     contour: np.ndarray  # dense, from marching squares, starting at minimal x
     points: np.ndarray = None  # resampled (and matched to the shape before)
     anchors: np.ndarray = None  # vertex indices of the anchors in ``contour``
+    rings: object = None  # with parts='all': every part and hole (pipeline.rings.Rings), dense; resampled by the morph
 
 
-def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch):
-    """One image read and traced: (Shape, the note of what its contour ignores or None)."""
+def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="largest", min_area=None):
+    """One image read and traced: (Shape, the note of what its contour ignores or None).
+
+    With ``parts='all'`` the shape keeps every ring (``rings``) when it has more than one."""
     path = Path(path)
     with watch("read"):
         mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
     if not mask.any():
         raise InputError(f"{path}: the image has no foreground pixels")
+    if parts == "all" and smooth == 0:
+        from .rings import trace_rings
+
+        with watch("contour"):
+            rings = trace_rings(mask, min_area=min_area)
+        if len(rings) > 1:
+            return Shape(path, mask.shape, rings.rings[0], rings=rings), rings.note(path)
     with watch("contour"):
         outline = trace(mask, smooth=smooth)
     if len(outline.points) < max(coarse, 8):
@@ -114,13 +124,15 @@ def _read_shapes(paths, **options):
 
 
 def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0, foreground="auto", match="minx",
-                   max_pixels=MAX_PIXELS, watch=None):
+                   max_pixels=MAX_PIXELS, parts="largest", min_area=None, watch=None):
     """Read every image, resample every contour to the same N and match each to the one before it.
 
     The first six stages. ``coarse`` is 3 by default, or the number of anchors (one set per
     image). ``match`` is the matching of :func:`pipeline.correspond`; with ``anchors`` the anchors
     fix the correspondence themselves, so only ``'minx'`` (the default, which anchors replace)
-    goes with them.
+    goes with them. With ``parts='all'``, when an image has more than one ring (part or hole), every
+    shape keeps its rings (``Shape.rings``) instead: the morph of several rings resamples and
+    matches them itself (:class:`pipeline.parts.PartsMorph`); inputs of one ring each go the one-ring way.
 
     Returns
     -------
@@ -129,11 +141,16 @@ def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0,
         What the user should know: rounded points, ignored holes and components.
     """
     options = MorphOptions.check(paths, least=1, points=points, coarse=coarse, anchors=anchors, smooth=smooth,
-                                 foreground=foreground, match=match, max_pixels=max_pixels)
+                                 foreground=foreground, match=match, max_pixels=max_pixels, parts=parts,
+                                 min_area=min_area)
     watch = watch or Stopwatch()
     read = _read_shapes(paths, smooth=options.smooth, foreground=options.foreground, coarse=options.coarse,
-                        max_pixels=options.max_pixels, watch=watch)
+                        max_pixels=options.max_pixels, parts=options.parts, min_area=options.min_area, watch=watch)
     shapes, notes = [s for s, _ in read], [note for _, note in read if note]
+    if any(s.rings is not None for s in shapes):
+        from .rings import Rings
+
+        return [s if s.rings is not None else replace(s, rings=Rings((s.contour,), np.array([-1]))) for s in shapes], notes
     n_points, note = choose_points(max(contour_length(s.contour) for s in shapes), options.coarse, options.points)
     notes[:0] = [note] if note else []
     done = []
@@ -202,3 +219,41 @@ def load_contour(path, *, points=None, coarse=3, smooth=0.0, foreground="auto", 
     for n in notes:
         log.info(n)
     return shapes[0].points
+
+
+def load_rings(path, *, min_area=None, foreground="auto", max_pixels=MAX_PIXELS):
+    """Read a binary image and return every part and hole of it: the shape of ``--parts all``.
+
+    Parameters
+    ----------
+    path : str or Path
+    min_area : float, optional, keyword-only
+        Parts and holes smaller than this (square pixels) are left out; by default 0.1% of the
+        largest part (:data:`pipeline.rings.MIN_AREA_FRACTION`).
+    foreground, max_pixels : keyword-only
+        As for :func:`load_contour`.
+
+    Returns
+    -------
+    pipeline.rings.Rings
+        Dense rings (about a vertex a pixel); :class:`pipeline.PartsMorph` resamples them.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import pipeline
+    >>> b = load_rings(Path(pipeline.__file__).parent.parent / "data" / "parts" / "glyphs" / "upper_B.png")
+    >>> b.parent.tolist()
+    [-1, 0, 0]
+    """
+    from .rings import trace_rings
+
+    MorphOptions.check([path], least=1, foreground=foreground, max_pixels=max_pixels, parts="all", min_area=min_area)
+    path = Path(path)
+    mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
+    if not mask.any():
+        raise InputError(f"{path}: the image has no foreground pixels")
+    rings = trace_rings(mask, min_area=min_area)
+    if rings.note(path):
+        log.info(rings.note(path))
+    return rings

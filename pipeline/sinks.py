@@ -74,7 +74,7 @@ class Sinks:
         if sheet is not None:
             sheet.write()
         if self.curves is not None:
-            write_curves(self.curves, store, o.as_record([s.path for s in plan.shapes], len(plan.shapes[0].points)))
+            write_curves(self.curves, store, o.as_record([s.path for s in plan.shapes], plan_points(plan)), canvas)
 
     def abort(self):
         self.writer.abort()
@@ -116,7 +116,8 @@ class SheetSink:
 
     def add(self, index, per_level, style):
         if index in self.picks:
-            self.cells[index] = [rasterize(f, self.canvas, **style) for f in per_level]
+            self.cells[index] = [rasterize(f, self.canvas, rings=r, **style)
+                                 for f, r in zip(per_level, self.plan.level_rings())]
 
     def caption(self, index, level):
         """The label of frame ``index`` at ``level``: 'mr level 8 t=0.25', '2: ...' for the second transition."""
@@ -131,18 +132,37 @@ class SheetSink:
         write_png_to(self.staged, self.colours[contact_sheet(rows, labels=labels)])
 
 
-def write_curves(staged, store, record):
+def plan_points(plan):
+    """The points of a frame at the finest level (every ring's, for several rings)."""
+    return len(plan.shapes[0].points) if plan.layout is None else int(plan.layout.layout()[-1])
+
+
+def write_curves(staged, store, record, canvas):
     """The ``--curves`` file, written array by array from the frame store (memory stays flat).
 
     Arrays: ``t`` and ``transition`` (T,), ``keys`` (K, N, 2), ``source`` and ``target`` (N, 2),
     ``levels`` (L,), ``points`` (T, M, 2) at the first drawn level and ``points_level_L`` for
-    every drawn level L, and ``options`` (JSON, every option of the run, ``record``).
+    every drawn level L, ``rings`` (R + 1,): the offsets of each ring in ``points`` (ring i is
+    ``points[:, rings[i]:rings[i + 1]]``; ``[0, M]`` for one ring) and ``rings_level_L`` for
+    every drawn level, ``ring_parent`` (R,): -1 for a part, else the part a hole belongs to,
+    ``to_pixels`` (2, 3): the affine map from these coordinates to the picture's pixels
+    (:attr:`pipeline.render.Canvas.affine`), and ``options`` (JSON, every option of the run,
+    ``record``). With several rings, ``keys`` are the first and last frames (a ring not there
+    is a point).
     """
     plan = store.plan
-    keys = np.stack([s.points for s in plan.shapes])
-    arrays = {"t": plan.t, "transition": plan.transition, "keys": keys, "source": keys[0], "target": keys[-1],
-              "levels": np.array(plan.drawn), "options": np.array(json.dumps(record, sort_keys=True))}
+    if plan.layout is None:
+        keys = np.stack([s.points for s in plan.shapes])
+        parent = np.array([-1])
+    else:
+        keys = plan.layout.frames(np.array([0.0, 1.0]))
+        parent = plan.layout.parent
     first = plan.level_views(next(iter(store))[1])
+    rings = [np.array([0, first[k].shape[1]]) if r is None else r for k, r in enumerate(plan.level_rings())]
+    arrays = {"t": plan.t, "transition": plan.transition, "keys": keys, "source": keys[0], "target": keys[-1],
+              "levels": np.array(plan.drawn), "rings": rings[0], "ring_parent": parent, "to_pixels": canvas.affine,
+              "options": np.array(json.dumps(record, sort_keys=True))}
+    arrays.update({f"rings_level_{lv}": r for lv, r in zip(plan.drawn, rings)})
     for name, k in [("points", 0)] + [(f"points_level_{lv}", k) for k, lv in enumerate(plan.drawn)]:
         shape = (len(plan.t),) + first[k].shape[1:]
         arrays[name] = Streamed(shape, _level_chunks(store, k))

@@ -230,6 +230,7 @@ def draw(store, canvas, *, style, sheet, watch, settler, inside=None):
     """
     plan = store.plan
     names = level_labels(plan.drawn, canvas) if len(plan.drawn) > 1 else None
+    rings = plan.level_rings()
     for start, frames in store:
         if settler.changed():
             raise MorphChanged()
@@ -241,7 +242,7 @@ def draw(store, canvas, *, style, sheet, watch, settler, inside=None):
         for k in range(len(frames)):
             with watch("render"):
                 per_level = [v[k] for v in views]
-                drawn = [rasterize(f, canvas, **style) for f in per_level]
+                drawn = [rasterize(f, canvas, rings=r, **style) for f, r in zip(per_level, rings)]
                 if names is not None:
                     for panel, name in zip(drawn, names):
                         corner = panel[-name.shape[0]:, : name.shape[1]]

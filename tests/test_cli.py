@@ -591,3 +591,63 @@ def test_every_refusal_is_one_line(tmp_path, capsys):
             assert err.count("\n") == 1 and "Traceback" not in err and name in err, (name, err)
         assert not _leftovers(tmp_path)
     assert sum(c == 2 for c in outcomes.values()) >= 20, outcomes  # most of them are refused
+
+
+GLYPHS = DATA / "parts" / "glyphs"
+
+
+def test_parts_all_gives_one_ring_inputs_the_very_same_frames(tmp_path):
+    circle, square = str(DATA / "drawn" / "circle.png"), str(DATA / "drawn" / "square.png")
+    common = [circle, square, "--frames", "6", "--size", "128x128", "-q"]
+    assert main(["morph", *common, "-o", str(tmp_path / "one.gif")]) == 0
+    assert main(["morph", *common, "--parts", "all", "-o", str(tmp_path / "all.gif")]) == 0
+    assert (tmp_path / "one.gif").read_bytes() == (tmp_path / "all.gif").read_bytes()
+
+
+def test_parts_all_draws_holes_and_writes_the_rings_of_every_frame(tmp_path):
+    a, b = GLYPHS / "upper_A.png", GLYPHS / "upper_B.png"
+    out, curves = tmp_path / "frames", tmp_path / "c.npz"
+    assert main(["morph", str(a), str(b), "--parts", "all", "--frames", "4", "--size", "256x256",
+                 "--curves", str(curves), "-o", str(out), "-q"]) == 0
+    d = np.load(curves)
+    rings, parent, affine = d["rings"], d["ring_parent"], d["to_pixels"]
+    assert rings[0] == 0 and rings[-1] == d["points"].shape[1] and len(parent) == len(rings) - 1
+    assert parent.tolist()[:1] == [-1] and (parent >= 0).sum() == 2  # the A's counter and the B's two
+    last = sorted(out.iterdir())[-1]
+    with Image.open(last) as im:
+        picture = np.asarray(im.convert("L")) > 127
+    mask = np.asarray(Image.open(b).convert("L").resize((256, 256), Image.NEAREST)) > 127
+    assert (picture & mask).sum() / (picture | mask).sum() > 0.95  # the B with its counters, at half size
+    pixels = d["points"][-1] @ affine[:, :2].T + affine[:, 2]
+    inside = pixels[rings[0] : rings[1]]
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    box = [cols[0] - 0.5, rows[0] - 0.5, cols[-1] + 0.5, rows[-1] + 0.5]  # the B's edges, in the picture's pixels
+    assert np.allclose([*inside.min(axis=0), *inside.max(axis=0)], box, atol=1.5)
+
+
+def test_one_ring_curves_say_so(tmp_path):
+    curves = tmp_path / "c.npz"
+    assert main(["morph", BAT, BIRD, "--frames", "2", "--points", "192", "--curves", str(curves),
+                 "-o", str(tmp_path / "m.gif"), "-q"]) == 0
+    d = np.load(curves)
+    assert d["rings"].tolist() == [0, 192] and d["ring_parent"].tolist() == [-1]
+    assert np.allclose(d["to_pixels"], [[1, 0, 0], [0, 1, 0]])  # the inputs' own pixels
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--min-area", "10"], "--min-area goes with --parts all"),
+    (["--parts", "all", "--anchors", "1,1 5,5 9,1", "--anchors", "1,1 5,5 9,1"], "--anchors"),
+    (["--parts", "all", "--smooth", "2"], "--smooth"),
+    (["--parts", "all", "--method", "intrinsic"], "open chains"),
+])
+def test_parts_all_refuses_what_it_does_not_go_with(tmp_path, capsys, extra, words):
+    out = tmp_path / "m.gif"
+    assert main(["morph", str(GLYPHS / "i.png"), str(GLYPHS / "j.png"), *extra, "-o", str(out)]) != 0
+    err = capsys.readouterr().err.strip()
+    assert words in err and len(err.splitlines()) == 1 and not out.exists()
+
+
+def test_parts_all_refuses_a_sequence(tmp_path, capsys):
+    i = str(GLYPHS / "i.png")
+    assert main(["morph", i, i, i, "--parts", "all", "-o", str(tmp_path / "m.gif")]) != 0
+    assert "two images" in capsys.readouterr().err

@@ -1,0 +1,110 @@
+"""Every frame of a :class:`~pipeline.parts.PartsMorph` checked, and the morph loosened until each is valid.
+
+A frame is valid when its rings make a valid MultiPolygon (:mod:`pipeline.validity`). Where one is
+not, each pair of rings at fault is loosened: the smaller matched ring of the pair (never the
+anchor, the largest matched part) is unmatched, so that it vanishes and its target is born instead
+(a part with its holes). After :data:`ROUNDS` rounds, the last resort: every
+ring unmatched, the source shrinking to a point about one centre while that centre moves to the
+target's, and the target growing from it. Shrinking a valid set of polygons about one point keeps
+it valid, so this always gives valid frames.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+
+from .parts import Track, pole
+from .validity import faults, is_valid_frame
+
+__all__ = ["repair", "check", "ROUNDS"]
+
+#: Rounds of loosening before the last resort.
+ROUNDS = 6
+
+
+def check(morph, times, *, chunk=32):
+    """The pairs of rings at fault in the frames at ``times`` (at the morph's drawn level): a set of (i, j)."""
+    offsets, parent, found = morph.layout(morph.level), morph.parent, set()
+    for start in range(0, len(times), chunk):
+        for f in morph.frames(times[start : start + chunk], level=morph.level):
+            if not is_valid_frame(f, offsets, parent):
+                found.update(faults(f, offsets, parent))
+    return found
+
+
+def repair(morph, times):
+    """Loosen ``morph`` (in place) until every frame at ``times`` is valid."""
+    for _ in range(ROUNDS):
+        found = check(morph, times)
+        if not found:
+            return
+        loosened = _loosened(morph, found)
+        if loosened is None:
+            break  # only rings left over are at fault: nothing to loosen
+        morph.tracks = morph.prepared(loosened)
+        morph.windows = morph.phases(morph.tracks)
+    if check(morph, times):
+        _last_resort(morph)
+        morph.notes.append("the rings' paths kept meeting: the source shrinks to a point and the target grows from it")
+
+
+def _loosened(morph, found):
+    """The tracks with the smaller matched ring of each pair at fault unmatched (never the anchor, track 0),
+    or None when no pair has such a ring."""
+    tracks, split = list(morph.tracks), set()
+    for i, j in found:
+        matched = [k for k in (i, j) if k > 0 and tracks[k].kind == "matched"]
+        if j >= 0 and tracks[i].parent == j and tracks[i].kind == "matched":
+            matched = [i]  # a hole leaving its part: the hole goes
+        if matched:
+            split.add(min(matched, key=lambda k: tracks[k].area))
+    if not split:
+        return None
+    for k in sorted(split):
+        tracks = _split(morph, tracks, k)
+    return tracks
+
+
+def _split(morph, tracks, k):
+    """Track k unmatched: its source vanishes and its target is born (a part with its holes)."""
+    tr = tracks[k]
+    if tr.kind != "matched":
+        return tracks
+    flip = (lambda r: r[::-1]) if tr.parent >= 0 else (lambda r: r)
+    if tr.parent >= 0:
+        tracks[k] = Track("gone", source=tr.source, parent=tr.parent, carrier=tr.carrier, pole=pole([flip(tr.source)]))
+        return tracks + [Track("born", target=tr.target, parent=tr.parent, carrier=tr.carrier,
+                               pole=pole([flip(tr.target)]))]
+    holes = [h for h, x in enumerate(tracks) if x.parent == k]
+    pole_s = pole([tr.source] + [tracks[h].source for h in holes if tracks[h].source is not None])
+    pole_t = pole([tr.target] + [tracks[h].target for h in holes if tracks[h].target is not None])
+    tracks[k] = Track("gone", source=tr.source, carrier=tr.carrier, pole=pole_s)
+    new = len(tracks)
+    tracks.append(Track("born", target=tr.target, carrier=tr.carrier, pole=pole_t))
+    for h in holes:
+        x = tracks[h]
+        if x.source is not None:
+            tracks[h] = Track("gone", source=x.source, parent=k, carrier=tr.carrier, pole=pole_s)
+        if x.target is not None:
+            born = Track("born", target=x.target, parent=new, carrier=tr.carrier, pole=pole_t)
+            if x.source is None:
+                tracks[h] = born
+            else:
+                tracks.append(born)
+    morph.notes.append(f"a part of {tr.area:.0f} square pixels would meet another ring on its way: it vanishes "
+                       "and its target is born instead")
+    return tracks
+
+
+def _last_resort(morph):
+    tracks = list(morph.tracks)
+    for k in range(len(tracks)):
+        if tracks[k].parent < 0:
+            tracks = _split(morph, tracks, k)
+    src = np.concatenate([x.source for x in tracks if x.kind == "gone" and x.parent < 0])
+    tgt = np.concatenate([x.target for x in tracks if x.kind == "born" and x.parent < 0])
+    cs, ct = src.mean(axis=0), tgt.mean(axis=0)
+    morph.drift = (cs, ct)
+    morph.tracks = morph.prepared([replace(x, carrier=-1, pole=cs if x.kind == "gone" else ct, local=None, local_pole=None)
+                                   for x in tracks])
+    morph.windows = (0.5, 0.5)

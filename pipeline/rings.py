@@ -1,0 +1,136 @@
+"""A shape of several rings: every part of a mask with its holes (``--parts all``).
+
+Ring convention: each ring is a contour as everywhere in the package, ``(N, 2) float64`` in the
+pixel coordinates of its image (x right, y down), closed, last vertex not repeated, starting at
+its vertex of minimal x; a part's outer ring runs counterclockwise in those coordinates (positive
+shoelace area), a hole clockwise (negative), so that the nonzero and the even-odd fill rules
+draw the same picture. ``parent[i]`` is -1 for a part, otherwise the index of the part whose hole
+ring ``i`` is. Parts come first, largest first, each followed by nothing: holes come after all
+the parts, grouped by their part.
+
+The foreground is 8-connected and the background 4-connected, as for the single outline of
+:func:`pipeline.contour.trace`; the outer ring of every part is traced exactly as that function
+traces the largest one, so that a mask of one ring gives the very same contour.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .contour import _binary_cycles, trace
+from .errors import InputError
+from .geometry import orient_ccw, signed_area, start_at_min_x
+
+__all__ = ["Rings", "trace_rings", "MIN_AREA_FRACTION"]
+
+#: Parts and holes smaller than this fraction of the largest part's area are dropped by default.
+MIN_AREA_FRACTION = 1e-3
+
+
+@dataclass(frozen=True)
+class Rings:
+    """The rings of one shape, parts first (see the module's description for the convention)."""
+
+    rings: tuple  #: of ndarray (N_i, 2) float64
+    parent: np.ndarray  #: (R,) int: -1 for a part, else the index of its part
+    dropped: int = 0  #: specks (parts and holes) left out for being below the least area
+
+    def __len__(self):
+        return len(self.rings)
+
+    @property
+    def parts(self):
+        """Indices of the parts (outer rings)."""
+        return np.flatnonzero(self.parent < 0)
+
+    def holes_of(self, part):
+        """Indices of the holes of part ``part``."""
+        return np.flatnonzero(self.parent == part)
+
+    @property
+    def offsets(self):
+        """(R + 1,) int: ring i is ``points[offsets[i]:offsets[i + 1]]``."""
+        return np.concatenate([[0], np.cumsum([len(r) for r in self.rings])]).astype(np.int64)
+
+    @property
+    def points(self):
+        """(M, 2): every ring, one after the other."""
+        return np.concatenate(self.rings)
+
+    def areas(self):
+        """(R,) signed areas: positive for parts, negative for holes."""
+        return np.array([signed_area(r) for r in self.rings])
+
+    def note(self, name):
+        """A one-line note of the specks left out, or None."""
+        if not self.dropped:
+            return None
+        return (f"{name}: {self.dropped} speck{'s' * (self.dropped > 1)} (parts or holes below --min-area) "
+                "left out")
+
+
+def _component_rings(component, box):
+    """The outer ring of one 8-connected component and all its holes (4-connected), in the image's coordinates."""
+    r0, c0 = box
+    outer = trace(component).points + [c0, r0]  # exactly the contour of the one-ring stage
+    cycles = [np.stack([rc[:, 1] - 2 + c0, rc[:, 0] - 2 + r0], axis=-1) for rc in _binary_cycles(np.pad(component, 2))]
+    areas = [abs(signed_area(c)) for c in cycles]
+    del cycles[int(np.argmax(areas))]  # the outer boundary encloses the others
+    return outer, [start_at_min_x(orient_ccw(c)[::-1]) for c in cycles]
+
+
+def trace_rings(mask, *, min_area=None):
+    """Every part of a mask (8-connected) with its holes (4-connected), as :class:`Rings`.
+
+    Parameters
+    ----------
+    mask : ndarray of shape (H, W), bool
+    min_area : float, optional, keyword-only
+        Parts and holes of a smaller area (square pixels, inside their sub-pixel outline) are
+        dropped and counted in ``dropped``; by default :data:`MIN_AREA_FRACTION` of the largest
+        part's area.
+
+    Returns
+    -------
+    Rings
+
+    Examples
+    --------
+    A 9 x 9 square with a 3 x 3 hole, and a 3 x 3 dot beside it (the outline cuts each corner by 1/8 of a pixel):
+
+    >>> m = np.zeros((12, 16), bool); m[1:10, 1:10] = True; m[4:7, 4:7] = False; m[3:6, 12:15] = True
+    >>> r = trace_rings(m)
+    >>> r.parent.tolist(), [round(float(a), 1) for a in r.areas()]
+    ([-1, -1, 0], [80.5, 8.5, -8.5])
+    """
+    import cv2
+
+    mask = np.asarray(mask, dtype=bool)
+    if mask.ndim != 2:
+        raise InputError(f"mask must be 2-D, got shape {mask.shape}")
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
+    if count < 2:
+        raise InputError("the mask has no foreground pixels")
+    order = 1 + np.argsort(-stats[1:, cv2.CC_STAT_AREA], kind="stable")
+    found, least = [], None
+    for k in order:
+        if least is not None and stats[k, cv2.CC_STAT_AREA] < least / 2:
+            break  # a sub-pixel outline never holds more than twice fewer pixels: the rest are specks
+        x, y, w, h = (int(v) for v in stats[k, :4])
+        outer, holes = _component_rings(labels[y : y + h, x : x + w] == k, (y, x))
+        if least is None:
+            least = MIN_AREA_FRACTION * signed_area(outer) if min_area is None else float(min_area)
+        found.append((outer, holes))
+    dropped = count - 1 - len(found)
+    parts, holes = [], []
+    for outer, part_holes in sorted(found, key=lambda f: -signed_area(f[0])):
+        if signed_area(outer) < least:
+            dropped += 1 + len(part_holes)
+            continue
+        kept = [h for h in part_holes if -signed_area(h) >= least]
+        dropped += len(part_holes) - len(kept)
+        holes += [(len(parts), h) for h in kept]
+        parts.append(outer)
+    rings = tuple(parts + [h for _, h in holes])
+    parent = np.array([-1] * len(parts) + [i for i, _ in holes], dtype=np.int64)
+    return Rings(rings, parent, dropped)

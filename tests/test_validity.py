@@ -1,0 +1,50 @@
+"""Whether a frame of several rings is a valid set of polygons, and which rings are at fault."""
+
+import numpy as np
+
+from pipeline.validity import faults, frame_multipolygon, is_valid_frame
+
+SQ = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]])
+HOLE = (SQ * 0.25 + 1.5)[::-1]  # clockwise, in the middle
+
+
+def _frame(*rings):
+    return np.concatenate(rings), np.concatenate([[0], np.cumsum([len(r) for r in rings])])
+
+
+def test_a_square_with_a_hole_is_valid_and_a_hole_across_its_edge_is_not():
+    pts, off = _frame(SQ, HOLE)
+    assert is_valid_frame(pts, off, np.array([-1, 0])) and faults(pts, off, np.array([-1, 0])) == []
+    pts, off = _frame(SQ, HOLE + 2.0)
+    assert not is_valid_frame(pts, off, np.array([-1, 0]))
+    assert (0, 1) in faults(pts, off, np.array([-1, 0]))
+
+
+def test_a_hole_outside_its_part_is_at_fault():
+    pts, off = _frame(SQ, HOLE + 10.0)
+    assert not is_valid_frame(pts, off, np.array([-1, 0]))
+    assert (1, 0) in faults(pts, off, np.array([-1, 0]))
+
+
+def test_overlapping_parts_are_at_fault_and_an_island_in_a_lake_is_not():
+    pts, off = _frame(SQ, SQ + 2.0)
+    assert faults(pts, off, np.array([-1, -1])) == [(0, 1)]
+    lake = (SQ * 0.75 + 0.5)[::-1]
+    island = SQ * 0.25 + 1.5
+    pts, off = _frame(SQ, island, lake)
+    assert is_valid_frame(pts, off, np.array([-1, -1, 0]))
+    pts, off = _frame(SQ, island)  # the same island with no lake around it: inside the land
+    assert faults(pts, off, np.array([-1, -1])) == [(0, 1)]
+
+
+def test_a_ring_that_crosses_itself_is_at_fault_alone():
+    bow = np.array([[0.0, 0.0], [4.0, 4.0], [4.0, 0.0], [0.0, 1.0]])  # crosses itself, its area not zero
+    pts, off = _frame(SQ + 10.0, bow)
+    assert (1, -1) in faults(pts, off, np.array([-1, -1]))
+
+
+def test_rings_of_zero_area_are_left_out():
+    point = np.repeat([[2.0, 2.0]], 4, axis=0)  # a ring not yet born, inside the part
+    pts, off = _frame(SQ, point)
+    assert is_valid_frame(pts, off, np.array([-1, -1]))
+    assert len(frame_multipolygon(pts, off, np.array([-1, -1])).geoms) == 1
