@@ -52,10 +52,10 @@ _PUBLIC = {
     "open_writer": "writers",
 }
 #: The submodules, loaded on first use (``pipeline.metrics`` and so on).
-_SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage", "crossings",
-               "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires", "options", "parts", "partsfix",
-               "plan", "regress", "render", "ringmatch", "rings", "sampling", "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "validity",
-               "writers")
+_SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage",
+               "crossings", "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires",
+               "options", "parts", "partsfix", "plan", "regress", "render", "ringmatch", "rings", "sampling",
+               "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "validity", "writers")
 
 __all__ = list(_PUBLIC)
 
