@@ -49,7 +49,7 @@ from .choices import check_choice
 from .geometry import check_points, require_ccw, start_at_min_x
 from .sampling import arc_fractions, points_at, resample
 
-__all__ = ["correspond", "best_shift", "elastic_map", "ShiftMatch"]
+__all__ = ["travel_ratio", "correspond", "best_shift", "elastic_map", "ShiftMatch"]
 
 #: Shifts whose Procrustes distance is within this fraction of the best one (plus rounding) tie;
 #: the tie goes to the least rotation. A traced square and circle tie within 1.8% at every shift
@@ -115,6 +115,26 @@ def best_shift(source, target):
     tied = np.flatnonzero(dist <= dist.min() * (1 + SHIFT_TIE) + 1e-9)
     s = int(tied[np.argmin(np.abs(rotation[tied]))])
     return ShiftMatch(s, float(rotation[s]), float(dist[s]))
+
+
+def travel_ratio(source, target):
+    """How much further the vertices travel as they correspond (vertex i to vertex i) than with the best
+    cyclic shift of the target (:func:`best_shift`): mean distance over mean distance, 1 or more.
+
+    Two upright shapes whose first vertices lie a quarter of the way round from each other (as an A's
+    and a B's vertices of minimal x do): matched vertex to vertex, the morph turns the shape by a
+    quarter turn on the way, and its vertices travel far more than with the best shift:
+
+    >>> t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    >>> egg = np.c_[np.cos(t) + 0.4 * np.cos(2 * t), np.sin(t)] * 50
+    >>> bool(travel_ratio(egg, np.roll(egg, 16, axis=0) + [10.0, 0.0]) > 5), travel_ratio(egg, egg + [10.0, 0.0])
+    (True, 1.0)
+    """
+    source, target = np.asarray(source, dtype=np.float64), np.asarray(target, dtype=np.float64)
+    shifted = np.roll(target, -best_shift(source, target).shift, axis=0)
+    direct = np.hypot(*(target - source).T).mean()
+    best = np.hypot(*(shifted - source).T).mean()
+    return float(max(direct / best, 1.0)) if best > 0 else (1.0 if direct == 0 else float("inf"))
 
 
 def _srv(chords):

@@ -20,8 +20,11 @@ grows and travels with its part, and islands keep their place around the mainlan
 over shrinks to a point inside it (its pole of inaccessibility, ``shapely.ops.polylabel``) over
 the first part of the transition (:data:`WINDOW`) while the others wait, or grows from one over the
 last part once the others have arrived (:meth:`PartsMorph.phases`); the holes of such a part shrink
-and grow with it, about the same point. Nothing else moves while a ring vanishes or grows, so it
-meets nothing on its way. Before it is born a ring sits at its birth point, with zero area.
+and grow with it, about the same point; nothing else moves meanwhile, so they meet nothing on their
+way. A hole left over in a matched part shrinks or grows as its part moves, carried by it, unless
+that meets something: then it waits too (:mod:`pipeline.partsfix`). Before it is born a part sits
+at its birth point, with zero area, and once vanished at its pole (a hole of a part that stays moves
+on with its part).
 """
 
 from dataclasses import dataclass, replace
@@ -32,10 +35,14 @@ from .geometry import signed_area
 from .ringmatch import match_holes, match_parts
 from .sampling import resample
 
-__all__ = ["PartsMorph", "Track", "ring_points", "WINDOW", "FIT_LEVEL", "FLOOR_LEVEL"]
+__all__ = ["PartsMorph", "Track", "ring_points", "WINDOW", "LONGEST", "SHORTEST_MORPH", "FIT_LEVEL", "FLOOR_LEVEL"]
 
 #: The part of the transition over which rings vanish (from t = 0) or are born (up to t = 1).
-WINDOW = 0.15
+WINDOW = 0.1
+#: The longest window of a ring that vanishes or is born (:meth:`PartsMorph.window`).
+LONGEST = 0.6
+#: The least part of the transition left to the matched rings' morph when others wait (:meth:`PartsMorph.phases`).
+SHORTEST_MORPH = 0.4
 #: The level of the carrier's polygon that its similarity is fitted to.
 FIT_LEVEL = 3
 #: The fewest points of a ring: ``coarse * 2**FLOOR_LEVEL``.
@@ -111,6 +118,9 @@ class Track:
     parent: int = -1  #: the track of its part, -1 for a part
     carrier: int = -1  #: the track whose motion carries it, -1 for none
     pole: np.ndarray = None  #: where it vanishes (source side) or is born (target side)
+    #: A ring left over that waits for the others (vanishes before they move, is born once they have
+    #: arrived); a hole of a matched part does not, at first: it shrinks or grows as its part moves.
+    wait: bool = True
     local: np.ndarray = None  #: the target in the carrier's source frame (derived)
     local_pole: np.ndarray = None  #: the pole of a born ring in the carrier's source frame (derived)
     morph: object = None  #: a matched ring's morph, between source and ``local`` (derived)
@@ -171,6 +181,7 @@ class PartsMorph:
         self._source, self._target = source, target
         total = sum(_length(r) for r in list(source.rings) + list(target.rings)) / 2
         self._scale = 1.0 if points is None else points / max(total, 1.0)
+        self._span = max(float(np.hypot(*np.ptp(r.points, axis=0))) for r in (source, target))
         self.drift = None  # the last resort's centres (source, target), or None
         self.windows = (0.0, 0.0)  # (vanishing, birth): see phases()
         self.notes = []
@@ -234,10 +245,12 @@ class PartsMorph:
             out.append(Track("matched", src, tgt, parent=k, carrier=k))
         for i in gone:
             ring = s.rings[source_holes[i]]
-            out.append(Track("gone", source=self._lone(ring, hole=True), parent=k, carrier=k, pole=pole([_ccw(ring)])))
+            out.append(Track("gone", source=self._lone(ring, hole=True), parent=k, carrier=k, pole=pole([_ccw(ring)]),
+                             wait=False))
         for j in born:
             ring = t.rings[target_holes[j]]
-            out.append(Track("born", target=self._lone(ring, hole=True), parent=k, carrier=k, pole=pole([_ccw(ring)])))
+            out.append(Track("born", target=self._lone(ring, hole=True), parent=k, carrier=k, pole=pole([_ccw(ring)]),
+                             wait=False))
         return out
 
     def similarity_at_end(self, track):
@@ -273,12 +286,30 @@ class PartsMorph:
             out.append(tr)
         return out
 
-    @staticmethod
-    def phases(tracks):
-        """The windows (vanishing, birth): rings vanish over [0, w0] while the others wait, the matched
-        rings morph over [w0, 1 - w1], and the new rings grow over [1 - w1, 1] (0 where there are none)."""
-        kinds = {tr.kind for tr in tracks}
-        return (WINDOW if "gone" in kinds else 0.0, WINDOW if "born" in kinds else 0.0)
+    def _reach(self, tracks, tr):
+        """How far a ring left over reaches from the point it vanishes into or is born from, in parts of the size."""
+        host = tr if tr.parent < 0 or tracks[tr.parent].kind == "matched" else tracks[tr.parent]
+        ring = tr.source if tr.kind == "gone" else tr.target
+        return float(np.hypot(*(ring - host.pole).T).max()) / self._span
+
+    def window(self, tracks, tr):
+        """The window of a ring left over that does not wait: as long, in parts of the transition, as the
+        ring reaches in parts of the shape's size (from :data:`WINDOW` to :data:`LONGEST`), so that over
+        101 frames no vertex moves more than about 1.5% of the size a frame."""
+        return float(np.clip(self._reach(tracks, tr), WINDOW, LONGEST))
+
+    def phases(self, tracks):
+        """The windows (vanishing, birth) of the rings that wait: they vanish over [0, w0] while the others
+        stand still, the matched rings morph over [w0, 1 - w1], and they grow over [1 - w1, 1] once the
+        others have arrived (0 where there are none). Each is long enough for its farthest-reaching
+        ring (:meth:`window`); together at most 1 - :data:`SHORTEST_MORPH`."""
+        w = {k: 0.0 for k in ("gone", "born")}
+        for tr in tracks:
+            if tr.kind != "matched" and tr.wait:
+                w[tr.kind] = max(w[tr.kind], self.window(tracks, tr))
+        total = w["gone"] + w["born"]
+        squeeze = min(1.0, (1.0 - SHORTEST_MORPH) / total) if total else 1.0
+        return w["gone"] * squeeze, w["born"] * squeeze
 
     # -- what it is -----------------------------------------------------------------------------
 
@@ -333,14 +364,15 @@ class PartsMorph:
         tr = self.tracks[k]
         step = 2 ** (self._levels(tr) - min(level, self._levels(tr)))
         w0, w1 = self.windows
+        host = tr if tr.parent < 0 or self.tracks[tr.parent].kind == "matched" else self.tracks[tr.parent]
         if tr.kind == "matched":
             u = np.clip((t - w0) / (1.0 - w0 - w1), 0.0, 1.0)
             f = tr.morph.frames(u, level=self._levels(tr) - step.bit_length() + 1)
             f = _ccw(f) if tr.parent >= 0 else f
         else:
-            host = tr if tr.parent < 0 or self.tracks[tr.parent].kind == "matched" else self.tracks[tr.parent]
             own, p = (tr.source, host.pole) if tr.kind == "gone" else (tr.local, host.local_pole)
-            s = 1.0 - _ramp(t / w0) if tr.kind == "gone" else _ramp((t - (1.0 - w1)) / w1)
+            v0, v1 = (w0, w1) if host.wait else (self.window(self.tracks, tr),) * 2
+            s = 1.0 - _ramp(t / v0) if tr.kind == "gone" else _ramp((t - (1.0 - v1)) / v1)
             f = p + s[:, None, None] * (own[::step] - p)
             if self.drift is not None:
                 cs, ct = self.drift
@@ -348,6 +380,8 @@ class PartsMorph:
         if tr.carrier >= 0:
             a, b = fit(tr.carrier)
             f = _apply(a[:, None], b[:, None], f)
+        if tr.kind != "matched" and host.parent < 0:  # a part not there (and its holes) waits at its pole
+            f[t >= w0 if tr.kind == "gone" else t <= 1.0 - w1] = host.pole
         return f
 
     def _pinned(self, out, t, level):

@@ -3,7 +3,8 @@
 A frame is valid when its rings make a valid MultiPolygon (:mod:`pipeline.validity`). Where one is
 not, each pair of rings at fault is loosened: the smaller matched ring of the pair (never the
 anchor, the largest matched part) is unmatched, so that it vanishes and its target is born instead
-(a part with its holes). After :data:`ROUNDS` rounds, the last resort: every
+(a part with its holes), and a hole left over that shrinks or grows as its part moves waits for
+the others instead. After :data:`ROUNDS` rounds, the last resort: every
 ring unmatched, the source shrinking to a point about one centre while that centre moves to the
 target's, and the target growing from it. Shrinking a valid set of polygons about one point keeps
 it valid, so this always gives valid frames.
@@ -14,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from .parts import Track, pole
-from .validity import faults, is_valid_frame
+from .validity import faults, valid_frames
 
 __all__ = ["repair", "check", "ROUNDS"]
 
@@ -23,12 +24,16 @@ ROUNDS = 6
 
 
 def check(morph, times, *, chunk=32):
-    """The pairs of rings at fault in the frames at ``times`` (at the morph's drawn level): a set of (i, j)."""
+    """The pairs of rings at fault in the frames at ``times`` (at the morph's drawn level): a set of (i, j).
+
+    Every frame is checked; of each run of ``chunk`` frames, the first, middle and last invalid ones
+    are searched for the rings at fault (the next round checks every frame again)."""
     offsets, parent, found = morph.layout(morph.level), morph.parent, set()
     for start in range(0, len(times), chunk):
-        for f in morph.frames(times[start : start + chunk], level=morph.level):
-            if not is_valid_frame(f, offsets, parent):
-                found.update(faults(f, offsets, parent))
+        frames = morph.frames(times[start : start + chunk], level=morph.level)
+        bad = np.flatnonzero(~valid_frames(frames, offsets, parent))
+        for k in bad[[0, len(bad) // 2, -1]] if len(bad) > 3 else bad:  # the pairs at fault change slowly
+            found.update(faults(frames[k], offsets, parent))
     return found
 
 
@@ -50,16 +55,20 @@ def repair(morph, times):
 
 def _loosened(morph, found):
     """The tracks with the smaller matched ring of each pair at fault unmatched (never the anchor, track 0),
-    or None when no pair has such a ring."""
-    tracks, split = list(morph.tracks), set()
+    and the holes left over that did not wait made to wait; None when there is nothing of the kind."""
+    tracks, split, wait = list(morph.tracks), set(), set()
     for i, j in found:
-        matched = [k for k in (i, j) if k > 0 and tracks[k].kind == "matched"]
+        both = [k for k in (i, j) if k >= 0]
+        matched = [k for k in both if k > 0 and tracks[k].kind == "matched"]
         if j >= 0 and tracks[i].parent == j and tracks[i].kind == "matched":
             matched = [i]  # a hole leaving its part: the hole goes
         if matched:
             split.add(min(matched, key=lambda k: tracks[k].area))
-    if not split:
+        wait.update(k for k in both if tracks[k].kind != "matched" and not tracks[k].wait)
+    if not split and not wait:
         return None
+    for k in wait:
+        tracks[k] = replace(tracks[k], wait=True)
     for k in sorted(split):
         tracks = _split(morph, tracks, k)
     return tracks

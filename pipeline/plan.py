@@ -15,7 +15,7 @@ from .errors import InputError
 from .methods import morpher
 from .options import whole
 
-__all__ = ["Plan", "plan_morph", "morph_notes", "timeline", "CHUNK", "FIRST_CHUNK"]
+__all__ = ["Plan", "plan_morph", "morph_notes", "timeline", "TURN_HINT", "CHUNK", "FIRST_CHUNK"]
 
 #: Frames computed together by the core; drawing and writing go one frame at a time.
 CHUNK = 32
@@ -115,11 +115,37 @@ def plan_morph(shapes, options, *, watch, settle=True):
     return Plan(shapes, options, seg, ts, drawn, morphers)
 
 
-def morph_notes(plan):
-    """What the user should know of the plan's (final) morphs: flow paths, shifted coarse vertices, re-timing."""
-    if not METHODS[plan.options.method].multires:
+#: With the default matching, a note suggests ``--match elastic`` when the vertices travel this many
+#: times as far as they would with the best shift (:func:`pipeline.correspondence.travel_ratio`).
+TURN_HINT = 2.0
+
+
+def _match_hint(plan):
+    """A note for each transition whose default matching turns the shape on its way."""
+    if plan.options.match != "minx" or plan.options.anchors is not None:
         return []
+    from .correspondence import travel_ratio
+
+    if plan.layout is not None:
+        anchor = plan.layout.tracks[0]
+        pairs = [(anchor.source, anchor.target)] if anchor.kind == "matched" else []
+    else:
+        pairs = [(a.points, b.points) for a, b in zip(plan.shapes[:-1], plan.shapes[1:])]
     notes = []
+    for i, (a, b) in enumerate(pairs):
+        ratio = travel_ratio(a, b)
+        if ratio >= TURN_HINT:
+            notes.append(f"transition {i + 1}: with the default --match minx the vertices travel {ratio:.1f} times as "
+                         "far as they need to (the shape turns on its way): try --match elastic")
+    return notes
+
+
+def morph_notes(plan):
+    """What the user should know of the plan's (final) morphs: a matching that turns the shape, flow paths,
+    shifted coarse vertices, re-timing."""
+    notes = _match_hint(plan)
+    if not METHODS[plan.options.method].multires:
+        return notes
     for i, m in enumerate(plan.morphers):
         notes += [f"transition {i + 1}: {note}" for note in getattr(m, "notes", ())]
         if m.path == "flow":

@@ -627,7 +627,8 @@ def test_parts_all_draws_holes_and_writes_the_rings_of_every_frame(tmp_path):
 
 def test_one_ring_curves_say_so(tmp_path):
     curves = tmp_path / "c.npz"
-    assert main(["morph", BAT, BIRD, "--frames", "2", "--points", "192", "--curves", str(curves),
+    circle, square = str(DATA / "drawn" / "circle.png"), str(DATA / "drawn" / "square.png")  # both 512 x 512
+    assert main(["morph", circle, square, "--frames", "2", "--points", "192", "--curves", str(curves),
                  "-o", str(tmp_path / "m.gif"), "-q"]) == 0
     d = np.load(curves)
     assert d["rings"].tolist() == [0, 192] and d["ring_parent"].tolist() == [-1]

@@ -9,7 +9,7 @@ import pipeline.partsfix as partsfix
 import pipeline.ringmatch as ringmatch
 from pipeline.coverage import fill_coverage
 from pipeline.images import read_mask
-from pipeline.parts import WINDOW, PartsMorph
+from pipeline.parts import PartsMorph
 from pipeline.rings import trace_rings
 
 GLYPHS = DATA / "parts" / "glyphs"
@@ -69,12 +69,15 @@ def test_a_born_ring_is_a_point_inside_where_it_appears_until_its_window():
     assert born, "the B has a second counter to be born"
     offsets = m.layout()
     for k in born:
-        early = m.frames(np.array([0.0, 0.5, 1.0 - WINDOW]))[:, offsets[k] : offsets[k + 1]]
-        assert np.ptp(early, axis=1).max() == 0  # every vertex on one point
-        target = shapely.Polygon(m.tracks[k].target)
-        assert target.contains(shapely.Point(early[-1, 0]))  # the others have arrived: it grows where it appears
-        later = m.frames(np.array([1.0 - WINDOW / 2]))[0, offsets[k] : offsets[k + 1]]
-        assert 0 < shapely.Polygon(later).area < target.area
+        tr = m.tracks[k]
+        window = m.windows[1] if tr.wait else m.window(m.tracks, tr)
+        times = np.array([0.0, 0.5, 1.0 - window, 1.0 - window / 2])
+        frames = m.frames(times)
+        ring = frames[:, offsets[k] : offsets[k + 1]]
+        assert np.ptp(ring[:3], axis=1).max() == 0  # every vertex on one point until its window
+        part = shapely.Polygon(frames[2, offsets[tr.parent] : offsets[tr.parent + 1]])
+        assert part.contains(shapely.Point(ring[2, 0]))  # born inside its part
+        assert 0 < shapely.Polygon(ring[3]).area < shapely.Polygon(tr.target).area
 
 
 def test_a_hole_turns_with_its_part():

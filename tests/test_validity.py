@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from pipeline.validity import faults, frame_multipolygon, is_valid_frame
+from pipeline.validity import faults, frame_multipolygon, is_valid_frame, valid_frames
 
 SQ = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]])
 HOLE = (SQ * 0.25 + 1.5)[::-1]  # clockwise, in the middle
@@ -48,3 +48,20 @@ def test_rings_of_zero_area_are_left_out():
     pts, off = _frame(SQ, point)
     assert is_valid_frame(pts, off, np.array([-1, -1]))
     assert len(frame_multipolygon(pts, off, np.array([-1, -1])).geoms) == 1
+
+
+def test_all_frames_at_once_agree_with_each_frame_alone():
+    rng = np.random.default_rng(7)
+    part2 = SQ + [6.0, 0.0]
+    frames, parent = [], np.array([-1, -1, 0])
+    for _ in range(60):  # the hole and the second part wander: some frames valid, some not
+        hole = HOLE + rng.uniform(-2.5, 2.5, 2)
+        other = part2 + [rng.uniform(-5, 1), 0.0]
+        if rng.random() < 0.2:
+            hole = np.repeat(hole[:1], 4, axis=0)  # a ring of zero area
+        frames.append(np.concatenate([SQ, other, hole]))
+    frames = np.stack(frames)
+    offsets = np.array([0, 4, 8, 12])
+    at_once = valid_frames(frames, offsets, parent)
+    alone = [is_valid_frame(f, offsets, parent) for f in frames]
+    assert at_once.tolist() == alone and 5 < sum(alone) < 55
