@@ -69,6 +69,12 @@ class Rings:
                 "left out")
 
 
+def _hole_area(ring):
+    """A hole's area as a tracer through the centres of the pixels around it measures it (OpenCV's): the
+    area inside its outline (which runs half a pixel further in) and half a pixel along that outline."""
+    return -signed_area(ring) + 0.5 * float(np.hypot(*(np.roll(ring, -1, axis=0) - ring).T).sum())
+
+
 def _component_rings(component, box):
     """The outer ring of one 8-connected component and all its holes (4-connected), in the image's coordinates."""
     r0, c0 = box
@@ -86,9 +92,10 @@ def trace_rings(mask, *, min_area=None):
     ----------
     mask : ndarray of shape (H, W), bool
     min_area : float, optional, keyword-only
-        Parts and holes of a smaller area (square pixels, inside their sub-pixel outline) are
-        dropped and counted in ``dropped``; by default :data:`MIN_AREA_FRACTION` of the largest
-        part's area.
+        Parts and holes of a smaller area (square pixels) are dropped and counted in ``dropped``; by
+        default :data:`MIN_AREA_FRACTION` of the largest part's area. A part's area is the area inside
+        its sub-pixel outline; a hole's is measured through the centres of the pixels around it (half
+        a pixel further out), so that every hole that OpenCV's tracer finds that large is kept.
 
     Returns
     -------
@@ -127,7 +134,7 @@ def trace_rings(mask, *, min_area=None):
         if signed_area(outer) < least:
             dropped += 1 + len(part_holes)
             continue
-        kept = [h for h in part_holes if -signed_area(h) >= least]
+        kept = [h for h in part_holes if _hole_area(h) >= least]
         dropped += len(part_holes) - len(kept)
         holes += [(len(parts), h) for h in kept]
         parts.append(outer)

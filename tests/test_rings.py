@@ -95,3 +95,19 @@ def test_glyphs_have_the_rings_their_data_readme_counts(name, parts, holes):
     """The counts of data/parts/README.md (OpenCV's RETR_CCOMP, an independent tracer)."""
     r = trace_rings(read_mask(GLYPHS / f"{name}.png"))
     assert (len(r.parts), len(r) - len(r.parts)) == (parts, holes)
+
+
+@pytest.mark.parametrize("name", ["norway", "japan", "indonesia", "south_africa"])
+def test_every_hole_opencv_finds_of_a_thousandth_of_the_largest_part_is_kept(name):
+    import cv2
+
+    mask = read_mask(DATA / "parts" / "maps" / f"{name}.png")
+    contours, hierarchy = cv2.findContours(mask.astype(np.uint8), cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    areas = [cv2.contourArea(c) for c in contours]
+    largest = max(a for a, h in zip(areas, hierarchy[0]) if h[3] < 0)
+    theirs = [c[:, 0, :].astype(float) for c, a, h in zip(contours, areas, hierarchy[0]) if h[3] >= 0 and a >= 1e-3 * largest]
+    r = trace_rings(mask)
+    ours = [shapely.Polygon(r.rings[k]) for k in np.flatnonzero(r.parent >= 0)]
+    for hole in theirs:  # theirs runs through the pixel centres around the hole, ours half a pixel further in
+        other = shapely.Polygon(hole).buffer(0)
+        assert any(h.intersection(other).area > 0.5 * h.area for h in ours), f"{name}: a hole at {hole[0]} is missing"
