@@ -121,6 +121,8 @@ class Track:
     #: A ring left over that waits for the others (vanishes before they move, is born once they have
     #: arrived); a hole of a matched part does not, at first: it shrinks or grows as its part moves.
     wait: bool = True
+    #: Rings that wait go in stages: stage 0 vanishes first (is born last), then stage 1, and so on.
+    stage: int = 0
     local: np.ndarray = None  #: the target in the carrier's source frame (derived)
     local_pole: np.ndarray = None  #: the pole of a born ring in the carrier's source frame (derived)
     morph: object = None  #: a matched ring's morph, between source and ``local`` (derived)
@@ -183,10 +185,11 @@ class PartsMorph:
         self._scale = 1.0 if points is None else points / max(total, 1.0)
         self._span = max(float(np.hypot(*np.ptp(r.points, axis=0))) for r in (source, target))
         self.drift = None  # the last resort's centres (source, target), or None
-        self.windows = (0.0, 0.0)  # (vanishing, birth): see phases()
+        self.kept = None  # (level, times, frames) of the last check, when they were all valid (see partsfix.check)
+        self.windows, self.spans = (0.0, 0.0), {}  # see phases()
         self.notes = []
         self.tracks = self.prepared(self._match())
-        self.windows = self.phases(self.tracks)
+        self.phases()
         times = np.linspace(0, 1, 101) if times is None else np.asarray(times, dtype=np.float64)
         self.level = self.finest if level is None else min(level, self.finest)
         repair(self, np.unique(times))
@@ -282,7 +285,7 @@ class PartsMorph:
             if tr.kind == "matched" and tr.morph is None:
                 hole = tr.parent >= 0
                 src, tgt = (_ccw(tr.source), _ccw(tr.local)) if hole else (tr.source, tr.local)
-                tr = replace(tr, morph=morpher(self.method, src, tgt, coarse=self.coarse))
+                tr = replace(tr, morph=morpher(self.method, src, tgt, coarse=self.coarse, settle=False))
             out.append(tr)
         return out
 
@@ -298,18 +301,33 @@ class PartsMorph:
         101 frames no vertex moves more than about 1.5% of the size a frame."""
         return float(np.clip(self._reach(tracks, tr), WINDOW, LONGEST))
 
-    def phases(self, tracks):
-        """The windows (vanishing, birth) of the rings that wait: they vanish over [0, w0] while the others
-        stand still, the matched rings morph over [w0, 1 - w1], and they grow over [1 - w1, 1] once the
-        others have arrived (0 where there are none). Each is long enough for its farthest-reaching
-        ring (:meth:`window`); together at most 1 - :data:`SHORTEST_MORPH`."""
-        w = {k: 0.0 for k in ("gone", "born")}
+    def phases(self):
+        """Set the windows (vanishing, birth) of the rings that wait, and the span of each of their stages.
+
+        Rings that wait vanish over [0, w0] while the others stand still, the matched rings morph over
+        [w0, 1 - w1], and the waiting rings grow over [1 - w1, 1] once the others have arrived (0 where
+        there are none). Each stage is as long as the window of its farthest-reaching ring
+        (:meth:`window`), stage 0 vanishing first and born last; all stages together take at most
+        1 - :data:`SHORTEST_MORPH` of the transition. ``spans[kind][stage]`` is (start, length)."""
+        tracks, lengths = self.tracks, {"gone": {}, "born": {}}
         for tr in tracks:
-            if tr.kind != "matched" and tr.wait:
-                w[tr.kind] = max(w[tr.kind], self.window(tracks, tr))
-        total = w["gone"] + w["born"]
+            if tr.kind != "matched" and tr.wait and (tr.parent < 0 or tracks[tr.parent].kind != "matched"):
+                host = tr if tr.parent < 0 else tracks[tr.parent]
+                stages = lengths[tr.kind]
+                stages[host.stage] = max(stages.get(host.stage, 0.0), self.window(tracks, tr))
+            elif tr.kind != "matched" and tr.wait:  # a hole of a matched part made to wait: its own stage 0
+                lengths[tr.kind][tr.stage] = max(lengths[tr.kind].get(tr.stage, 0.0), self.window(tracks, tr))
+        total = sum(sum(v.values()) for v in lengths.values())
         squeeze = min(1.0, (1.0 - SHORTEST_MORPH) / total) if total else 1.0
-        return w["gone"] * squeeze, w["born"] * squeeze
+        self.spans = {}
+        for kind, stages in lengths.items():
+            at, spans = 0.0, {}
+            for k in sorted(stages):
+                length = stages[k] * squeeze
+                spans[k] = (at, length) if kind == "gone" else (1.0 - at - length, length)
+                at += length
+            self.spans[kind] = spans
+        self.windows = tuple(sum(v for _, v in self.spans[k].values()) for k in ("gone", "born"))
 
     # -- what it is -----------------------------------------------------------------------------
 
@@ -342,6 +360,8 @@ class PartsMorph:
         """
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
         level = self.finest if level is None else level
+        if self.kept is not None and self.kept[0] == level and np.isin(t, self.kept[1]).all():
+            return self.kept[2][np.searchsorted(self.kept[1], t)]  # checked already: the very frames
         memo, fits = {}, {}
 
         def ring(k, lv):
@@ -371,8 +391,8 @@ class PartsMorph:
             f = _ccw(f) if tr.parent >= 0 else f
         else:
             own, p = (tr.source, host.pole) if tr.kind == "gone" else (tr.local, host.local_pole)
-            v0, v1 = (w0, w1) if host.wait else (self.window(self.tracks, tr),) * 2
-            s = 1.0 - _ramp(t / v0) if tr.kind == "gone" else _ramp((t - (1.0 - v1)) / v1)
+            start, length = self._window_of(tr, host)
+            s = 1.0 - _ramp((t - start) / length) if tr.kind == "gone" else _ramp((t - start) / length)
             f = p + s[:, None, None] * (own[::step] - p)
             if self.drift is not None:
                 cs, ct = self.drift
@@ -381,8 +401,16 @@ class PartsMorph:
             a, b = fit(tr.carrier)
             f = _apply(a[:, None], b[:, None], f)
         if tr.kind != "matched" and host.parent < 0:  # a part not there (and its holes) waits at its pole
-            f[t >= w0 if tr.kind == "gone" else t <= 1.0 - w1] = host.pole
+            start, length = self._window_of(tr, host)
+            f[t >= start + length if tr.kind == "gone" else t <= start] = host.pole
         return f
+
+    def _window_of(self, tr, host):
+        """(start, length) of the window a ring left over vanishes or grows in."""
+        if host.wait:
+            return self.spans[tr.kind][host.stage]
+        length = self.window(self.tracks, tr)
+        return (0.0, length) if tr.kind == "gone" else (1.0 - length, length)
 
     def _pinned(self, out, t, level):
         """Every ring of the source exactly itself at t = 0, every ring of the target at t = 1."""

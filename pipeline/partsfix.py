@@ -20,7 +20,13 @@ from .validity import faults, valid_frames
 __all__ = ["repair", "check", "ROUNDS"]
 
 #: Rounds of loosening before the last resort.
-ROUNDS = 6
+ROUNDS = 8
+#: The most stages rings that wait go in (:func:`_loosened`).
+STAGES = 4
+
+
+#: The frames of the last check are kept for the frames asked next when they take no more (bytes).
+KEEP_BYTES = 256 * 2**20
 
 
 def check(morph, times, *, chunk=32):
@@ -29,34 +35,72 @@ def check(morph, times, *, chunk=32):
     Every frame is checked; of each run of ``chunk`` frames, the first, middle and last invalid ones
     are searched for the rings at fault (the next round checks every frame again)."""
     offsets, parent, found = morph.layout(morph.level), morph.parent, set()
+    morph.kept, kept = None, []
+    keep = len(times) * int(offsets[-1]) * 16 <= KEEP_BYTES
     for start in range(0, len(times), chunk):
         frames = morph.frames(times[start : start + chunk], level=morph.level)
+        if keep:
+            kept.append(frames)
         bad = np.flatnonzero(~valid_frames(frames, offsets, parent))
         for k in bad[[0, len(bad) // 2, -1]] if len(bad) > 3 else bad:  # the pairs at fault change slowly
             found.update(faults(frames[k], offsets, parent))
+    if keep and not found:
+        morph.kept = (morph.level, np.asarray(times), np.concatenate(kept))
     return found
 
 
+def _settled(morph):
+    """The matched rings' morphs settled (pipeline.MRMorph.settle): the tracks, and whether any changed."""
+    tracks, changed = list(morph.tracks), False
+    for k, tr in enumerate(tracks):
+        if tr.kind == "matched":
+            done = tr.morph.settle()
+            if not tr.morph.same_frames(done):
+                tracks[k], changed = replace(tr, morph=done), True
+    return tracks, changed
+
+
 def repair(morph, times):
-    """Loosen ``morph`` (in place) until every frame at ``times`` is valid."""
-    for _ in range(ROUNDS):
+    """Loosen ``morph`` (in place) until every frame at ``times`` is valid.
+
+    The matched rings' morphs are made unsettled (:class:`pipeline.MRMorph` with ``settle=False``) and
+    settled in a thread beside the first check (GEOS and numpy leave the other core free); a morph
+    that settles into another (re-timed, or another choice of coarse vertices) is checked again."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-settle") as pool:
+        settling = pool.submit(_settled, morph)
         found = check(morph, times)
+        tracks, changed = settling.result()
+    if changed:
+        morph.tracks = tracks
+        found = check(morph, times)
+    for _ in range(ROUNDS):
         if not found:
             return
         loosened = _loosened(morph, found)
         if loosened is None:
             break  # only rings left over are at fault: nothing to loosen
         morph.tracks = morph.prepared(loosened)
-        morph.windows = morph.phases(morph.tracks)
-    if check(morph, times):
+        morph.phases()
+        found = check(morph, times)
+    if found:
         _last_resort(morph)
         morph.notes.append("the rings' paths kept meeting: the source shrinks to a point and the target grows from it")
 
 
 def _loosened(morph, found):
-    """The tracks with the smaller matched ring of each pair at fault unmatched (never the anchor, track 0),
-    and the holes left over that did not wait made to wait; None when there is nothing of the kind."""
-    tracks, split, wait = list(morph.tracks), set(), set()
+    """The tracks loosened where pairs of rings are at fault, or None when there is nothing to loosen.
+
+    Of a pair with a matched ring (never the anchor, track 0), the smaller matched ring is unmatched;
+    a hole left over that did not wait is made to wait; of two parts left over that wait, the larger
+    goes to a later stage (it vanishes after the smaller one, is born before it), up to :data:`STAGES`."""
+    tracks, split, wait, later = list(morph.tracks), set(), set(), {}
+
+    def host(k):
+        tr = tracks[k]
+        return k if tr.parent < 0 or tracks[tr.parent].kind == "matched" else tr.parent
+
     for i, j in found:
         both = [k for k in (i, j) if k >= 0]
         matched = [k for k in both if k > 0 and tracks[k].kind == "matched"]
@@ -64,11 +108,20 @@ def _loosened(morph, found):
             matched = [i]  # a hole leaving its part: the hole goes
         if matched:
             split.add(min(matched, key=lambda k: tracks[k].area))
+            continue
         wait.update(k for k in both if tracks[k].kind != "matched" and not tracks[k].wait)
-    if not split and not wait:
+        waiting = [host(k) for k in both if tracks[k].kind != "matched" and tracks[k].wait]
+        if len(waiting) == 2 and waiting[0] != waiting[1] and tracks[waiting[0]].kind == tracks[waiting[1]].kind:
+            small, large = sorted(waiting, key=lambda k: tracks[k].area)
+            stage = max(tracks[large].stage, tracks[small].stage + 1, later.get(large, 0))
+            if stage < STAGES:
+                later[large] = stage
+    if not split and not wait and not later:
         return None
     for k in wait:
         tracks[k] = replace(tracks[k], wait=True)
+    for k, stage in later.items():
+        tracks[k] = replace(tracks[k], stage=stage)
     for k in sorted(split):
         tracks = _split(morph, tracks, k)
     return tracks
@@ -113,7 +166,8 @@ def _last_resort(morph):
     src = np.concatenate([x.source for x in tracks if x.kind == "gone" and x.parent < 0])
     tgt = np.concatenate([x.target for x in tracks if x.kind == "born" and x.parent < 0])
     cs, ct = src.mean(axis=0), tgt.mean(axis=0)
-    morph.drift = (cs, ct)
+    morph.drift, morph.kept = (cs, ct), None
     morph.tracks = morph.prepared([replace(x, carrier=-1, pole=cs if x.kind == "gone" else ct, local=None, local_pole=None)
                                    for x in tracks])
-    morph.windows = (0.5, 0.5)
+    morph.tracks = [replace(x, stage=0, wait=True) for x in morph.tracks]
+    morph.windows, morph.spans = (0.5, 0.5), {"gone": {0: (0.0, 0.5)}, "born": {0: (0.5, 0.5)}}

@@ -2,6 +2,7 @@
 
     python scripts/bench_morph.py [--pairs 300] [--seed 4242] [--frames 101]
     PYTHONPATH=/path/to/an/older/checkout python scripts/bench_morph.py   # the same pairs, older code
+    python scripts/bench_morph.py --parts [--frames 101]   # shapes of several rings against one ring
 
 Draws ``--pairs`` distinct unordered pairs of different shapes from the whole MPEG-7 archive
 (``data/mpeg7/full.tar.gz``, unpacked to a temporary folder), prepares them as ``mrmorph morph``
@@ -14,6 +15,13 @@ method, and the largest per resolution.
 
 The pairs depend on the seed and the archive only, so the same command with an older checkout
 first on ``PYTHONPATH`` times the same pairs with the older code in the same session.
+
+``--parts`` times the morph of several rings (:class:`pipeline.PartsMorph`, ``--parts all``: matching,
+the ring pairs' morphs, the check of every frame, and the frames) on the consecutive glyph pairs and
+the 56 ordered map pairs of ``data/parts``, each against the robust MR morph of one ring of as many
+points (the two largest parts, resampled to the ``D * 2**n`` nearest the shape's M points), frames
+included, in the same process. It prints the ratio per set: the total time of the rings over that
+of the single rings, and the median and largest ratio of a pair.
 """
 
 import argparse
@@ -45,9 +53,47 @@ def draw_pairs(files, count, seed):
 
 
 def timed(fn, *args):
+    """Seconds that ``fn(*args)`` takes."""
     start = time.perf_counter()
     fn(*args)
     return time.perf_counter() - start
+
+
+def parts(times):
+    """The ``--parts`` benchmark (see the module's description)."""
+    from pipeline import PartsMorph
+    from pipeline.sampling import resample
+
+    root = Path(__file__).resolve().parent.parent / "data" / "parts"
+    order = ["0", "1", "2", "3", "4", "5", "6", "7", "8", "9", "a", "b", "d", "e", "g", "i", "j", "o", "p", "q", "u0021",
+             "u0025", "u0026", "u003a", "u003b", "u003f", "u0040", "upper_A", "upper_B", "upper_D", "upper_O",
+             "upper_P", "upper_Q", "upper_R"]
+    glyphs = [root / "glyphs" / f"{n}.png" for n in order]
+    maps = sorted((root / "maps").glob("*.png"))
+    sets = {"glyphs": list(zip(glyphs[:-1], glyphs[1:])), "maps": [(a, b) for a in maps for b in maps if a != b]}
+    warm = prepare_shapes([glyphs[0], glyphs[1]], parts="all")[0]
+    PartsMorph(warm[0].rings, warm[1].rings, times=times).frames(times)
+    print(f"pipeline: {Path(pipeline.__file__).parent}; {len(times)} frames")
+    print("| set | pairs | rings (median) | points (median) | rings s (total) | one ring s (total) | ratio of totals "
+          "| median ratio | largest ratio |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, pairs in sets.items():
+        rows = []
+        for a, b in pairs:
+            shapes, _ = prepare_shapes([a, b], parts="all")
+            ra, rb = shapes[0].rings, shapes[1].rings
+            start = time.perf_counter()
+            m = PartsMorph(ra, rb, times=times)
+            f = m.frames(times)
+            many = time.perf_counter() - start
+            n = 3 * 2 ** int(round(np.log2(f.shape[1] / 3)))
+            one = timed(lambda a, b: MRMorph(a, b).frames(times), resample(ra.rings[0], n), resample(rb.rings[0], n))
+            rows.append((len(ra) + len(rb), f.shape[1], many, one))
+        r = np.array(rows, dtype=float)
+        ratio = r[:, 2] / r[:, 3]
+        print(f"| {name} | {len(rows)} | {np.median(r[:, 0]):.0f} | {np.median(r[:, 1]):.0f} | {r[:, 2].sum():.2f} | "
+              f"{r[:, 3].sum():.2f} | {r[:, 2].sum() / r[:, 3].sum():.2f} | {np.median(ratio):.2f} | {ratio.max():.2f} |",
+              flush=True)
 
 
 def main():
@@ -55,8 +101,11 @@ def main():
     ap.add_argument("--pairs", type=int, default=300)
     ap.add_argument("--seed", type=int, default=4242)
     ap.add_argument("--frames", type=int, default=101)
+    ap.add_argument("--parts", action="store_true", help="shapes of several rings against one ring (data/parts)")
     args = ap.parse_args()
     times = np.linspace(0.0, 1.0, args.frames)
+    if args.parts:
+        return parts(times)
     methods = {
         "mr": lambda a, b: MRMorph(a, b).frames(times),
         "mr-plain": lambda a, b: MRMorph(a, b, robust=False).frames(times),
