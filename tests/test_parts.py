@@ -146,3 +146,29 @@ def test_the_ends_are_the_resampled_rings_to_the_bit(glyph_morph):
             assert np.array_equal(first[offsets[k] : offsets[k + 1]], tr.source)
         if tr.target is not None:
             assert np.array_equal(last[offsets[k] : offsets[k + 1]], tr.target)
+
+
+def _c_and_dot():
+    """A big square, and a C with a dot inside that both vanish (the target has the square alone).
+
+    The C's walls are thin but for the right one, where its pole is: shrinking towards it, the left wall
+    sweeps over where the dot is."""
+    m = np.zeros((120, 220), bool)
+    m[10:110, 10:90] = True
+    m[20:100, 120:200] = True
+    m[30:90, 130:170] = False  # thin walls left, top and bottom, a thick one right
+    m[20:30, 140:160] = False  # the mouth: a C, not a ring
+    m[52:68, 135:150] = True  # the dot, near the left wall
+    target = np.zeros_like(m)
+    target[10:110, 10:90] = True
+    return trace_rings(m), trace_rings(target)
+
+
+def test_rings_that_would_meet_while_vanishing_vanish_one_after_the_other():
+    source, target = _c_and_dot()
+    m = PartsMorph(source, target, times=T)
+    kinds = {round(tr.area): (tr.kind, tr.stage) for tr in m.tracks}
+    assert m.drift is None and sorted(k for k, _ in kinds.values()) == ["gone", "gone", "matched"]
+    dot, c = sorted((a for a, (k, _) in kinds.items() if k == "gone"))
+    assert kinds[dot][1] < kinds[c][1]  # the dot vanishes first, then the C closes over where it was
+    assert all(_polygons(f, m.layout(), m.parent).is_valid for f in m.frames(T))
