@@ -13,7 +13,8 @@ The public names below are loaded on first use, each from the one module that de
 ``import pipeline`` costs nothing and the command answers ``--help`` before numpy is loaded. The
 geometry core (``geometry``, ``sampling``, ``correspondence``, ``multires``, ``arap``, ``flow``, ``mr``,
 ``baselines``, ``methods``) computes with numpy alone, and with GEOS (shapely, in
-``pipeline.crossings``) for its one predicate, whether a frame is simple. Every submodule resolves
+``pipeline.crossings`` and ``pipeline.validity``) for its predicates, whether a frame is simple and
+whether a frame of several rings is valid; scipy's assignment matches rings (``pipeline.ringmatch``). Every submodule resolves
 without an explicit import too: ``pipeline.metrics.report``.
 """
 

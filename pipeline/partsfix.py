@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .parts import Track, pole
+from .tracks import Track, pole
 from .validity import faults, valid_frames
 
 __all__ = ["repair", "check", "ROUNDS"]

@@ -12,6 +12,8 @@
   edge tweaking, one row each; self-intersecting frames are drawn in red.
 * Matchings: horse-1 and a copy of it turned by 90 degrees, and horse-1 to horse-2, each morphed
   after ``--match minx``, ``shift`` and ``elastic`` (pipeline.correspond), one row each.
+* Shapes of several rings (``--parts all``, ``--match elastic``): A to B, Italy to Japan, i to j
+  (data/parts), one row each.
 * The table: ``mrmorph sweep`` over the 45 consecutive pairs of the 46 images of data/ by every
   method, written to data/figures/sweep/ (results.csv, summary.json) and printed.
 """
@@ -123,6 +125,28 @@ def figure_matching(k=6, height=150):
     return "matching.png"
 
 
+def figure_parts(k=6, height=170):
+    from pipeline.shapes import prepare_shapes
+
+    parts = DATA / "parts"
+    pairs = [("A -> B", parts / "glyphs" / "upper_A.png", parts / "glyphs" / "upper_B.png"),
+             ("Italy -> Japan", parts / "maps" / "italy.png", parts / "maps" / "japan.png"),
+             ("i -> j", parts / "glyphs" / "i.png", parts / "glyphs" / "j.png")]
+    t = np.linspace(0, 1, k)
+    rows, labels = [], []
+    for name, a, b in pairs:
+        shapes, _ = prepare_shapes([a, b], parts="all")
+        m = pipeline.PartsMorph(shapes[0].rings, shapes[1].rings, match="elastic", times=np.linspace(0, 1, 61))
+        frames = m.frames(t)
+        canvas = _canvas([frames], height)
+        rows.append([rasterize(f, canvas, rings=m.layout()) for f in frames])
+        labels.append([f"{name} t={x:.2f}" for x in t])
+    width = max(r[0].shape[1] for r in rows)  # rows of one width: each cell padded to the widest
+    rows = [[np.pad(c, ((0, 0), (0, width - c.shape[1]))) for c in r] for r in rows]
+    write_png(OUT / "parts.png", _colour_rows(rows, [[WHITE] * k] * len(rows), labels))
+    return "parts.png"
+
+
 def sweep_table():
     images = sorted((DATA / "maps").glob("*.png")) + sorted((DATA / "mpeg7").glob("*.png"))
     for old in ("results.csv", "summary.json"):  # a fresh sweep, not a resumed one
@@ -139,6 +163,7 @@ def main():
     print("wrote", figure4())
     print("wrote", figure5())
     print("wrote", figure_matching())
+    print("wrote", figure_parts())
     for pair, name in (((DATA / "maps" / "france.png", DATA / "maps" / "germany.png"), "figure6_9_france_germany.png"),
                        ((DATA / "mpeg7" / "horse-1.png", DATA / "mpeg7" / "horse-2.png"), "figure6_9_methods.png")):
         name, counts = figure6_9(pair, name)

@@ -106,7 +106,7 @@ def _crossing(monkeypatch):
         size = [round(shapely.Polygon(r).area) for r in target_rings]
         return [(k, size.index(round(shapely.Polygon(r).area))) for k, r in enumerate(source)], [], []
 
-    monkeypatch.setattr("pipeline.parts.match_parts", crossed)
+    monkeypatch.setattr("pipeline.tracks.match_parts", crossed)
     return trace_rings(m), trace_rings(target)
 
 
