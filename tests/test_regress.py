@@ -18,7 +18,7 @@ FRANCE, GERMANY = DATA / "maps" / "france.png", DATA / "maps" / "germany.png"  #
 
 def test_the_unchanged_code_matches_its_reference_frames():
     results = regress(CASES, REFERENCE)
-    assert [r["name"] for r in results] == ["france-germany", "bat-bird-levels", "sequence-outline"]
+    assert [r["name"] for r in results] == ["france-germany", "bat-bird-levels", "sequence-outline", "a-b-parts"]
     assert all(r["passed"] for r in results), [r["line"] for r in results]
 
 
@@ -53,7 +53,7 @@ def test_a_failed_update_leaves_no_empty_reference_folder(tmp_path):
 def test_update_writes_references_and_the_command_reports(tmp_path, capsys):
     ref = tmp_path / "ref"
     assert main(["regress", str(CASES), "--reference", str(ref), "--update"]) == 0
-    assert sorted(p.name for p in ref.iterdir()) == ["bat-bird-levels", "france-germany", "sequence-outline"]
+    assert sorted(p.name for p in ref.iterdir()) == ["a-b-parts", "bat-bird-levels", "france-germany", "sequence-outline"]
     assert main(["regress", str(CASES), "--reference", str(ref), "-q"]) == 0
     (ref / "bat-bird-levels" / "frame_00002.png").unlink()
     assert main(["regress", str(CASES), "--reference", str(ref)]) == 1
