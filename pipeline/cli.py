@@ -231,6 +231,9 @@ def _sweep_parser(sub):
     s.add_argument("--coarse", type=int, default=d.coarse, help=f"coarse vertices (default: {d.coarse})")
     s.add_argument("--match", choices=MATCHES, default=d.match,
                    help=f"{d.match} (default), shift or elastic: see mrmorph morph --help")
+    s.add_argument("--parts", choices=PARTS, default="largest",
+                   help="largest (default) or all: every part and hole, see mrmorph morph --help; the rows then "
+                        "count the rings and the frames where two rings meet")
     s.add_argument("--workers", type=int, help="processes on this machine (default: the number of cores)")
     s.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask distributed cluster, e.g. tcp://host:8786 (pip install -e '.[dask]')")
@@ -321,7 +324,7 @@ def _run_morph(args):
 
 def _run_sweep(args):
     methods = [check_choice("method", m.strip()) for m in args.methods.split(",") if m.strip()]
-    SweepOptions.check(points=args.points, frames=args.frames, coarse=args.coarse, match=args.match)
+    SweepOptions.check(points=args.points, frames=args.frames, coarse=args.coarse, match=args.match, parts=args.parts)
     if args.workers is not None:
         whole("workers", args.workers, 1)
     from .sweep import sweep  # a refusal of the options above is one line before anything heavy is loaded
@@ -329,8 +332,8 @@ def _run_sweep(args):
 
     result = sweep(
         args.images, args.output, pairs=args.pairs, ordered=args.ordered, methods=methods, points=args.points, frames=args.frames,
-        coarse=args.coarse, match=args.match, workers=args.workers, scheduler=args.scheduler, sheets=args.sheets,
-        progress=not args.quiet and sys.stderr.isatty(),
+        coarse=args.coarse, match=args.match, parts=args.parts, workers=args.workers, scheduler=args.scheduler,
+        sheets=args.sheets, progress=not args.quiet and sys.stderr.isatty(),
     )
     if not args.quiet:
         failed = sum(r["status"] != "ok" for r in result["rows"])

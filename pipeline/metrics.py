@@ -16,7 +16,7 @@ import numpy as np
 from .crossings import crossings, self_intersecting
 from .geometry import align_to, check_times, extent, signed_area
 
-__all__ = ["frame_figures", "report"]
+__all__ = ["frame_figures", "report", "report_rings"]
 
 
 def frame_figures(frames, *, closed=True):
@@ -112,6 +112,66 @@ def report(frames, source, target, *, t=None, closed=True):
         "extent_ratio": float(per["extent"].max() / size),
         "end_error": float(max(np.hypot(*(body[0] - src).T).max(), np.hypot(*(body[-1] - tgt).T).max()) / size),
         "travel": _travel(body, src),
+    }
+
+
+def report_rings(frames, source, target, offsets, parent, *, t=None):
+    """Quality figures of a morph of several rings (``--parts all``), as :func:`report` gives them for one.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (T, M, 2), float64
+        Every ring of each frame one after the other: ring i is ``frames[:, offsets[i]:offsets[i + 1]]``.
+    source, target : ndarray of shape (M, 2)
+        The first and last frames of the morph (a ring not there is a point).
+    offsets : ndarray of shape (R + 1,), int
+    parent : ndarray of shape (R,), int
+        -1 for a part, else the index of the part a hole belongs to.
+    t : ndarray of shape (T,), optional, keyword-only
+
+    Returns
+    -------
+    dict
+        The keys of :func:`report`, where ``self_intersecting_frames`` counts frames with a ring that
+        crosses itself, ``crossings`` such rings over all frames, ``area_deviation`` is that of the
+        area of the whole shape (parts less holes), ``travel`` is None (a ring born or vanishing has no
+        path to align), and ``ring_crossing_frames`` counts the frames that are not a valid set of
+        polygons although every ring is simple (two rings meet, or a hole leaves its part).
+
+    Examples
+    --------
+    >>> sq = np.array([[0., 0.], [4., 0.], [4., 4.], [0., 4.]])
+    >>> hole = (sq * 0.25 + 1.5)[::-1]
+    >>> frames = np.stack([np.concatenate([sq, hole]), np.concatenate([sq, hole + 2.0])])
+    >>> r = report_rings(frames, frames[0], frames[-1], np.array([0, 4, 8]), np.array([-1, 0]))
+    >>> r["self_intersecting_frames"], r["ring_crossing_frames"], r["end_error"]
+    (0, 1, 0.0)
+    """
+    import shapely
+
+    from .validity import ring_areas, valid_frames
+
+    f = np.asarray(frames, dtype=np.float64)
+    t = np.linspace(0, 1, len(f)) if t is None else check_times(t)
+    size = float(extent(np.concatenate([source, target])))
+    areas = ring_areas(f, offsets)
+    total, ends = areas.sum(axis=1), ring_areas(np.stack([source, target]), offsets).sum(axis=1)
+    valid = valid_frames(f, offsets, parent)
+    crossing = np.zeros(len(f), dtype=np.int64)
+    for k in np.flatnonzero(~valid):
+        rings = [f[k, a:b] for a, b in zip(offsets[:-1], offsets[1:])]
+        crossing[k] = sum(not shapely.LinearRing(r).is_simple for r, a in zip(rings, areas[k]) if a != 0)
+    return {
+        "frames": int(len(f)),
+        "self_intersecting_frames": int((crossing > 0).sum()),
+        "crossings": int(crossing.sum()),
+        "closure_gap": 0.0,
+        "area_deviation": float(np.abs(total - ((1 - t) * ends[0] + t * ends[1])).max() / max(abs(ends).max(), 1e-300)),
+        "max_jump": _jump(f) / size,
+        "extent_ratio": float(extent(f).max() / size),
+        "end_error": float(max(np.hypot(*(f[0] - source).T).max(), np.hypot(*(f[-1] - target).T).max()) / size),
+        "travel": None,
+        "ring_crossing_frames": int((~valid & (crossing == 0)).sum()),
     }
 
 

@@ -442,15 +442,19 @@ class SweepOptions:
     frames: int = 101
     coarse: int = 3
     match: str = "minx"
+    parts: str = "largest"
 
     @classmethod
-    def check(cls, *, points=768, frames=101, coarse=3, match="minx"):
+    def check(cls, *, points=768, frames=101, coarse=3, match="minx", parts="largest"):
         """Checked options: ``points`` a whole number from ``coarse`` up, or ``'auto'``; ``frames`` at least 2."""
         check_choice("match", match)
+        check_choice("parts", parts)
         coarse = whole("coarse", coarse, 3, 64)
         if points != "auto" and (not isinstance(points, numbers.Integral) or isinstance(points, bool) or points < coarse):
             raise InputError(f"points must be 'auto' or a whole number of at least coarse ({coarse}), got {points!r}")
-        return cls(points=_points(points, coarse), frames=whole("frames", frames, 2, 100_000), coarse=coarse, match=match)
+        return cls(points=_points(points, coarse), frames=whole("frames", frames, 2, 100_000), coarse=coarse, match=match,
+                   parts=parts)
 
     def as_dict(self):
-        return {"points": self.points, "frames": self.frames, "coarse": self.coarse, "match": self.match}
+        return {"points": self.points, "frames": self.frames, "coarse": self.coarse, "match": self.match,
+                "parts": self.parts}

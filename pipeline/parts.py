@@ -116,8 +116,12 @@ class PartsMorph:
     """
 
     def __init__(self, source, target, *, coarse=3, points=None, match="minx", method="mr", times=None, level=None):
+        from .choices import METHODS, check_choice
+        from .errors import InputError
         from .partsfix import repair
 
+        if not METHODS[check_choice("method", method)].closed:
+            raise InputError(f"method {method!r} gives open chains, which cannot hold holes: choose a closed one")
         self.coarse = coarse
         total = sum(contour_length(r) for r in list(source.rings) + list(target.rings)) / 2
         self.rules = Rules(coarse, 1.0 if points is None else points / max(total, 1.0), match, method)

@@ -381,3 +381,42 @@ def test_points_auto_and_the_path_each_pair_took(tmp_path):
     assert rows["mr-plain"]["path"] == "mr" and int(rows["mr-plain"]["self_intersecting_frames"]) > 10
     with pytest.raises(InputError, match="points must be 'auto' or a whole number"):
         sweep(drawn, tmp_path / "x", points="many")
+
+
+GLYPHS = DATA / "parts" / "glyphs"
+
+
+def test_parts_all_rows_count_the_rings_and_their_meetings(tmp_path):
+    out = tmp_path / "res"
+    images = [GLYPHS / "upper_A.png", GLYPHS / "upper_B.png", DATA / "drawn" / "circle.png"]
+    sweep(images, out, methods=["mr", "intrinsic"], workers=1, parts="all", points=384, frames=21, sheets=True)
+    rows = {(Path(r["source"]).stem, r["method"]): r for r in _rows(out / "results.csv")}
+    ab = rows["upper_A", "mr"]
+    assert ab["status"] == "ok" and ab["parts"] == "all" and ab["path"] == "parts"
+    assert (ab["source_rings"], ab["target_rings"], ab["ring_crossing_frames"], ab["self_intersecting_frames"]) == ("2", "3",
+                                                                                                                    "0", "0")
+    assert "open chains" in rows["upper_A", "intrinsic"]["status"]  # a failed row, not a failed sweep
+    one = rows["upper_B", "mr"]  # B to a circle: the circle has one ring, the B three
+    assert (one["source_rings"], one["target_rings"]) == ("3", "1")
+    assert (out / "sheets" / "upper_A__upper_B.png").exists()
+    # the same pairs with the default parts are other rows
+    sweep(images, out, methods=["mr"], workers=1, points=384, frames=21)
+    assert sorted(r["parts"] for r in _rows(out / "results.csv") if r["method"] == "mr") == ["all", "all", "largest",
+                                                                                              "largest"]
+
+
+def test_a_results_file_of_the_version_before_rings_is_resumed(tmp_path):
+    from pipeline.sweep.results import BEFORE_RINGS
+
+    out = tmp_path / "res"
+    sweep(IMAGES[:2], out, methods=["linear"], workers=1, **FAST)
+    rows = _rows(out / "results.csv")
+    with open(out / "results.csv", "w", newline="") as fp:  # as the version before rings wrote it
+        writer = csv.DictWriter(fp, BEFORE_RINGS, extrasaction="ignore", lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    again = sweep(IMAGES[:2], out, methods=["linear", "mr"], workers=1, **FAST)
+    assert again["skipped"] == 1 and len(again["rows"]) == 1  # the old row counts as done
+    now = _rows(out / "results.csv")
+    assert list(now[0]) == list(COLUMNS) and len(now) == 2
+    assert _comparable(now[:1]) == _comparable(rows) and now[0]["parts"] == "largest"

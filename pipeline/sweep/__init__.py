@@ -29,7 +29,7 @@ __all__ = ["sweep"]
 
 
 def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=tuple(METHODS), points=768, frames=101, coarse=3,
-          match="minx", workers=None, scheduler=None, sheets=False, progress=False):
+          match="minx", parts="largest", workers=None, scheduler=None, sheets=False, progress=False):
     """Run a sweep and write ``results.csv``, ``summary.json``, ``report.html`` (and ``sheets/``) in ``out_dir``.
 
     Parameters
@@ -50,6 +50,10 @@ def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=tuple(
         Frames per morph, coarse vertices.
     match : {'minx', 'shift', 'elastic'}, keyword-only
         How the target's contour is matched to the source's (:func:`pipeline.correspond`).
+    parts : {'largest', 'all'}, keyword-only
+        The outer boundary of each image's largest part, or every part and hole
+        (:class:`pipeline.PartsMorph`); the rows then say how many rings each shape has and in how
+        many frames two rings meet.
     workers : int, keyword-only
         Processes on this machine (default: the number of cores); 1 runs in this process.
     scheduler : str, optional, keyword-only
@@ -65,7 +69,7 @@ def sweep(images, out_dir, *, pairs="consecutive", ordered=False, methods=tuple(
         warning, if it could not be written).
     """
     methods = [check_choice("method", m) for m in methods]
-    options = SweepOptions.check(points=points, frames=frames, coarse=coarse, match=match).as_dict()
+    options = SweepOptions.check(points=points, frames=frames, coarse=coarse, match=match, parts=parts).as_dict()
     if workers is not None:
         whole("workers", workers, 1)
     images = find_images(images) if not (isinstance(pairs, str) and pairs.endswith(".csv")) else []

@@ -57,23 +57,29 @@ def run_pair(source, target, methods, options, *, sheet=None):
     try:
         start = time.perf_counter()
         points = None if options["points"] == "auto" else options["points"]
-        shapes, _ = prepare_shapes([source, target], points=points, coarse=options["coarse"], match=options["match"])
+        shapes, _ = prepare_shapes([source, target], points=points, coarse=options["coarse"], match=options["match"],
+                                   parts=options.get("parts", "largest"))
         load = round(time.perf_counter() - start, 4)
     except Exception as exc:  # noqa: BLE001 - a bad image fails its own rows only
         return failure_rows((source, target, methods, options), one_line(exc))
-    src, tgt = shapes[0].points, shapes[1].points
     base = {"source": str(source), "target": str(target), **{k: options[k] for k in OPTIONS}, "contour_seconds": load}
-    rows, drawn = [], []  # drawn: (method, frames) of the methods that worked
+    if options.get("parts") == "all":
+        rings = [1, 1] if shapes[0].rings is None else [len(s.rings) for s in shapes]
+        base.update(source_rings=rings[0], target_rings=rings[1], ring_crossing_frames=0)
+    rows, drawn = [], []  # drawn: (method, frames, ring offsets or None) of the methods that worked
     for m in methods:
         try:
-            row, frames = _measured(m, src, tgt, t, coarse=options["coarse"])
+            if shapes[0].rings is not None:
+                row, frames, layout = _measured_rings(m, shapes, t, options, points=points)
+            else:
+                (row, frames), layout = _measured(m, shapes[0].points, shapes[1].points, t, coarse=options["coarse"]), None
             rows.append({**base, **row})
-            drawn.append((m, frames))
+            drawn.append((m, frames, layout))
         except Exception as exc:  # noqa: BLE001 - one failing method fails its own row only
             rows.append({**base, "method": m, "status": one_line(exc), "contour_seconds": ""})
     if sheet is not None and drawn:
         try:
-            _write_sheet(sheet, drawn, len(src), t=t, title=f"{Path(source).stem} -> {Path(target).stem}")
+            _write_sheet(sheet, drawn, t=t, title=f"{Path(source).stem} -> {Path(target).stem}")
         except Exception as exc:  # noqa: BLE001 - the measurements stand, but the row says the sheet failed
             for row in rows:
                 if row["status"] == "ok":
@@ -95,6 +101,25 @@ def _measured(method, src, tgt, t, *, coarse):
     return row, frames
 
 
+def _measured_rings(method, shapes, t, options, *, points):
+    """One method's row, frames and ring offsets for shapes of several rings (:class:`pipeline.PartsMorph`)."""
+    from ..metrics import report_rings
+    from ..parts import PartsMorph
+
+    start = time.perf_counter()
+    m = PartsMorph(shapes[0].rings, shapes[1].rings, coarse=options["coarse"], points=points, match=options["match"],
+                   method=method, times=t)
+    frames = m.frames(t)
+    middle = time.perf_counter()
+    ends = m.frames(np.array([0.0, 1.0]))
+    figures = report_rings(frames, ends[0], ends[1], m.layout(), m.parent, t=t)
+    end = time.perf_counter()
+    row = {"method": method, "status": "ok", "morph_seconds": round(middle - start, 4),
+           "measure_seconds": round(end - middle, 4), **{k: figures[k] for k in FIGURES if figures[k] is not None},
+           "shift": "", "path": "parts", "vertices": frames.shape[1], "ring_crossing_frames": figures["ring_crossing_frames"]}
+    return row, frames, m.layout()
+
+
 def failure_rows(task, message):
     """The rows of a task (source, target, methods, options, ...) that failed as a whole, with ``message``."""
     source, target, methods, options = task[:4]
@@ -102,13 +127,16 @@ def failure_rows(task, message):
             for m in methods]
 
 
-def _write_sheet(path, drawn, n, *, t, title, k=6):
-    """The pair's contact sheet: ``title`` over it, one row per method, each cell labelled with its method and t."""
-    allp = np.concatenate([f[:, :n].reshape(-1, 2) for _, f in drawn])
+def _write_sheet(path, drawn, *, t, title, k=6):
+    """The pair's contact sheet: ``title`` over it, one row per method, each cell labelled with its method and t.
+
+    ``drawn``: (method, frames, ring offsets or None); the open chains of 'intrinsic' are drawn closed."""
+    n = {id(f): f.shape[1] - (0 if layout is not None or METHODS[m].closed else 1) for m, f, layout in drawn}
+    allp = np.concatenate([f[:, : n[id(f)]].reshape(-1, 2) for _, f, _ in drawn])
     lo, hi = np.percentile(allp, 0.5, axis=0), np.percentile(allp, 99.5, axis=0)
     canvas = fit_canvas(lo, hi)
     canvas = canvas.resized((max(8, int(160 * canvas.width / canvas.height)), 160))
     pick = np.linspace(0, len(t) - 1, k).round().astype(int)
-    rows = [[rasterize(f[i, :n], canvas) for i in pick] for _, f in drawn]
-    labels = [[f"{m} t={t[i]:.2f}" for i in pick] for m, _ in drawn]
+    rows = [[rasterize(f[i, : n[id(f)]], canvas, rings=layout) for i in pick] for _, f, layout in drawn]
+    labels = [[f"{m} t={t[i]:.2f}" for i in pick] for m, _, _ in drawn]
     write_png(path, palette()[contact_sheet(rows, labels=labels, title=title)])

@@ -2,7 +2,8 @@
 
 One row per pair and method: the two files, the options, the status (``ok`` or the one-line reason
 of a failure), the seconds spent, the figures of :func:`pipeline.metrics.report`, the coarse-vertex
-``shift``, the ``path`` the MR morph took and the contours' ``vertices``. Rows are appended by the
+``shift``, the ``path`` the MR morph took, the contours' ``vertices``, and with ``parts='all'`` the rings
+of source and target and the frames where two rings meet. Rows are appended by the
 sweep's main process only, each as one whole line followed by a flush and an fsync, so an
 interrupted sweep keeps every row it wrote; a line cut short is dropped when the sweep is run again
 (:func:`read_done`) and only counted when the page is built (:func:`parse_results`). Both the sweep
@@ -22,13 +23,17 @@ __all__ = ["COLUMNS", "OPTIONS", "FIGURES", "SECONDS", "key", "parse_results", "
            "Lock", "summarize", "format_summary", "sheet_name"]
 
 #: The options each row records (a rerun with other options makes other rows).
-OPTIONS = ("points", "frames", "coarse", "match")
+OPTIONS = ("points", "frames", "coarse", "match", "parts")
 #: The figures of pipeline.metrics.report each row records.
 FIGURES = ("self_intersecting_frames", "crossings", "closure_gap", "area_deviation", "max_jump", "extent_ratio", "end_error",
            "travel")
 #: Seconds spent on the contours, on the morph and on the measurement, apart.
 SECONDS = ("contour_seconds", "morph_seconds", "measure_seconds")
-COLUMNS = ("source", "target", "method") + OPTIONS + ("status",) + SECONDS + FIGURES + ("shift", "path", "vertices")
+#: How many rings the source and the target have, and in how many frames two rings meet (``parts='all'``).
+RINGS = ("source_rings", "target_rings", "ring_crossing_frames")
+COLUMNS = ("source", "target", "method") + OPTIONS + ("status",) + SECONDS + FIGURES + ("shift", "path", "vertices") + RINGS
+#: The columns of the version before rings (its rows are read as ``parts='largest'``, of one ring each).
+BEFORE_RINGS = tuple(c for c in COLUMNS if c != "parts" and c not in RINGS)
 #: The medians a summary gives per method.
 MEDIANS = ("area_deviation", "max_jump", "extent_ratio", "closure_gap", "end_error", "travel") + SECONDS
 
@@ -57,11 +62,18 @@ def parse_results(data, path):
         raw = list(reader)
     except (UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"{path}: not a results file of mrmorph sweep ({one_line(exc)})") from None
-    if reader.fieldnames is not None and list(reader.fieldnames) != list(COLUMNS):
+    before = reader.fieldnames is not None and list(reader.fieldnames) == list(BEFORE_RINGS)
+    if reader.fieldnames is not None and list(reader.fieldnames) != list(COLUMNS) and not before:
         raise InputError(f"{path}: not a results file of this version of mrmorph sweep (its columns differ); "
                          "give another folder")
     rows = [r for r in raw if None not in r and None not in r.values()]
+    if before:  # the version before rings: every row of one ring each, the default parts
+        rows = [{**r, "parts": "largest", **dict.fromkeys(RINGS, "")} for r in rows]
     return rows, skipped + len(raw) - len(rows)
+
+
+def _header(data):
+    return data[: data.find(b"\n")].decode(errors="replace").split(",") if data else []
 
 
 def read_done(path):
@@ -70,12 +82,28 @@ def read_done(path):
         return []
     data = path.read_bytes()
     rows, _ = parse_results(data, path)  # refuses a foreign file before anything is cut
+    if _header(data) == list(BEFORE_RINGS):
+        _rewrite(path, rows)  # in this version's columns, so that new rows can follow
+        return rows
     if data and not data.endswith(b"\n"):
         with open(path, "r+b") as fp:
             fp.truncate(data.rfind(b"\n") + 1)
             fp.flush()
             os.fsync(fp.fileno())
     return rows
+
+
+def _rewrite(path, rows):
+    """results.csv written again whole in this version's columns, in place of the old one (one rename)."""
+    staged = path.with_name(f".{path.name}.upgrade")
+    with open(staged, "w", newline="") as fp:
+        writer = csv.DictWriter(fp, COLUMNS, extrasaction="ignore", lineterminator="\n")
+        writer.writeheader()
+        writer.writerows({k: r.get(k, "") for k in COLUMNS} for r in rows)
+        fp.flush()
+        os.fsync(fp.fileno())
+    os.replace(staged, path)
+    _sync_folder(path.parent)
 
 
 def _sync_folder(path):
