@@ -32,7 +32,7 @@ import numpy as np
 from .contour import contour_length
 from .tracks import FIT_LEVEL, Rules, apply, as_complex, build_tracks, ccw, levels, prepare_tracks, similarity
 
-__all__ = ["PartsMorph", "stage_spans", "WINDOW", "LONGEST", "SHORTEST_MORPH"]
+__all__ = ["PartsMorph", "stage_spans", "WINDOW", "LONGEST", "SHORTEST_MORPH", "EASE"]
 
 #: The part of the transition over which rings vanish (from t = 0) or are born (up to t = 1).
 WINDOW = 0.1
@@ -42,10 +42,23 @@ LONGEST = 0.6
 SHORTEST_MORPH = 0.4
 
 
+#: The part of a window spent speeding up (and as much slowing down) as a ring vanishes or grows.
+EASE = 0.2
+
+
 def _ramp(u):
-    """0 before 0, 1 after 1, and smoothly between (3 u**2 - 2 u**3)."""
+    """0 before 0, 1 after 1, and between a smooth start and stop with an even speed in the middle.
+
+    The speed rises evenly over the first :data:`EASE` of the window, stays at its top, 1 / (1 - EASE),
+    and falls over the last: no jump in speed, and a top speed a sixth below smoothstep's 1.5.
+
+    >>> _ramp(np.array([-1.0, 0.0, 0.1, 0.5, 0.9, 1.0, 2.0])).round(4).tolist()
+    [0.0, 0.0, 0.0312, 0.5, 0.9688, 1.0, 1.0]
+    """
     u = np.clip(u, 0.0, 1.0)
-    return u * u * (3 - 2 * u)
+    top = 1.0 / (1.0 - EASE)
+    return np.where(u < EASE, top * u * u / (2 * EASE),
+                    np.where(u > 1 - EASE, 1.0 - top * (1 - u) ** 2 / (2 * EASE), top * (u - EASE / 2)))
 
 
 def stage_spans(tracks, window):

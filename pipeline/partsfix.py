@@ -134,9 +134,11 @@ def _split(morph, tracks, k):
         return tracks
     flip = (lambda r: r[::-1]) if tr.parent >= 0 else (lambda r: r)
     if tr.parent >= 0:
-        tracks[k] = Track("gone", source=tr.source, parent=tr.parent, carrier=tr.carrier, pole=pole([flip(tr.source)]))
+        # a hole of a matched part: it shrinks and grows as its part moves, unless that meets something too
+        tracks[k] = Track("gone", source=tr.source, parent=tr.parent, carrier=tr.carrier, pole=pole([flip(tr.source)]),
+                          wait=False)
         return tracks + [Track("born", target=tr.target, parent=tr.parent, carrier=tr.carrier,
-                               pole=pole([flip(tr.target)]))]
+                               pole=pole([flip(tr.target)]), wait=False)]
     holes = [h for h, x in enumerate(tracks) if x.parent == k]
     pole_s = pole([tr.source] + [tracks[h].source for h in holes if tracks[h].source is not None])
     pole_t = pole([tr.target] + [tracks[h].target for h in holes if tracks[h].target is not None])
