@@ -140,6 +140,7 @@ class PartsMorph:
         self.rules = Rules(coarse, 1.0 if points is None else points / max(total, 1.0), match, method)
         self._span = max(float(np.hypot(*np.ptp(r.points, axis=0))) for r in (source, target))
         self.drift = None  # the last resort's centres (source, target), or None
+        self._memo = None
         self.kept = None  # (level, times, frames) of the last check, when they were all valid (see partsfix.check)
         self.windows, self.spans = (0.0, 0.0), {}  # see phases()
         self.notes = []
@@ -147,7 +148,11 @@ class PartsMorph:
         self.phases()
         times = np.linspace(0, 1, 101) if times is None else np.asarray(times, dtype=np.float64)
         self.level = self.finest if level is None else min(level, self.finest)
-        repair(self, np.unique(times))
+        self._memo = {}  # the matched rings' frames while the morph is checked and loosened (they do not change)
+        try:
+            repair(self, np.unique(times))
+        finally:
+            self._memo = None
 
     # -- building -----------------------------------------------------------------------------
 
@@ -231,8 +236,14 @@ class PartsMorph:
         host = tr if tr.parent < 0 or self.tracks[tr.parent].kind == "matched" else self.tracks[tr.parent]
         if tr.kind == "matched":
             u = np.clip((t - w0) / (1.0 - w0 - w1), 0.0, 1.0)
-            f = tr.morph.frames(u, level=self._levels(tr) - step.bit_length() + 1)
-            f = ccw(f) if tr.parent >= 0 else f
+            lv = self._levels(tr) - step.bit_length() + 1
+            key = (tr.morph, lv, u.tobytes())  # the morph itself, not its id: kept alive, never mistaken
+            f = self._memo.get(key) if self._memo is not None else None
+            if f is None:
+                f = tr.morph.frames(u, level=lv)
+                f = ccw(f) if tr.parent >= 0 else f
+                if self._memo is not None:
+                    self._memo[key] = f
         else:
             own, p = (tr.source, host.pole) if tr.kind == "gone" else (tr.local, host.local_pole)
             start, length = self._window_of(tr, host)

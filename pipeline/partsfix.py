@@ -21,6 +21,8 @@ __all__ = ["repair", "check", "ROUNDS"]
 
 #: Rounds of loosening before the last resort.
 ROUNDS = 8
+#: The rounds of loosening check every SAMPLE-th frame, and the last one every frame (:func:`repair`).
+SAMPLE = 4
 #: The most stages rings that wait go in (:func:`_loosened`).
 STAGES = 4
 
@@ -32,18 +34,29 @@ KEEP_BYTES = 256 * 2**20
 def check(morph, times, *, chunk=32):
     """The pairs of rings at fault in the frames at ``times`` (at the morph's drawn level): a set of (i, j).
 
-    Every frame is checked; of each run of ``chunk`` frames, the first, middle and last invalid ones
-    are searched for the rings at fault (the next round checks every frame again)."""
+    Every frame is checked, ``chunk`` at a time, each chunk's check in a thread while the next chunk's
+    frames are computed (GEOS leaves the other core free); of each chunk, the first and last invalid
+    frames are searched for the rings at fault (the next round checks every frame again)."""
+    from concurrent.futures import ThreadPoolExecutor
+
     offsets, parent, found = morph.layout(morph.level), morph.parent, set()
-    morph.kept, kept = None, []
+    morph.kept, pending, kept = None, [], []
     keep = len(times) * int(offsets[-1]) * 16 <= KEEP_BYTES
-    for start in range(0, len(times), chunk):
-        frames = morph.frames(times[start : start + chunk], level=morph.level)
-        if keep:
-            kept.append(frames)
-        bad = np.flatnonzero(~valid_frames(frames, offsets, parent))
-        for k in bad[[0, len(bad) // 2, -1]] if len(bad) > 3 else bad:  # the pairs at fault change slowly
-            found.update(faults(frames[k], offsets, parent))
+
+    def judge(frames, verdict):
+        bad = np.flatnonzero(~verdict.result())
+        for k in sorted({bad[0], bad[-1]}) if len(bad) else ():  # the pairs at fault change slowly
+            found.update(faults(frames[k], offsets, parent, known_invalid=True))
+
+    with ThreadPoolExecutor(max_workers=2, thread_name_prefix="pipeline-check") as pool:
+        for start in range(0, len(times), chunk):
+            frames = morph.frames(times[start : start + chunk], level=morph.level)
+            kept += [frames] if keep else []
+            pending.append((frames, pool.submit(valid_frames, frames, offsets, parent)))
+            if len(pending) > 2:  # at most three chunks in memory
+                judge(*pending.pop(0))
+        for item in pending:
+            judge(*item)
     if keep and not found:
         morph.kept = (morph.level, np.asarray(times), np.concatenate(kept))
     return found
@@ -64,29 +77,39 @@ def repair(morph, times):
     """Loosen ``morph`` (in place) until every frame at ``times`` is valid.
 
     The matched rings' morphs are made unsettled (:class:`pipeline.MRMorph` with ``settle=False``) and
-    settled in a thread beside the first check (GEOS and numpy leave the other core free); a morph
-    that settles into another (re-timed, or another choice of coarse vertices) is checked again."""
+    settled in a thread beside the first check; a morph that settles into another (re-timed, or
+    another choice of coarse vertices) is checked again. The rounds of loosening check every
+    :data:`SAMPLE`-th frame; once those are valid, every frame is checked, and loosened again if
+    need be, so that no frame is left unchecked."""
     from concurrent.futures import ThreadPoolExecutor
 
+    sample = times[::SAMPLE] if len(times) > 2 * SAMPLE else times
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-settle") as pool:
         settling = pool.submit(_settled, morph)
-        found = check(morph, times)
+        found = check(morph, sample)
         tracks, changed = settling.result()
     if changed:
         morph.tracks = tracks
-        found = check(morph, times)
-    for _ in range(ROUNDS):
+        found = check(morph, sample)
+    rounds = 0
+    while True:
         if not found:
-            return
-        loosened = _loosened(morph, found)
+            if sample is times:
+                return
+            sample = times
+            found = check(morph, times)  # the whole check
+            continue
+        loosened = _loosened(morph, found) if rounds < ROUNDS else None
         if loosened is None:
-            break  # only rings left over are at fault: nothing to loosen
+            break  # out of rounds, or only rings left over are at fault: nothing to loosen
+        rounds += 1
         morph.tracks = morph.prepared(loosened)
         morph.phases()
-        found = check(morph, times)
-    if found:
-        _last_resort(morph)
-        morph.notes.append("the rings' paths kept meeting: the source shrinks to a point and the target grows from it")
+        found = check(morph, sample)
+    _last_resort(morph)
+    morph.notes.append("the rings' paths kept meeting: the source shrinks to a point and the target grows from it")
+    if check(morph, times):  # a shrinking copy of a valid set of polygons is valid: this is never expected
+        raise RuntimeError("the last resort of a morph of several rings gave an invalid frame; please report it")
 
 
 def _loosened(morph, found):

@@ -117,22 +117,26 @@ def is_valid_frame(points, offsets, parent):
     return bool(shapely.is_valid(frame_multipolygon(points, offsets, parent)))
 
 
-def faults(points, offsets, parent):
+def faults(points, offsets, parent, *, known_invalid=False):
     """The rings at fault in an invalid frame: pairs (i, j) of rings that meet or nest wrongly, (i, -1) for
-    a ring that crosses itself; empty for a valid frame."""
+    a ring that crosses itself; empty for a valid frame (``known_invalid``: the caller checked already)."""
     import shapely
 
-    if is_valid_frame(points, offsets, parent):
+    if not known_invalid and is_valid_frame(points, offsets, parent):
         return []
     parent = np.asarray(parent)
     rings = _rings(points, offsets)
-    live = np.flatnonzero(_live(rings))
-    lines = np.array([shapely.LinearRing(rings[i]) for i in live], dtype=object)
+    live = np.flatnonzero(ring_areas(points[None], offsets)[0] != 0)
+    lines = shapely.linearrings(points[np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in live])],
+                                indices=np.repeat(np.arange(len(live)), np.diff(offsets)[live]))
     found = [(int(live[k]), -1) for k in np.flatnonzero(~shapely.is_simple(lines))]
+    shapely.prepare(lines)
+    a, b = shapely.STRtree(lines).query(lines)  # pairs whose boxes overlap, then the exact test on those
+    near = a < b
+    a, b = a[near], b[near]
+    meet = shapely.intersects(lines[a], lines[b])
+    found += [(int(live[i]), int(live[j])) for i, j in zip(a[meet], b[meet])]
     fills = shapely.polygons(lines)
-    tree = shapely.STRtree(lines)
-    a, b = tree.query(lines, predicate="intersects")
-    found += [(int(live[i]), int(live[j])) for i, j in zip(a, b) if i < j]
     a, b = shapely.STRtree(fills).query(fills, predicate="contains")  # a contains b, boundaries apart
     index = {int(r): k for k, r in enumerate(live)}
     for i, j in zip(a, b):
@@ -150,4 +154,5 @@ def faults(points, offsets, parent):
         p = int(parent[h])
         if h in index and (p not in index or not any(int(live[j]) == h for i, j in zip(a, b) if int(live[i]) == p)):
             found.append((int(h), p))  # a hole that is not inside its part
+    del rings
     return sorted(set(found)) or [(int(i), -1) for i in live]
