@@ -347,7 +347,10 @@ def _contour_fields(o, count):
         coarse = len(anchors[0])
     coarse = 3 if coarse is None else whole("coarse", coarse, 3, 64)
     _check_parts(o, count, anchors)
-    min_area = None if o.min_area is None else _number("min_area", o.min_area, 0, 1e12)
+    min_area = o.min_area
+    if min_area is not None and (not isinstance(min_area, numbers.Real) or isinstance(min_area, bool)
+                                 or not 0 <= min_area < float("inf")):
+        raise InputError(f"min_area (--min-area) must be an area of 0 or more square pixels, got {min_area!r}")
     return {"coarse": coarse, "min_area": min_area, "anchors": anchors, "points": _points(o.points, coarse),
             "smooth": _number("smooth", o.smooth, 0, 50),
             "max_pixels": MAX_PIXELS if o.max_pixels is None else whole("max_pixels", o.max_pixels, 1)}

@@ -652,3 +652,23 @@ def test_parts_all_refuses_a_sequence(tmp_path, capsys):
     i = str(GLYPHS / "i.png")
     assert main(["morph", i, i, i, "--parts", "all", "-o", str(tmp_path / "m.gif")]) != 0
     assert "two images" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["-5", "nan", "inf"])
+def test_an_impossible_least_area_is_refused(tmp_path, capsys, value):
+    out = tmp_path / "m.gif"
+    assert main(["morph", str(GLYPHS / "i.png"), str(GLYPHS / "j.png"), "--parts", "all", "--min-area", value,
+                 "-o", str(out)]) == 2
+    assert "--min-area" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_default_matching_that_turns_the_shape_gets_a_hint(tmp_path, capsys):
+    a, b = str(GLYPHS / "upper_A.png"), str(GLYPHS / "upper_B.png")
+    common = ["--frames", "2", "--points", "384", "--size", "64x64"]
+    assert main(["morph", a, b, *common, "-o", str(tmp_path / "ab.gif")]) == 0
+    assert "try --match elastic" in capsys.readouterr().err  # the A's and B's first vertices are a quarter turn apart
+    assert main(["morph", a, b, *common, "--match", "elastic", "-o", str(tmp_path / "e.gif")]) == 0
+    assert "try --match" not in capsys.readouterr().err
+    france, germany = str(DATA / "maps" / "france.png"), str(DATA / "maps" / "germany.png")
+    assert main(["morph", france, germany, *common, "-o", str(tmp_path / "fg.gif")]) == 0
+    assert "try --match" not in capsys.readouterr().err
