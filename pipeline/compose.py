@@ -119,6 +119,9 @@ def _run(paths, out, o):
             check_picture(canvas.width * panels, canvas.height, kind=output_kind(out), why="the inputs' size")
             sinks.begin(canvas)  # the picture's size is the inputs': the encoder can start before the morph
             plan = plan_morph(shapes, o, watch=watch, settle=not SETTLE_BESIDE)
+            known = plan.known_bounds()
+            if known is not None:  # every frame is known: the view that shows them all, before any is drawn
+                canvas, _ = choose_canvas(images, *known, size=o.size)
             with FrameStore(plan, watch=watch) as store:
                 plan, canvas, note = stream(store, sinks, canvas, watch=watch)
             notes += ([note] if note else []) + morph_notes(plan)  # the morphs are final now

@@ -36,12 +36,16 @@ def check(morph, times, *, chunk=32):
 
     Every frame is checked, ``chunk`` at a time, each chunk's check in a thread while the next chunk's
     frames are computed (GEOS leaves the other core free); of each chunk, the first and last invalid
-    frames are searched for the rings at fault (the next round checks every frame again)."""
+    frames are searched for the rings at fault (the next round checks every frame again). Frames that
+    the last check of the same tracks found valid (``morph.kept``) are not computed again."""
     from concurrent.futures import ThreadPoolExecutor
 
     offsets, parent, found = morph.layout(morph.level), morph.parent, set()
+    prior = morph.kept if morph.kept is not None and morph.kept[0] == morph.level else None
+    if prior is not None:
+        times = times[~np.isin(times, prior[1])]
     morph.kept, pending, kept = None, [], []
-    keep = len(times) * int(offsets[-1]) * 16 <= KEEP_BYTES
+    keep = (len(times) + (0 if prior is None else len(prior[1]))) * int(offsets[-1]) * 16 <= KEEP_BYTES
 
     def judge(frames, verdict):
         bad = np.flatnonzero(~verdict.result())
@@ -58,7 +62,10 @@ def check(morph, times, *, chunk=32):
         for item in pending:
             judge(*item)
     if keep and not found:
-        morph.kept = (morph.level, np.asarray(times), np.concatenate(kept))
+        t = np.concatenate([times] + ([] if prior is None else [prior[1]]))
+        frames = np.concatenate(kept + ([] if prior is None else [prior[2]]))
+        order = np.argsort(t, kind="stable")
+        morph.kept = (morph.level, t[order], frames[order])
     return found
 
 
@@ -89,7 +96,7 @@ def repair(morph, times):
         found = check(morph, sample)
         tracks, changed = settling.result()
     if changed:
-        morph.tracks = tracks
+        morph.tracks, morph.kept = tracks, None
         found = check(morph, sample)
     rounds = 0
     while True:
@@ -103,7 +110,7 @@ def repair(morph, times):
         if loosened is None:
             break  # out of rounds, or only rings left over are at fault: nothing to loosen
         rounds += 1
-        morph.tracks = morph.prepared(loosened)
+        morph.tracks, morph.kept = morph.prepared(loosened), None
         morph.phases()
         found = check(morph, sample)
     _last_resort(morph)

@@ -63,6 +63,14 @@ class Plan:
             views.append(frames[:, keep])
         return views
 
+    def known_bounds(self):
+        """The (lower, upper) corners of every frame when they are all known already (a morph of several
+        rings keeps the frames it checked), else None."""
+        from .geometry import bounds
+
+        kept = None if self.layout is None else self.layout.kept
+        return None if kept is None or not np.isin(self.t, kept[1]).all() else bounds(kept[2])
+
     def level_rings(self):
         """The ring offsets of the frames at every drawn level (None for one ring each)."""
         return [None if self.layout is None else self.layout.layout(lv) for lv in self.drawn]

@@ -21,7 +21,8 @@ the ring pairs' morphs, the check of every frame, and the frames) on the consecu
 the 56 ordered map pairs of ``data/parts``, each against the robust MR morph of one ring of as many
 points (the two largest parts, resampled to the ``D * 2**n`` nearest the shape's M points), frames
 included, in the same process. It prints the ratio per set: the total time of the rings over that
-of the single rings, and the median and largest ratio of a pair.
+of the single rings, and the median and largest ratio of a pair; then the whole command on Italy to
+Greece with ``--parts all`` and without (the best of three fresh processes each).
 """
 
 import argparse
@@ -61,7 +62,7 @@ def timed(fn, *args):
 
 def parts(times):
     """The ``--parts`` benchmark (see the module's description)."""
-    from pipeline import PartsMorph
+    from pipeline import PartsMorph, load_rings
     from pipeline.sampling import resample
 
     root = Path(__file__).resolve().parent.parent / "data" / "parts"
@@ -71,8 +72,7 @@ def parts(times):
     glyphs = [root / "glyphs" / f"{n}.png" for n in order]
     maps = sorted((root / "maps").glob("*.png"))
     sets = {"glyphs": list(zip(glyphs[:-1], glyphs[1:])), "maps": [(a, b) for a in maps for b in maps if a != b]}
-    warm = prepare_shapes([glyphs[0], glyphs[1]], parts="all")[0]
-    PartsMorph(warm[0].rings, warm[1].rings, times=times).frames(times)
+    PartsMorph(load_rings(glyphs[0]), load_rings(glyphs[8]), times=times).frames(times)  # warm up
     print(f"pipeline: {Path(pipeline.__file__).parent}; {len(times)} frames")
     print("| set | pairs | rings (median) | points (median) | rings s (total) | one ring s (total) | ratio of totals "
           "| median ratio | largest ratio |")
@@ -80,8 +80,7 @@ def parts(times):
     for name, pairs in sets.items():
         rows = []
         for a, b in pairs:
-            shapes, _ = prepare_shapes([a, b], parts="all")
-            ra, rb = shapes[0].rings, shapes[1].rings
+            ra, rb = load_rings(a), load_rings(b)
             start = time.perf_counter()
             m = PartsMorph(ra, rb, times=times)
             f = m.frames(times)
@@ -94,6 +93,28 @@ def parts(times):
         print(f"| {name} | {len(rows)} | {np.median(r[:, 0]):.0f} | {np.median(r[:, 1]):.0f} | {r[:, 2].sum():.2f} | "
               f"{r[:, 3].sum():.2f} | {r[:, 2].sum() / r[:, 3].sum():.2f} | {np.median(ratio):.2f} | {ratio.max():.2f} |",
               flush=True)
+    _command(root / "maps" / "italy.png", root / "maps" / "greece.png")
+
+
+def _command(a, b, repeat=3):
+    """The whole command on one pair, with ``--parts all`` and without: the best of ``repeat`` fresh processes."""
+    import subprocess
+    import sys
+
+    print(f"\nthe command, {a.stem} -> {b.stem} at its default resolution, GIF, best of {repeat} fresh processes:\n")
+    print("| run | seconds | ratio |")
+    print("|---|---:|---:|")
+    with tempfile.TemporaryDirectory() as tmp:
+        best = {}
+        for name, extra in (("one ring (default)", []), ("--parts all", ["--parts", "all"])):
+            runs = []
+            for _ in range(repeat):
+                start = time.perf_counter()
+                subprocess.run([sys.executable, "-m", "pipeline", "morph", str(a), str(b), "-o", f"{tmp}/m.gif", "-q", *extra],
+                               check=True)
+                runs.append(time.perf_counter() - start)
+            best[name] = min(runs)
+            print(f"| {name} | {best[name]:.2f} | {best[name] / best['one ring (default)']:.2f} |", flush=True)
 
 
 def main():
