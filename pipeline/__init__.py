@@ -56,7 +56,7 @@ _PUBLIC = {
 _SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage",
                "crossings", "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires",
                "options", "parts", "partsfix", "plan", "regress", "render", "ringmatch", "rings", "sampling",
-               "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "validity", "writers")
+               "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "tracks", "validity", "writers")
 
 __all__ = list(_PUBLIC)
 
