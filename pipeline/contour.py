@@ -31,8 +31,9 @@ def largest_component(mask):
     return _component(mask)[0]
 
 
-def _component(mask):
-    """The largest 8-connected component and how many other components the mask has."""
+def components(mask):
+    """The 8-connected foreground components of a 2-D mask: OpenCV's labels (0 the background) and stats
+    (one row a label: x, y, width, height, area); an InputError for no foreground."""
     import cv2
 
     mask = np.asarray(mask, dtype=bool)
@@ -41,8 +42,14 @@ def _component(mask):
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
     if count < 2:
         raise InputError("the mask has no foreground pixels")
-    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    return labels == biggest, count - 2
+    return labels, stats
+
+
+def _component(mask):
+    """The largest 8-connected component and how many other components the mask has."""
+    labels, stats = components(mask)
+    biggest = 1 + int(np.argmax(stats[1:, 4]))  # cv2.CC_STAT_AREA
+    return labels == biggest, len(stats) - 2
 
 
 def _fill_holes(component):

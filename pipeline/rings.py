@@ -17,8 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contour import _binary_cycles, trace
-from .errors import InputError
+from .contour import _binary_cycles, components, trace
 from .geometry import orient_ccw, signed_area, start_at_min_x
 
 __all__ = ["Rings", "trace_rings", "MIN_AREA_FRACTION"]
@@ -110,18 +109,12 @@ def trace_rings(mask, *, min_area=None):
     >>> r.parent.tolist(), [round(float(a), 1) for a in r.areas()]
     ([-1, -1, 0], [80.5, 8.5, -8.5])
     """
-    import cv2
-
-    mask = np.asarray(mask, dtype=bool)
-    if mask.ndim != 2:
-        raise InputError(f"mask must be 2-D, got shape {mask.shape}")
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
-    if count < 2:
-        raise InputError("the mask has no foreground pixels")
-    order = 1 + np.argsort(-stats[1:, cv2.CC_STAT_AREA], kind="stable")
+    labels, stats = components(mask)
+    count = len(stats)
+    order = 1 + np.argsort(-stats[1:, 4], kind="stable")  # by area (cv2.CC_STAT_AREA), largest first
     found, least = [], None
     for k in order:
-        if least is not None and stats[k, cv2.CC_STAT_AREA] < least / 2:
+        if least is not None and stats[k, 4] < least / 2:
             break  # a sub-pixel outline never holds more than twice fewer pixels: the rest are specks
         x, y, w, h = (int(v) for v in stats[k, :4])
         outer, holes = _component_rings(labels[y : y + h, x : x + w] == k, (y, x))
