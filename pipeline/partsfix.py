@@ -31,11 +31,17 @@ STAGES = 4
 KEEP_BYTES = 256 * 2**20
 
 
-def check(morph, times, *, chunk=32):
+#: The check computes frames in runs of about this many vertex-frames (the core's own block size):
+#: fewer calls of every ring's morph, each over more frames.
+CHECK_BLOCK = 400_000
+
+
+def check(morph, times, *, chunk=None):
     """The pairs of rings at fault in the frames at ``times`` (at the morph's drawn level): a set of (i, j).
 
-    Every frame is checked, ``chunk`` at a time, each chunk's check in a thread while the next chunk's
-    frames are computed (GEOS leaves the other core free); of each chunk, the first and last invalid
+    Every frame is checked, ``chunk`` at a time (by default about :data:`CHECK_BLOCK` vertex-frames), each
+    half chunk's check in a thread while the next chunk's frames are computed (GEOS leaves the other
+    core free); of each chunk, the first and last invalid
     frames are searched for the rings at fault (the next round checks every frame again). Frames that
     the last check of the same tracks found valid (``morph.kept``) are not computed again."""
     from concurrent.futures import ThreadPoolExecutor
@@ -46,9 +52,10 @@ def check(morph, times, *, chunk=32):
         times = times[~np.isin(times, prior[1])]
     morph.kept, pending, kept = None, [], []
     keep = (len(times) + (0 if prior is None else len(prior[1]))) * int(offsets[-1]) * 16 <= KEEP_BYTES
+    chunk = chunk or max(8, CHECK_BLOCK // int(offsets[-1]))
 
-    def judge(frames, verdict):
-        bad = np.flatnonzero(~verdict.result())
+    def judge(frames, verdicts):
+        bad = np.flatnonzero(~np.concatenate([v.result() for v in verdicts]))
         for k in sorted({bad[0], bad[-1]}) if len(bad) else ():  # the pairs at fault change slowly
             found.update(faults(frames[k], offsets, parent, known_invalid=True))
 
@@ -56,7 +63,9 @@ def check(morph, times, *, chunk=32):
         for start in range(0, len(times), chunk):
             frames = morph.frames(times[start : start + chunk], level=morph.level)
             kept += [frames] if keep else []
-            pending.append((frames, pool.submit(valid_frames, frames, offsets, parent)))
+            half = (len(frames) + 1) // 2
+            pending.append((frames, [pool.submit(valid_frames, part, offsets, parent)
+                                     for part in (frames[:half], frames[half:]) if len(part)]))
             if len(pending) > 2:  # at most three chunks in memory
                 judge(*pending.pop(0))
         for item in pending:
@@ -85,12 +94,14 @@ def repair(morph, times):
 
     The matched rings' morphs are made unsettled (:class:`pipeline.MRMorph` with ``settle=False``) and
     settled in a thread beside the first check; a morph that settles into another (re-timed, or
-    another choice of coarse vertices) is checked again. The rounds of loosening check every
-    :data:`SAMPLE`-th frame; once those are valid, every frame is checked, and loosened again if
-    need be, so that no frame is left unchecked."""
+    another choice of coarse vertices) is checked again. Where the frames are many vertex-frames (over
+    twice :data:`CHECK_BLOCK`), the rounds of loosening check every :data:`SAMPLE`-th frame; once
+    those are valid, every frame is checked, and loosened again if need be, so that no frame is left
+    unchecked."""
     from concurrent.futures import ThreadPoolExecutor
 
-    sample = times[::SAMPLE] if len(times) > 2 * SAMPLE else times
+    heavy = len(times) * int(morph.layout(morph.level)[-1]) > 2 * CHECK_BLOCK  # light ones are checked whole at once
+    sample = times[::SAMPLE] if heavy and len(times) > 2 * SAMPLE else times
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-settle") as pool:
         settling = pool.submit(_settled, morph)
         found = check(morph, sample)
