@@ -52,7 +52,7 @@ def check(morph, times, *, chunk=None):
         times = times[~np.isin(times, prior[1])]
     morph.kept, pending, kept = None, [], []
     keep = (len(times) + (0 if prior is None else len(prior[1]))) * int(offsets[-1]) * 16 <= KEEP_BYTES
-    chunk = chunk or max(8, CHECK_BLOCK // int(offsets[-1]))
+    chunk = chunk or max(32, CHECK_BLOCK // int(offsets[-1]))
 
     def judge(frames, verdicts):
         bad = np.flatnonzero(~np.concatenate([v.result() for v in verdicts]))
