@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from .atomic import check_target
-from .choices import check_choice
+from .choices import METHODS, check_choice
 from .errors import InputError
 
 __all__ = ["MorphOptions", "SweepOptions", "parse_anchors", "parse_levels", "parse_color", "parse_size", "output_kind",
@@ -372,8 +372,8 @@ def _check_parts(o, count, anchors):
     if o.smooth:
         raise InputError("--smooth blurs one outline; with --parts all the rings are traced from the mask as it is: "
                          "give one or the other")
-    if o.method == "intrinsic":
-        raise InputError("--method intrinsic gives open chains, which cannot hold holes: with --parts all choose "
+    if not METHODS[o.method].closed:
+        raise InputError(f"--method {o.method} gives open chains, which cannot hold holes: with --parts all choose "
                          "another method")
 
 

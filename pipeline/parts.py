@@ -30,7 +30,7 @@ on with its part).
 import numpy as np
 
 from .contour import contour_length
-from .tracks import FIT_LEVEL, Rules, apply, as_complex, build_tracks, ccw, levels, prepare_tracks, similarity
+from .tracks import FIT_LEVEL, Rules, apply, as_complex, build_tracks, ccw, host_of, levels, prepare_tracks, similarity
 
 __all__ = ["PartsMorph", "stage_spans", "WINDOW", "LONGEST", "SHORTEST_MORPH", "EASE"]
 
@@ -73,7 +73,7 @@ def stage_spans(tracks, window):
     for tr in tracks:
         if tr.kind == "matched" or not tr.wait:
             continue
-        host = tr if tr.parent < 0 or tracks[tr.parent].kind == "matched" else tracks[tr.parent]
+        host = host_of(tracks, tr)
         stages = lengths[tr.kind]
         stages[host.stage] = max(stages.get(host.stage, 0.0), window(tr))
     total = sum(sum(v.values()) for v in lengths.values())
@@ -86,6 +86,22 @@ def stage_spans(tracks, window):
             spans[kind][k] = (at, length) if kind == "gone" else (1.0 - at - length, length)
             at += length
     return spans
+
+
+def _checked(source, target, *, coarse, points, match, method):
+    """The checked ``coarse`` and ``points`` of a :class:`PartsMorph`; an InputError for what cannot be."""
+    from .choices import METHODS, check_choice
+    from .errors import InputError
+    from .options import MAX_POINTS, whole
+
+    if not METHODS[check_choice("method", method)].closed:
+        raise InputError(f"method {method!r} gives open chains, which cannot hold holes: choose a closed one")
+    check_choice("match", match)
+    coarse = whole("coarse", coarse, 3, 64)
+    points = None if points is None else whole("points", points, coarse, MAX_POINTS)
+    if not len(source) or not len(target):
+        raise InputError("a shape has no ring: nothing to morph")
+    return coarse, points
 
 
 class PartsMorph:
@@ -129,30 +145,27 @@ class PartsMorph:
     """
 
     def __init__(self, source, target, *, coarse=3, points=None, match="minx", method="mr", times=None, level=None):
-        from .choices import METHODS, check_choice
         from .errors import InputError
+        from .geometry import check_times
         from .partsfix import repair
 
-        if not METHODS[check_choice("method", method)].closed:
-            raise InputError(f"method {method!r} gives open chains, which cannot hold holes: choose a closed one")
+        coarse, points = _checked(source, target, coarse=coarse, points=points, match=match, method=method)
         self.coarse = coarse
         total = sum(contour_length(r) for r in list(source.rings) + list(target.rings)) / 2
         self.rules = Rules(coarse, 1.0 if points is None else points / max(total, 1.0), match, method)
         self._span = max(float(np.hypot(*np.ptp(r.points, axis=0))) for r in (source, target))
         self.drift = None  # the last resort's centres (source, target), or None
-        self._memo = None
         self.kept = None  # (level, times, frames) of the last check, when they were all valid (see partsfix.check)
         self.windows, self.spans = (0.0, 0.0), {}  # see phases()
         self.notes = []
         self.tracks = self.prepared(build_tracks(source, target, self.rules))
         self.phases()
         times = np.linspace(0, 1, 101) if times is None else np.asarray(times, dtype=np.float64)
-        self.level = self.finest if level is None else min(level, self.finest)
-        self._memo = {}  # the matched rings' frames while the morph is checked and loosened (they do not change)
-        try:
-            repair(self, np.unique(times))
-        finally:
-            self._memo = None
+        if level is not None and level > self.finest:
+            n = max(tr.count for tr in self.tracks)
+            raise InputError(f"level {level} is out of range: the largest ring's {n} points give levels 0 to {self.finest}")
+        self.level = self.finest if level is None else level
+        repair(self, check_times(np.unique(times)))
 
     # -- building -----------------------------------------------------------------------------
 
@@ -160,17 +173,13 @@ class PartsMorph:
         """The tracks in frame order, ready (:func:`pipeline.tracks.prepare_tracks`)."""
         return prepare_tracks(tracks, self.rules)
 
-    def _reach(self, tracks, tr):
-        """How far a ring left over reaches from the point it vanishes into or is born from, in parts of the size."""
-        host = tr if tr.parent < 0 or tracks[tr.parent].kind == "matched" else tracks[tr.parent]
-        ring = tr.source if tr.kind == "gone" else tr.target
-        return float(np.hypot(*(ring - host.pole).T).max()) / self._span
-
     def window(self, tracks, tr):
-        """The window of a ring left over that does not wait: as long, in parts of the transition, as the
-        ring reaches in parts of the shape's size (from :data:`WINDOW` to :data:`LONGEST`), so that over
-        101 frames no vertex moves more than about 1.5% of the size a frame."""
-        return float(np.clip(self._reach(tracks, tr), WINDOW, LONGEST))
+        """The window of a ring left over: as long, in parts of the transition, as the ring reaches from the
+        point it vanishes into or is born from, in parts of the shape's size (from :data:`WINDOW` to
+        :data:`LONGEST`), so that over 101 frames no vertex moves more than about 1.5% of the size a frame."""
+        ring = tr.source if tr.kind == "gone" else tr.target
+        reach = float(np.hypot(*(ring - host_of(tracks, tr).pole).T).max()) / self._span
+        return float(np.clip(reach, WINDOW, LONGEST))
 
     def phases(self):
         """Set the windows (vanishing, birth) of the rings that wait and ``spans``, the (start, length) of
@@ -233,17 +242,11 @@ class PartsMorph:
         tr = self.tracks[k]
         step = 2 ** (self._levels(tr) - min(level, self._levels(tr)))
         w0, w1 = self.windows
-        host = tr if tr.parent < 0 or self.tracks[tr.parent].kind == "matched" else self.tracks[tr.parent]
+        host = host_of(self.tracks, tr)
         if tr.kind == "matched":
             u = np.clip((t - w0) / (1.0 - w0 - w1), 0.0, 1.0)
-            lv = self._levels(tr) - step.bit_length() + 1
-            key = (tr.morph, lv, u.tobytes())  # the morph itself, not its id: kept alive, never mistaken
-            f = self._memo.get(key) if self._memo is not None else None
-            if f is None:
-                f = tr.morph.frames(u, level=lv)
-                f = ccw(f) if tr.parent >= 0 else f
-                if self._memo is not None:
-                    self._memo[key] = f
+            f = tr.morph.frames(u, level=min(level, self._levels(tr)))
+            f = ccw(f) if tr.parent >= 0 else f
         else:
             own, p = (tr.source, host.pole) if tr.kind == "gone" else (tr.local, host.local_pole)
             start, length = self._window_of(tr, host)
@@ -281,10 +284,18 @@ class PartsMorph:
     # -- the interface of a morph (pipeline.methods.morpher) ------------------------------------
 
     settled = True
-    path = "mr"
     shift = 0
     paced = False
-    flow_defect = None
+
+    @property
+    def path(self):
+        """'flow' when the morph of a matched ring took the flow path (pipeline.MRMorph), else 'mr'."""
+        return "flow" if any(getattr(tr.morph, "path", None) == "flow" for tr in self.tracks) else "mr"
+
+    @property
+    def flow_defect(self):
+        """The flow path's convexity defects of the first matched ring that took it, or None."""
+        return next((tr.morph.flow_defect for tr in self.tracks if getattr(tr.morph, "path", None) == "flow"), None)
 
     def settle(self):
         """This morph: it is checked whole when made."""

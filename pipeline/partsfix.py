@@ -145,8 +145,9 @@ def _loosened(morph, found):
     for i, j in found:
         both = [k for k in (i, j) if k >= 0]
         matched = [k for k in both if k > 0 and tracks[k].kind == "matched"]
-        if j >= 0 and tracks[i].parent == j and tracks[i].kind == "matched":
-            matched = [i]  # a hole leaving its part: the hole goes
+        hole = i if j >= 0 and tracks[i].parent == j else j if j >= 0 and tracks[j].parent == i else None
+        if hole is not None and tracks[hole].kind == "matched":
+            matched = [hole]  # a hole leaving its part: the hole goes
         if matched:
             split.add(min(matched, key=lambda k: tracks[k].area))
             continue
@@ -168,18 +169,17 @@ def _loosened(morph, found):
     return tracks
 
 
-def _split(morph, tracks, k):
+def _split(morph, tracks, k, *, note=True):
     """Track k unmatched: its source vanishes and its target is born (a part with its holes)."""
     tr = tracks[k]
     if tr.kind != "matched":
         return tracks
-    flip = (lambda r: r[::-1]) if tr.parent >= 0 else (lambda r: r)
     if tr.parent >= 0:
         # a hole of a matched part: it shrinks and grows as its part moves, unless that meets something too
-        tracks[k] = Track("gone", source=tr.source, parent=tr.parent, carrier=tr.carrier, pole=pole([flip(tr.source)]),
+        tracks[k] = Track("gone", source=tr.source, parent=tr.parent, carrier=tr.carrier, pole=pole([tr.source]),
                           wait=False)
-        return tracks + [Track("born", target=tr.target, parent=tr.parent, carrier=tr.carrier,
-                               pole=pole([flip(tr.target)]), wait=False)]
+        return tracks + [Track("born", target=tr.target, parent=tr.parent, carrier=tr.carrier, pole=pole([tr.target]),
+                               wait=False)]
     holes = [h for h, x in enumerate(tracks) if x.parent == k]
     pole_s = pole([tr.source] + [tracks[h].source for h in holes if tracks[h].source is not None])
     pole_t = pole([tr.target] + [tracks[h].target for h in holes if tracks[h].target is not None])
@@ -196,8 +196,9 @@ def _split(morph, tracks, k):
                 tracks[h] = born
             else:
                 tracks.append(born)
-    morph.notes.append(f"a part of {tr.area:.0f} square pixels would meet another ring on its way: it vanishes "
-                       "and its target is born instead")
+    if note:
+        morph.notes.append(f"a part of {tr.area:.0f} square pixels would meet another ring on its way: it vanishes "
+                           "and its target is born instead")
     return tracks
 
 
@@ -205,7 +206,7 @@ def _last_resort(morph):
     tracks = list(morph.tracks)
     for k in range(len(tracks)):
         if tracks[k].parent < 0:
-            tracks = _split(morph, tracks, k)
+            tracks = _split(morph, tracks, k, note=False)
     src = np.concatenate([x.source for x in tracks if x.kind == "gone" and x.parent < 0])
     tgt = np.concatenate([x.target for x in tracks if x.kind == "born" and x.parent < 0])
     cs, ct = src.mean(axis=0), tgt.mean(axis=0)

@@ -7,6 +7,7 @@ frame shows. Contours are ``points : ndarray of shape (N, 2), float64`` (see
 """
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -55,13 +56,18 @@ class Plan:
         top = max(self.drawn)
         if self.layout is None:
             return [frames[:, :: 2 ** (top - lv)] for lv in self.drawn]
-        start, counts = self.layout.layout(top)[:-1], np.diff(self.layout.layout(top))
-        views = []
+        return [frames[:, keep] for keep in self._level_indices]
+
+    @cached_property
+    def _level_indices(self):
+        """For each drawn level, the vertices of a frame at the finest drawn level that make it (several rings)."""
+        top = self.layout.layout(max(self.drawn))
+        start, counts = top[:-1], np.diff(top)
+        out = []
         for lv in self.drawn:
-            keep = np.concatenate([a + np.arange(0, n, n // np.diff(self.layout.layout(lv))[k])
-                                   for k, (a, n) in enumerate(zip(start, counts))])
-            views.append(frames[:, keep])
-        return views
+            steps = counts // np.diff(self.layout.layout(lv))
+            out.append(np.concatenate([a + np.arange(0, n, s) for a, n, s in zip(start, counts, steps)]))
+        return out
 
     def known_bounds(self):
         """The (lower, upper) corners of every frame when they are all known already (a morph of several

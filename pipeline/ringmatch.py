@@ -12,6 +12,7 @@ whenever anything is near, and a small one only to a ring nearby and alike.
 
 import numpy as np
 
+from .contour import contour_length
 from .geometry import signed_area
 
 __all__ = ["match_parts", "match_holes", "assign", "UNMATCHED", "ROUNDNESS_WEIGHT"]
@@ -36,7 +37,7 @@ def _centroid(ring):
 def _features(rings, centre, scale):
     """Position (k, 2), size (k,) and roundness (k,) of rings, relative to ``centre`` and ``scale``."""
     area = np.array([abs(signed_area(r)) for r in rings])
-    perimeter = np.array([np.hypot(*(np.roll(r, -1, axis=0) - r).T).sum() for r in rings])
+    perimeter = np.array([contour_length(r) for r in rings])
     pos = np.array([(_centroid(r) - centre) / scale for r in rings]).reshape(-1, 2)
     return pos, np.sqrt(area) / scale, 4 * np.pi * area / np.maximum(perimeter, 1e-12) ** 2
 

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contour import _binary_cycles, components, trace
+from .contour import _binary_cycles, components, contour_length, trace
+from .errors import InputError
 from .geometry import orient_ccw, signed_area, start_at_min_x
 
 __all__ = ["Rings", "trace_rings", "MIN_AREA_FRACTION"]
@@ -71,7 +72,7 @@ class Rings:
 def _hole_area(ring):
     """A hole's area as a tracer through the centres of the pixels around it measures it (OpenCV's): the
     area inside its outline (which runs half a pixel further in) and half a pixel along that outline."""
-    return -signed_area(ring) + 0.5 * float(np.hypot(*(np.roll(ring, -1, axis=0) - ring).T).sum())
+    return -signed_area(ring) + 0.5 * contour_length(ring)
 
 
 def _component_rings(component, box):
@@ -131,6 +132,8 @@ def trace_rings(mask, *, min_area=None):
         dropped += len(part_holes) - len(kept)
         holes += [(len(parts), h) for h in kept]
         parts.append(outer)
+    if not parts:
+        raise InputError(f"no part of the mask is at least {least:g} square pixels (--min-area): nothing is left to morph")
     rings = tuple(parts + [h for _, h in holes])
     parent = np.array([-1] * len(parts) + [i for i, _ in holes], dtype=np.int64)
     return Rings(rings, parent, dropped)

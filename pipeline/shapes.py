@@ -93,11 +93,14 @@ def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="l
         mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
     if not mask.any():
         raise InputError(f"{path}: the image has no foreground pixels")
-    if parts == "all" and smooth == 0:
+    if parts == "all":  # (MorphOptions refuses --smooth with it)
         from .rings import trace_rings
 
         with watch("contour"):
-            rings = trace_rings(mask, min_area=min_area)
+            try:
+                rings = trace_rings(mask, min_area=min_area)
+            except InputError as exc:
+                raise InputError(f"{path}: {exc}") from None
         if len(rings) > 1:
             return Shape(path, mask.shape, rings.rings[0], rings=rings), rings.note(path)
     with watch("contour"):

@@ -147,15 +147,15 @@ def write_curves(staged, store, record, canvas):
     every drawn level, ``ring_parent`` (R,): -1 for a part, else the part a hole belongs to,
     ``to_pixels`` (2, 3): the affine map from these coordinates to the picture's pixels
     (:attr:`pipeline.render.Canvas.affine`), and ``options`` (JSON, every option of the run,
-    ``record``). With several rings, ``keys`` are the first and last frames (a ring not there
-    is a point).
+    ``record``). With several rings, ``keys`` are the first and last frames at the first drawn level,
+    as ``points`` (a ring not there is a point).
     """
     plan = store.plan
     if plan.layout is None:
         keys = np.stack([s.points for s in plan.shapes])
         parent = np.array([-1])
     else:
-        keys = plan.layout.frames(np.array([0.0, 1.0]))
+        keys = plan.level_views(plan.layout.frames(np.array([0.0, 1.0]), level=max(plan.drawn)))[0]
         parent = plan.layout.parent
     first = plan.level_views(next(iter(store))[1])
     rings = [np.array([0, first[k].shape[1]]) if r is None else r for k, r in enumerate(plan.level_rings())]

@@ -15,11 +15,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .contour import contour_length
 from .geometry import signed_area
 from .ringmatch import match_holes, match_parts
 from .sampling import resample
 
-__all__ = ["Track", "Rules", "build_tracks", "prepare_tracks", "end_similarity", "levels", "ring_points", "pole",
+__all__ = ["Track", "Rules", "build_tracks", "prepare_tracks", "end_similarity", "host_of", "levels", "ring_points", "pole",
            "FIT_LEVEL", "FLOOR_LEVEL"]
 
 #: The level of the carrier's polygon that its similarity is fitted to.
@@ -28,19 +29,19 @@ FIT_LEVEL = 3
 FLOOR_LEVEL = 3
 
 
-def _length(ring):
-    return float(np.hypot(*(np.roll(ring, -1, axis=0) - ring).T).sum())
-
-
 def ring_points(length, coarse, *, scale=1.0):
     """The points of a ring of ``length`` pixels: the smallest ``coarse * 2**n`` not below ``scale * length``,
-    and not below ``coarse * 2**FLOOR_LEVEL``.
+    and not below ``coarse * 2**FLOOR_LEVEL``, nor above the one-ring stage's cap
+    (:data:`pipeline.shapes.DEFAULT_POINTS_CAP`, unless ``scale`` asks for more).
 
     >>> ring_points(1000.0, 3), ring_points(5.0, 3), ring_points(1000.0, 3, scale=0.5)
     (1536, 24, 768)
     """
-    count = coarse * 2**FLOOR_LEVEL
-    while count < scale * length:
+    from .options import MAX_POINTS
+    from .shapes import DEFAULT_POINTS_CAP
+
+    count, cap = coarse * 2**FLOOR_LEVEL, DEFAULT_POINTS_CAP if scale == 1.0 else MAX_POINTS
+    while count < scale * length and count * 2 <= cap:
         count *= 2
     return count
 
@@ -123,7 +124,13 @@ class Rules:
 
     def count(self, *rings):
         """The points of a ring pair: :func:`ring_points` of the longer."""
-        return ring_points(max(_length(r) for r in rings), self.coarse, scale=self.scale)
+        return ring_points(max(contour_length(r) for r in rings), self.coarse, scale=self.scale)
+
+
+def host_of(tracks, tr):
+    """The track whose pole and window a ring left over follows: its part when the part is left over
+    too (a hole goes with its part), else itself."""
+    return tr if tr.parent < 0 or tracks[tr.parent].kind == "matched" else tracks[tr.parent]
 
 
 def levels(track, coarse):

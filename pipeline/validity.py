@@ -16,13 +16,9 @@ def _rings(points, offsets):
     return [points[a:b] for a, b in zip(offsets[:-1], offsets[1:])]
 
 
-def _area(r):
-    x, y = r[:, 0], r[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
-def _live(rings):
-    return [abs(_area(r)) > 0.0 for r in rings]
+def _live(points, offsets):
+    """Whether each ring of the frame has an area (a ring not born yet, or vanished, has none)."""
+    return (ring_areas(np.asarray(points, dtype=np.float64)[None], offsets)[0] != 0).tolist()
 
 
 def frame_multipolygon(points, offsets, parent):
@@ -30,7 +26,7 @@ def frame_multipolygon(points, offsets, parent):
     import shapely
 
     rings = _rings(points, offsets)
-    live = _live(rings)
+    live = _live(points, offsets)
     polygons = []
     for p in np.flatnonzero(np.asarray(parent) < 0):
         if live[p]:
@@ -110,8 +106,7 @@ def is_valid_frame(points, offsets, parent):
     """
     import shapely
 
-    rings = _rings(points, offsets)
-    live = _live(rings)
+    live = _live(points, offsets)
     if any(live[h] and not live[p] for h, p in enumerate(parent) if p >= 0):
         return False
     return bool(shapely.is_valid(frame_multipolygon(points, offsets, parent)))
@@ -125,8 +120,7 @@ def faults(points, offsets, parent, *, known_invalid=False):
     if not known_invalid and is_valid_frame(points, offsets, parent):
         return []
     parent = np.asarray(parent)
-    rings = _rings(points, offsets)
-    live = np.flatnonzero(ring_areas(points[None], offsets)[0] != 0)
+    live = np.flatnonzero(_live(points, offsets))
     lines = shapely.linearrings(points[np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in live])],
                                 indices=np.repeat(np.arange(len(live)), np.diff(offsets)[live]))
     found = [(int(live[k]), -1) for k in np.flatnonzero(~shapely.is_simple(lines))]
@@ -154,5 +148,4 @@ def faults(points, offsets, parent, *, known_invalid=False):
         p = int(parent[h])
         if h in index and (p not in index or not any(int(live[j]) == h for i, j in zip(a, b) if int(live[i]) == p)):
             found.append((int(h), p))  # a hole that is not inside its part
-    del rings
     return sorted(set(found)) or [(int(i), -1) for i in live]

@@ -19,8 +19,9 @@ first on ``PYTHONPATH`` times the same pairs with the older code in the same ses
 ``--parts`` times the morph of several rings (:class:`pipeline.PartsMorph`, ``--parts all``: matching,
 the ring pairs' morphs, the check of every frame, and the frames) on the consecutive glyph pairs and
 the 56 ordered map pairs of ``data/parts``, each against the robust MR morph of one ring of as many
-points (the two largest parts, resampled to the ``D * 2**n`` nearest the shape's M points), frames
-included, in the same process. It prints the ratio per set: the total time of the rings over that
+points, frames included, in the same process: the two largest parts resampled to the ``D * 2**n``
+just below and just above the rings' M points, and the time at M read off the line between the two.
+It prints the ratio per set: the total time of the rings over that
 of the single rings, and the median and largest ratio of a pair; then the whole command on Italy to
 Greece with ``--parts all`` and without (the best of three fresh processes each).
 """
@@ -63,7 +64,6 @@ def timed(fn, *args):
 def parts(times):
     """The ``--parts`` benchmark (see the module's description)."""
     from pipeline import PartsMorph, load_rings
-    from pipeline.sampling import resample
 
     root = Path(__file__).resolve().parent.parent / "data" / "parts"
     order = ["0", "1", "2", "3", "4", "5", "6", "7", "8", "9", "a", "b", "d", "e", "g", "i", "j", "o", "p", "q", "u0021",
@@ -85,8 +85,7 @@ def parts(times):
             m = PartsMorph(ra, rb, times=times)
             f = m.frames(times)
             many = time.perf_counter() - start
-            n = 3 * 2 ** int(round(np.log2(f.shape[1] / 3)))
-            one = timed(lambda a, b: MRMorph(a, b).frames(times), resample(ra.rings[0], n), resample(rb.rings[0], n))
+            one = _one_ring(ra.rings[0], rb.rings[0], f.shape[1], times)
             rows.append((len(ra) + len(rb), f.shape[1], many, one))
         r = np.array(rows, dtype=float)
         ratio = r[:, 2] / r[:, 3]
@@ -94,6 +93,19 @@ def parts(times):
               f"{r[:, 3].sum():.2f} | {r[:, 2].sum() / r[:, 3].sum():.2f} | {np.median(ratio):.2f} | {ratio.max():.2f} |",
               flush=True)
     _command(root / "maps" / "italy.png", root / "maps" / "greece.png")
+
+
+def _one_ring(a, b, m, times):
+    """The seconds of the robust MR morph of one ring of ``m`` points, frames included: the two rings
+    resampled to the ``D * 2**n`` just below and just above ``m`` (D = 3), timed, and the time at ``m``
+    read off the line between them (the MR morph needs ``D * 2**n`` points, the rings' total is any)."""
+    from pipeline.sampling import resample
+
+    low = 3 * 2 ** int(np.floor(np.log2(m / 3)))
+    if low == m:
+        return timed(lambda x, y: MRMorph(x, y).frames(times), resample(a, m), resample(b, m))
+    t_low, t_high = (timed(lambda x, y: MRMorph(x, y).frames(times), resample(a, n), resample(b, n)) for n in (low, 2 * low))
+    return t_low + (m - low) / low * (t_high - t_low)
 
 
 def _command(a, b, repeat=3):

@@ -672,3 +672,21 @@ def test_a_default_matching_that_turns_the_shape_gets_a_hint(tmp_path, capsys):
     france, germany = str(DATA / "maps" / "france.png"), str(DATA / "maps" / "germany.png")
     assert main(["morph", france, germany, *common, "-o", str(tmp_path / "fg.gif")]) == 0
     assert "try --match" not in capsys.readouterr().err
+
+
+def test_a_least_area_larger_than_every_part_names_the_file(tmp_path, capsys):
+    i = GLYPHS / "i.png"
+    assert main(["morph", str(i), str(GLYPHS / "j.png"), "--parts", "all", "--min-area", "1e9",
+                 "-o", str(tmp_path / "m.gif")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(i) in err and "--min-area" in err
+
+
+def test_the_keys_of_several_rings_are_split_by_the_rings_of_the_first_level_drawn(tmp_path):
+    curves = tmp_path / "c.npz"
+    assert main(["morph", str(GLYPHS / "upper_A.png"), str(GLYPHS / "upper_B.png"), "--parts", "all", "--levels", "5,3",
+                 "--frames", "2", "--size", "64x64", "--curves", str(curves), "-o", str(tmp_path / "m.gif"), "-q"]) == 0
+    d = np.load(curves)
+    assert d["keys"].shape[1] == d["points"].shape[1] == d["rings"][-1] == d["rings_level_5"][-1]
+    assert d["points_level_3"].shape[1] == d["rings_level_3"][-1] < d["rings"][-1]
+    assert np.array_equal(d["keys"][0], d["points"][0]) and np.array_equal(d["keys"][1], d["points"][-1])

@@ -405,14 +405,15 @@ def test_parts_all_rows_count_the_rings_and_their_meetings(tmp_path):
                                                                                               "largest"]
 
 
-def test_a_results_file_of_the_version_before_rings_is_resumed(tmp_path):
+@pytest.mark.parametrize("ending", ["\n", "\r\n"])
+def test_a_results_file_of_the_version_before_rings_is_resumed(tmp_path, ending):
     from pipeline.sweep.results import BEFORE_RINGS
 
     out = tmp_path / "res"
     sweep(IMAGES[:2], out, methods=["linear"], workers=1, **FAST)
     rows = _rows(out / "results.csv")
     with open(out / "results.csv", "w", newline="") as fp:  # as the version before rings wrote it
-        writer = csv.DictWriter(fp, BEFORE_RINGS, extrasaction="ignore", lineterminator="\n")
+        writer = csv.DictWriter(fp, BEFORE_RINGS, extrasaction="ignore", lineterminator=ending)
         writer.writeheader()
         writer.writerows(rows)
     again = sweep(IMAGES[:2], out, methods=["linear", "mr"], workers=1, **FAST)

@@ -65,7 +65,7 @@ def run_pair(source, target, methods, options, *, sheet=None):
     base = {"source": str(source), "target": str(target), **{k: options[k] for k in OPTIONS}, "contour_seconds": load}
     if options.get("parts") == "all":
         rings = [1, 1] if shapes[0].rings is None else [len(s.rings) for s in shapes]
-        base.update(source_rings=rings[0], target_rings=rings[1], ring_crossing_frames=0)
+        base.update(source_rings=rings[0], target_rings=rings[1])
     rows, drawn = [], []  # drawn: (method, frames, ring offsets or None) of the methods that worked
     for m in methods:
         try:
@@ -73,6 +73,8 @@ def run_pair(source, target, methods, options, *, sheet=None):
                 row, frames, layout = _measured_rings(m, shapes, t, options, points=points)
             else:
                 (row, frames), layout = _measured(m, shapes[0].points, shapes[1].points, t, coarse=options["coarse"]), None
+                if options.get("parts") == "all":
+                    row["ring_crossing_frames"] = 0  # one ring each: no two rings to meet
             rows.append({**base, **row})
             drawn.append((m, frames, layout))
         except Exception as exc:  # noqa: BLE001 - one failing method fails its own row only

@@ -73,7 +73,8 @@ def parse_results(data, path):
 
 
 def _header(data):
-    return data[: data.find(b"\n")].decode(errors="replace").split(",") if data else []
+    """The column names of results.csv's first line, read as the csv module reads them (any line ending)."""
+    return next(csv.reader(io.StringIO(data.decode(errors="replace"))), []) if data else []
 
 
 def read_done(path):
