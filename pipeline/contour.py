@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .geometry import extent, orient_ccw, signed_area, start_at_min_x
+from .geometry import contour_length, extent, orient_ccw, signed_area, start_at_min_x  # contour_length: here too, as before
 
 __all__ = ["largest_component", "largest_contour", "trace", "Outline", "contour_length", "snap_anchors"]
 
@@ -233,18 +233,6 @@ def _edge_points(e, h, w):
     out[~flat, 0], out[~flat, 1] = np.divmod(e[~flat] - across, w)
     out[~flat, 0] += 0.5
     return out
-
-
-def contour_length(points):
-    """Perimeter of a closed contour.
-
-    Examples
-    --------
-    >>> float(contour_length(np.array([[0., 0.], [3., 0.], [3., 4.]])))
-    12.0
-    """
-    p = np.asarray(points, dtype=np.float64)
-    return float(np.hypot(*(np.roll(p, -1, axis=0) - p).T).sum())
 
 
 def snap_anchors(points, anchors, *, name="the shape"):

@@ -14,9 +14,9 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["signed_area", "orient_ccw", "start_at_min_x", "extent", "bounds", "largest_moves", "interpolate", "check_points",
-           "check_pair", "check_times", "pin_ends", "require_ccw", "cyclic_next", "cyclic_prev", "procrustes_distance",
-           "align_to", "MAX_COORDINATE"]
+__all__ = ["signed_area", "orient_ccw", "start_at_min_x", "contour_length", "extent", "bounds", "largest_moves", "interpolate",
+           "check_points", "check_pair", "check_times", "pin_ends", "require_ccw", "cyclic_next", "cyclic_prev",
+           "procrustes_distance", "align_to", "MAX_COORDINATE"]
 
 
 #: Coordinates must be below this in magnitude: the core squares lengths and multiplies
@@ -193,6 +193,18 @@ def start_at_min_x(points):
     p = np.asarray(points, dtype=np.float64)
     k = np.lexsort((p[:, 1], p[:, 0]))[0]
     return np.roll(p, -k, axis=0)
+
+
+def contour_length(points):
+    """Perimeter of a closed contour.
+
+    Examples
+    --------
+    >>> float(contour_length(np.array([[0., 0.], [3., 0.], [3., 4.]])))
+    12.0
+    """
+    p = np.asarray(points, dtype=np.float64)
+    return float(np.hypot(*(np.roll(p, -1, axis=0) - p).T).sum())
 
 
 def extent(points):

@@ -24,7 +24,7 @@ from .errors import InputError
 
 __all__ = ["MorphOptions", "SweepOptions", "parse_anchors", "parse_levels", "parse_color", "parse_size", "output_kind",
            "check_fps", "check_frames_folder", "check_picture", "whole", "DEFAULT_PAIR", "MAX_PICTURE", "MP4_MAX_SIDE",
-           "MAX_PIXELS", "MAX_POINTS", "MAX_SIDE", "MP4_PRESET", "MP4_CRF"]
+           "MAX_PIXELS", "MAX_POINTS", "DEFAULT_POINTS_CAP", "MAX_SIDE", "MP4_PRESET", "MP4_CRF"]
 
 #: The pair morphed when no image is given (the paper's Figure 5), shipped with the package.
 DEFAULT_PAIR = tuple(Path(__file__).resolve().parent / "data" / name for name in ("france.png", "germany.png"))
@@ -33,6 +33,8 @@ DEFAULT_PAIR = tuple(Path(__file__).resolve().parent / "data" / name for name in
 MAX_PIXELS = 40_000_000
 #: No contour is resampled to more points than this.
 MAX_POINTS = 2**20
+#: The default number of points is capped at the largest ``D * 2**n`` not above this.
+DEFAULT_POINTS_CAP = 2**15
 #: Without ``size``, a picture larger than this on a side is scaled down to fit (and says so).
 MAX_SIDE = 2048
 #: The largest picture a run draws (its levels side by side): 4096 x 2048 pixels. Every output of a

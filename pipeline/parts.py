@@ -29,7 +29,7 @@ on with its part).
 
 import numpy as np
 
-from .contour import contour_length
+from .geometry import contour_length
 from .tracks import FIT_LEVEL, Rules, apply, as_complex, build_tracks, ccw, host_of, levels, prepare_tracks, similarity
 
 __all__ = ["PartsMorph", "stage_spans", "WINDOW", "LONGEST", "SHORTEST_MORPH", "EASE"]
@@ -259,7 +259,6 @@ class PartsMorph:
             a, b = fit(tr.carrier)
             f = apply(a[:, None], b[:, None], f)
         if tr.kind != "matched" and host.parent < 0:  # a part not there (and its holes) waits at its pole
-            start, length = self._window_of(tr, host)
             f[t >= start + length if tr.kind == "gone" else t <= start] = host.pole
         return f
 

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .tracks import Track, pole
+from .tracks import Track, host_of, pole
 from .validity import faults, valid_frames
 
 __all__ = ["repair", "check", "ROUNDS"]
@@ -41,9 +41,9 @@ def check(morph, times, *, chunk=None):
 
     Every frame is checked, ``chunk`` at a time (by default about :data:`CHECK_BLOCK` vertex-frames), each
     half chunk's check in a thread while the next chunk's frames are computed (GEOS leaves the other
-    core free); of each chunk, the first and last invalid
-    frames are searched for the rings at fault (the next round checks every frame again). Frames that
-    the last check of the same tracks found valid (``morph.kept``) are not computed again."""
+    core free); of each chunk, the first and last invalid frames are searched for the rings at fault
+    (the next round checks every frame again). Frames that the last check of the same tracks found
+    valid (``morph.kept``) are not computed again."""
     from concurrent.futures import ThreadPoolExecutor
 
     offsets, parent, found = morph.layout(morph.level), morph.parent, set()
@@ -138,9 +138,8 @@ def _loosened(morph, found):
     goes to a later stage (it vanishes after the smaller one, is born before it), up to :data:`STAGES`."""
     tracks, split, wait, later = list(morph.tracks), set(), set(), {}
 
-    def host(k):
-        tr = tracks[k]
-        return k if tr.parent < 0 or tracks[tr.parent].kind == "matched" else tr.parent
+    def host(k):  # the index of host_of's track
+        return k if host_of(tracks, tracks[k]) is tracks[k] else tracks[k].parent
 
     for i, j in found:
         both = [k for k in (i, j) if k >= 0]
@@ -211,7 +210,6 @@ def _last_resort(morph):
     tgt = np.concatenate([x.target for x in tracks if x.kind == "born" and x.parent < 0])
     cs, ct = src.mean(axis=0), tgt.mean(axis=0)
     morph.drift, morph.kept = (cs, ct), None
-    morph.tracks = morph.prepared([replace(x, carrier=-1, pole=cs if x.kind == "gone" else ct, local=None, local_pole=None)
-                                   for x in tracks])
-    morph.tracks = [replace(x, stage=0, wait=True) for x in morph.tracks]
+    morph.tracks = morph.prepared([replace(x, carrier=-1, pole=cs if x.kind == "gone" else ct, local=None, local_pole=None,
+                                           stage=0, wait=True) for x in tracks])
     morph.windows, morph.spans = (0.5, 0.5), {"gone": {0: (0.0, 0.5)}, "born": {0: (0.5, 0.5)}}

@@ -12,8 +12,7 @@ whenever anything is near, and a small one only to a ring nearby and alike.
 
 import numpy as np
 
-from .contour import contour_length
-from .geometry import signed_area
+from .geometry import contour_length, signed_area
 
 __all__ = ["match_parts", "match_holes", "assign", "UNMATCHED", "ROUNDNESS_WEIGHT"]
 

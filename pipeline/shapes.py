@@ -19,7 +19,7 @@ import numpy as np
 from .contour import contour_length, snap_anchors, trace
 from .errors import InputError
 from .images import read_mask
-from .options import MAX_PIXELS, MAX_POINTS, MorphOptions
+from .options import DEFAULT_POINTS_CAP, MAX_PIXELS, MAX_POINTS, MorphOptions
 from .sampling import resample
 from .stopwatch import Stopwatch
 
@@ -27,8 +27,6 @@ __all__ = ["Shape", "load_contour", "load_rings", "prepare_shapes", "choose_poin
 
 log = logging.getLogger("pipeline")
 
-#: The default number of points is capped at the largest ``D * 2**n`` not above this.
-DEFAULT_POINTS_CAP = 2**15
 
 
 def choose_points(length, coarse, points=None):

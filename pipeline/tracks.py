@@ -15,8 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .contour import contour_length
-from .geometry import signed_area
+from .geometry import contour_length, signed_area
 from .ringmatch import match_holes, match_parts
 from .sampling import resample
 
@@ -32,13 +31,12 @@ FLOOR_LEVEL = 3
 def ring_points(length, coarse, *, scale=1.0):
     """The points of a ring of ``length`` pixels: the smallest ``coarse * 2**n`` not below ``scale * length``,
     and not below ``coarse * 2**FLOOR_LEVEL``, nor above the one-ring stage's cap
-    (:data:`pipeline.shapes.DEFAULT_POINTS_CAP`, unless ``scale`` asks for more).
+    (:data:`pipeline.options.DEFAULT_POINTS_CAP`, unless ``scale`` asks for more).
 
     >>> ring_points(1000.0, 3), ring_points(5.0, 3), ring_points(1000.0, 3, scale=0.5)
     (1536, 24, 768)
     """
-    from .options import MAX_POINTS
-    from .shapes import DEFAULT_POINTS_CAP
+    from .options import DEFAULT_POINTS_CAP, MAX_POINTS
 
     count, cap = coarse * 2**FLOOR_LEVEL, DEFAULT_POINTS_CAP if scale == 1.0 else MAX_POINTS
     while count < scale * length and count * 2 <= cap:
