@@ -22,7 +22,9 @@ the 56 ordered map pairs of ``data/parts``, each against the robust MR morph of 
 points, frames included, in the same process: the two largest parts resampled to the ``D * 2**n``
 just below and just above the rings' M points, and the time at M read off the line between the two.
 It prints the ratio per set: the total time of the rings over that
-of the single rings, and the median and largest ratio of a pair; then the whole command on Italy to
+of the single rings, and the median and largest ratio of a pair, and beside it the floor a user has
+without the package: plain numpy moving every vertex along a line between the same first and last
+frames; then the whole command on Italy to
 Greece with ``--parts all`` and without (the best of three fresh processes each).
 """
 
@@ -75,8 +77,8 @@ def parts(times):
     PartsMorph(load_rings(glyphs[0]), load_rings(glyphs[8]), times=times).frames(times)  # warm up
     print(f"pipeline: {Path(pipeline.__file__).parent}; {len(times)} frames")
     print("| set | pairs | rings (median) | points (median) | rings s (total) | one ring s (total) | ratio of totals "
-          "| median ratio | largest ratio |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "| median ratio | largest ratio | numpy lerp s (total) | rings / numpy |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, pairs in sets.items():
         rows = []
         for a, b in pairs:
@@ -86,11 +88,14 @@ def parts(times):
             f = m.frames(times)
             many = time.perf_counter() - start
             one = _one_ring(ra.rings[0], rb.rings[0], f.shape[1], times)
-            rows.append((len(ra) + len(rb), f.shape[1], many, one))
+            ends = f[[0, -1]]  # the floor: plain numpy, every vertex along a line between the same two frames
+            lerp = timed(lambda a, b: (1.0 - times)[:, None, None] * a + times[:, None, None] * b, ends[0], ends[1])
+            rows.append((len(ra) + len(rb), f.shape[1], many, one, lerp))
         r = np.array(rows, dtype=float)
         ratio = r[:, 2] / r[:, 3]
         print(f"| {name} | {len(rows)} | {np.median(r[:, 0]):.0f} | {np.median(r[:, 1]):.0f} | {r[:, 2].sum():.2f} | "
-              f"{r[:, 3].sum():.2f} | {r[:, 2].sum() / r[:, 3].sum():.2f} | {np.median(ratio):.2f} | {ratio.max():.2f} |",
+              f"{r[:, 3].sum():.2f} | {r[:, 2].sum() / r[:, 3].sum():.2f} | {np.median(ratio):.2f} | {ratio.max():.2f} | "
+              f"{r[:, 4].sum():.3f} | {r[:, 2].sum() / r[:, 4].sum():.0f} |",
               flush=True)
     _command(root / "maps" / "italy.png", root / "maps" / "greece.png")
 
@@ -109,14 +114,22 @@ def _one_ring(a, b, m, times):
 
 
 def _command(a, b, repeat=3):
-    """The whole command on one pair, with ``--parts all`` and without: the best of ``repeat`` fresh processes."""
+    """The whole command on one pair, with ``--parts all`` and without, and Pillow alone writing the very
+    GIF frames of the ``--parts all`` run (decoded from its PNG frames first; the encoder-alone child
+    of ``scripts/bench_pipeline.py``): the best of ``repeat`` fresh processes each."""
     import subprocess
     import sys
 
+    import bench_pipeline
+
     print(f"\nthe command, {a.stem} -> {b.stem} at its default resolution, GIF, best of {repeat} fresh processes:\n")
-    print("| run | seconds | ratio |")
-    print("|---|---:|---:|")
+    print("| run | seconds | / one ring | / Pillow alone |")
+    print("|---|---:|---:|---:|")
     with tempfile.TemporaryDirectory() as tmp:
+        frames = Path(tmp) / "frames"
+        subprocess.run([sys.executable, "-m", "pipeline", "morph", str(a), str(b), "-o", str(frames), "-q", "--parts", "all"],
+                       check=True)
+        pillow = min(bench_pipeline.run(str(frames), "gif", 0, tmp)["wall"] for _ in range(repeat))
         best = {}
         for name, extra in (("one ring (default)", []), ("--parts all", ["--parts", "all"])):
             runs = []
@@ -126,7 +139,9 @@ def _command(a, b, repeat=3):
                                check=True)
                 runs.append(time.perf_counter() - start)
             best[name] = min(runs)
-            print(f"| {name} | {best[name]:.2f} | {best[name] / best['one ring (default)']:.2f} |", flush=True)
+            print(f"| {name} | {best[name]:.2f} | {best[name] / best['one ring (default)']:.2f} | {best[name] / pillow:.2f} |",
+                  flush=True)
+        print(f"| Pillow alone, the same frames | {pillow:.2f} | | 1.00 |")
 
 
 def main():

@@ -25,6 +25,9 @@ def test_a_large_part_is_matched_to_anything_and_a_far_small_one_is_not():
     source = [SQ * 10, SQ * 0.5 + [20.0, 0.0]]
     target = [SQ * 10 + [3.0, 0.0], SQ * 0.5 + [-15.0, 10.0]]
     assert match_parts(source, target) == ([(0, 0)], [1], [1])
+    # two large parts, one moved by half its own size against the other: still matched, each to its own
+    assert match_parts([SQ * 10, SQ * 10 + [40.0, 0.0]], [SQ * 10 + [10.0, 0.0], SQ * 10 + [40.0, 0.0]]) == (
+        [(0, 0), (1, 1)], [], [])
 
 
 def test_holes_are_matched_by_their_place_in_the_part():

@@ -40,7 +40,7 @@ def test_overlapping_parts_are_at_fault_and_an_island_in_a_lake_is_not():
 def test_a_ring_that_crosses_itself_is_at_fault_alone():
     bow = np.array([[0.0, 0.0], [4.0, 4.0], [4.0, 0.0], [0.0, 1.0]])  # crosses itself, its area not zero
     pts, off = _frame(SQ + 10.0, bow)
-    assert (1, -1) in faults(pts, off, np.array([-1, -1]))
+    assert faults(pts, off, np.array([-1, -1])) == [(1, -1)]
 
 
 def test_rings_of_zero_area_are_left_out():
