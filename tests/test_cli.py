@@ -324,6 +324,45 @@ def test_sigterm_stops_cleanly_and_leaves_no_temporary_file(tmp_path):
     assert out.read_bytes() == b"an earlier result" and not _leftovers(tmp_path)
 
 
+# The command run as `mrmorph` is (pipeline.__main__.run), in a fresh interpreter whose output is a
+# pipe with Python's own buffering; it says, through files, which of its exit's steps ran.
+_LEAVING = """
+import atexit, sys, threading, time
+from pathlib import Path
+import pipeline.__main__
+here = Path.cwd()
+atexit.register(lambda: (here / "exit functions").write_text("ran"))
+class Torn:
+    def __del__(self):
+        (here / "teardown").write_text("ran")
+torn = Torn()
+if {straggler!r}:  # a thread that is not a daemon: the exit must wait for it
+    threading.Thread(target=lambda: (time.sleep(0.5), (here / "straggler").write_text("done"))).start()
+sys.argv = ["mrmorph", *{argv!r}]
+sys.exit(pipeline.__main__.run())
+"""
+
+
+@pytest.mark.parametrize("straggler", [False, True], ids=["alone", "beside a thread"])
+@pytest.mark.parametrize("good", [True, False], ids=["done", "refused"])
+def test_the_command_leaves_without_the_teardown_yet_says_everything(tmp_path, good, straggler):
+    """Once the command is over the process ends at once, with its status: what it printed reaches
+    the pipe, the exit functions run, the interpreter's teardown does not (it only frees memory),
+    unless a thread that is not a daemon still runs: then the exit waits for it, as Python's does."""
+    argv = ["morph", BAT, BIRD if good else str(tmp_path / "missing.png"), "-o", "m.gif", "--points", "96",
+            "--frames", "3"]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    run = subprocess.run([sys.executable, "-c", _LEAVING.format(argv=argv, straggler=straggler)], capture_output=True,
+                         text=True, cwd=tmp_path, env=env, timeout=120)
+    assert run.returncode == (0 if good else 2), run.stderr
+    if good:
+        assert run.stdout.startswith("wrote m.gif: 4 frames") and (tmp_path / "m.gif").exists()
+    else:
+        assert run.stderr.count("\n") == 1 and "missing.png" in run.stderr and not (tmp_path / "m.gif").exists()
+    assert (tmp_path / "exit functions").exists()
+    assert (tmp_path / "teardown").exists() == straggler == (tmp_path / "straggler").exists()
+
+
 # A signal at a chosen moment of the command, run as `mrmorph` is (pipeline.__main__.run): the moment
 # is a function of the package that sends the signal to the process when it is first called.
 _SIGNAL_AT = """
