@@ -57,13 +57,13 @@ class Sinks:
         ``settler``: the :class:`~pipeline.stream.Settler` of the plan's morphs; ``inside``: the box
         (lower, upper) the frames must stay in (see :func:`pipeline.stream.draw`).
         """
-        from .stream import DRAWING_NICE, ahead, draw
+        from .stream import ahead, draw
 
         o, plan = self.options, store.plan
         style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
         sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, self.colours, plan=plan)
         images = ahead(draw(store, canvas, style=style, sheet=sheet, watch=watch, settler=settler, inside=inside),
-                       nice=DRAWING_NICE)
+                       nice=self.writer.drawing_nice)
         with _progress(len(plan.t), o.progress) as bar:
             for image in images:
                 with watch("encode"):

@@ -25,14 +25,7 @@ import numpy as np
 from .geometry import bounds
 from .render import choose_canvas, level_labels, panels, rasterize
 
-__all__ = ["FrameStore", "Settler", "stream", "ahead", "DRAWING_NICE"]
-
-#: The drawing thread's niceness above the rest of the process (Linux only). The encoder is the
-#: pipeline's longest stage, and any moment it waits for a core is lost for good, while the
-#: drawing is up to a few frames ahead and can fill the moments the encoder leaves; so where both
-#: want the two cores, the encoder goes first. Only this thread is lowered, and it ends with the run.
-DRAWING_NICE = 10
-
+__all__ = ["FrameStore", "Settler", "stream", "ahead"]
 
 class MorphChanged(Exception):
     """A morph settled into another than the one drawn so far: compute and draw again."""
@@ -180,7 +173,7 @@ def ahead(items, depth=4, *, nice=0):
     OpenCV and the encoders release the GIL, so drawing the next frames overlaps with writing
     this one; memory stays bounded by ``depth`` frames. An exception in the producer is raised
     here; stopping early (an exception in the consumer) stops the producer. ``nice``: the
-    producer thread's niceness above the caller's (see :data:`DRAWING_NICE`).
+    producer thread's niceness above the caller's (see :attr:`pipeline.writers.FrameWriter.drawing_nice`).
     """
     box = queue.Queue(maxsize=depth)
     stop = threading.Event()

@@ -32,11 +32,15 @@ def test_every_frame_is_computed_once(tmp_path, monkeypatch):
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="threads have their own niceness on Linux only")
-def test_frames_are_drawn_in_a_thread_that_gives_way_to_the_encoder(tmp_path, monkeypatch):
+@pytest.mark.parametrize("out, lower", [("a.mp4", True), ("a.gif", False)])
+def test_frames_are_drawn_in_a_thread_that_gives_way_to_x264_only(tmp_path, monkeypatch, out, lower):
+    """x264 is MP4's longest stage, the drawing is GIF's: it gives way to the one, not to the other."""
     import os
     import threading
 
     import pipeline.stream
+    from pipeline.writers.gif import GifWriter
+    from pipeline.writers.mp4 import Mp4Writer
 
     seen = []
     draw = pipeline.stream.draw
@@ -48,12 +52,12 @@ def test_frames_are_drawn_in_a_thread_that_gives_way_to_the_encoder(tmp_path, mo
 
     monkeypatch.setattr(pipeline.stream, "draw", recording)
     caller = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
-    morph_images([BAT, BIRD], tmp_path / "a.gif", frames=4, points=96)
+    morph_images([BAT, BIRD], tmp_path / out, frames=4, points=96)
     assert len(seen) == 5 and {tid for tid, _ in seen} != {threading.get_native_id()}
-    assert caller < 19 and pipeline.stream.DRAWING_NICE > 0
-    assert {nice for _, nice in seen} == {min(19, caller + pipeline.stream.DRAWING_NICE)}  # lower than the caller
+    nice = (Mp4Writer if lower else GifWriter).drawing_nice
+    assert caller < 19 and (nice > 0) == lower
+    assert {n for _, n in seen} == {min(19, caller + nice)}  # lower than the caller for MP4 only
     assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == caller  # the caller keeps its own
-
 
 
 @pytest.mark.parametrize("pair, restarts, slow", [(("bat-1", "bat-2"), 0, False), (("bat-1", "octopus-1"), 1, False),

@@ -187,6 +187,34 @@ def test_gif_frames_after_the_first_encode_only_what_changed(tmp_path):
     assert out.stat().st_size < 4 * 40 * 50 / 4  # far less than four whole frames
 
 
+def test_gif_encoders_with_several_frames_in_hand_and_answers_larger_than_a_pipe(tmp_path):
+    """Noise compresses to more than it weighs: each frame fills a pipe, and so does each answer. The
+    encoder children, each with several frames in hand, never wait on an answer nobody reads (no
+    deadlock), and the frames come back whole and in order (in a fresh process, so that a deadlock
+    fails by the timeout)."""
+    import sys
+
+    from pipeline.writers.gif import DEPTH
+
+    count = 2 * DEPTH * 2 + 1  # more frames than both children hold, an odd number to end on
+    script = f"""
+import numpy as np
+from pipeline import open_writer
+rng = np.random.default_rng(0)
+with open_writer({str(tmp_path / "noise.gif")!r}, fps=10) as w:
+    for k in range({count}):
+        w.append(rng.integers(0, 256, (1024, 1024), dtype=np.uint8))
+"""
+    subprocess.run([sys.executable, "-c", script], check=True, timeout=60)
+    rng = np.random.default_rng(0)
+    with Image.open(tmp_path / "noise.gif") as im:
+        assert im.n_frames == count
+        for k in range(count):
+            im.seek(k)
+            np.testing.assert_array_equal(np.asarray(im.convert("L")), rng.integers(0, 256, (1024, 1024), dtype=np.uint8))
+    assert (tmp_path / "noise.gif").stat().st_size > count * (1 << 20)  # each answer more than a widened pipe
+
+
 def test_mp4_settings_reach_x264(tmp_path):
     """x264 writes its options into the stream: the preset and crf asked for are the ones used."""
     from pipeline import morph_images

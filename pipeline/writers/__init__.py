@@ -64,6 +64,13 @@ class FrameWriter:
     a broken encoder) are one-line InputErrors.
     """
 
+    #: How much nicer than the rest of the process the drawing thread runs while this writer encodes
+    #: (Linux only; only that thread is lowered, and it ends with the run). x264 is MP4's longest
+    #: stage, and any moment it waits for a core is lost for good, while the drawing is a few frames
+    #: ahead and can fill the moments the encoder leaves; so where both want the two cores, the
+    #: encoder goes first.
+    drawing_nice = 10
+
     def __init__(self, path, colours, *, name=None):
         self.path = Path(path)
         self.name = Path(name) if name is not None else self.path

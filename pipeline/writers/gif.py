@@ -3,7 +3,9 @@
 Frames are compressed by Pillow in child processes (:mod:`pipeline.writers.gif_encoder`): Pillow's
 LZW encoder holds the GIL, so in this process it would take turns with the drawing instead of
 running beside it, and frames after the first are independent once their changed rectangle is
-known (frames are not disposed, so the rest stays).
+known (frames are not disposed, so the rest stays). Each child has up to DEPTH frames in hand, so
+that it never waits for the next one while the drawing is a frame behind; what it answers is read
+as it comes by a thread of its own, so that it never waits for this process to read it either.
 """
 
 from pathlib import Path
@@ -43,6 +45,11 @@ def _gif_end(k, fps, previous):
 
 #: GIF frames shorter than this (ms) are slowed down by browsers, often to 100 ms.
 GIF_SHORTEST_DELAY = 20
+#: Frames each encoder child has in hand at most (sent, not yet answered). With one, a child that
+#: finishes a frame waits for this process to hand it the next (the whole command on France to
+#: Germany at 8192 points, 120 frames, median of 16 runs: 0.99 s with one, 0.95 s with two, 0.94 s
+#: with three).
+DEPTH = 3
 
 
 class GifWriter(FrameWriter):
@@ -55,6 +62,13 @@ class GifWriter(FrameWriter):
     between 30 and 40 ms, see :func:`gif_delays`).
     """
 
+    #: The drawing runs at the niceness of the rest of the process: it is the GIF's longest stage
+    #: (one thread, about 3 ms a frame of 8192 vertices at 1024x1024, where the two encoders
+    #: together take about 2.3 ms), so it must not give way to them (see
+    #: :attr:`pipeline.writers.FrameWriter.drawing_nice`; the same run with two frames in hand,
+    #: median of 10: 0.95 s at 0, 0.99 s at 10).
+    drawing_nice = 0
+
     def __init__(self, path, colours, *, fps, name=None, workers=None):
         import os
 
@@ -64,16 +78,23 @@ class GifWriter(FrameWriter):
         self._previous = None
         self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in _finish
         self._workers = workers or max(1, min(2, os.cpu_count() or 1))
-        self._children = []
+        self._children, self._answers, self._collectors = [], [], []
 
     def _begin(self, shape):
-        """Start the encoder processes (they take a few tens of milliseconds to import Pillow)."""
+        """Start the encoder processes (they take a few tens of milliseconds to import Pillow), and a
+        thread for each that reads its answers as they come."""
+        import queue
         import subprocess
         import sys
+        import threading
 
-        for _ in range(self._workers):
+        for k in range(self._workers):
             child = subprocess.Popen([sys.executable, "-P", str(ENCODER)], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
             self._children.append(child)
+            self._answers.append(queue.SimpleQueue())
+            self._collectors.append(threading.Thread(target=_collect, args=(child.stdout, self._answers[-1]),
+                                                     name=f"pipeline-gif_{k}", daemon=True))
+            self._collectors[-1].start()
             widen_pipe(child.stdin)
             self._send(child, self.colours.tobytes())
 
@@ -86,11 +107,15 @@ class GifWriter(FrameWriter):
 
     def _receive(self, index):
         """Write the GIF bytes of frame ``index`` (sent to child ``index % workers``)."""
-        child = self._children[index % len(self._children)]
-        head = child.stdout.read(4)
-        if len(head) < 4:
+        data = self._answers[index % len(self._children)].get()
+        if data is None:
             raise InputError(f"{self.name}: the GIF encoder stopped")
-        self._fp.write(child.stdout.read(int.from_bytes(head, "little")))
+        self._fp.write(data)
+
+    @property
+    def _lag(self):
+        """How many frames are sent and not yet answered, at most."""
+        return DEPTH * len(self._children)
 
     def _append(self, coverage):
         import struct
@@ -116,14 +141,14 @@ class GifWriter(FrameWriter):
         self._send(child, struct.pack("<IIIII", part.shape[0], part.shape[1], box[0], box[1], delay))
         self._send(child, memoryview(part).cast("B"))
         self._previous = coverage
-        if self.count >= len(self._children) - 1:  # the frame sent before the others: its bytes are ready first
-            self._receive(self.count - len(self._children) + 1)
+        if self.count >= self._lag - 1:  # the oldest frame in hand: its bytes are ready first
+            self._receive(self.count - self._lag + 1)
 
     def _finish(self):
         try:
             if not self._fp.closed:
                 try:
-                    for index in range(max(0, self.count - len(self._children) + 1), self.count):
+                    for index in range(max(0, self.count - self._lag + 1), self.count):
                         self._receive(index)
                     self._fp.write(b";")
                 finally:
@@ -132,20 +157,42 @@ class GifWriter(FrameWriter):
             self._stop()
 
     def _stop(self):
-        for child in self._children:
+        for child in self._children:  # all told first, so that they end together
             try:
                 child.stdin.close()
             except OSError:
                 pass
+        for child in self._children:
             if child.poll() is None:
                 try:
                     child.wait(timeout=5)
                 except Exception:  # noqa: BLE001 - a child that does not end is killed
                     child.kill()
                     child.wait()
+        for collector in self._collectors:  # they end at the children's end of their pipes
+            collector.join(timeout=5)
+        for child in self._children:
             child.stdout.close()
 
     def abort(self):
         for child in self._children:
             child.kill()
         super().abort()
+
+
+def _collect(stream, answers):
+    """Put each answer of an encoder child (its frame's GIF bytes) in ``answers`` as it comes; None
+    once the child has stopped (at the end, or killed)."""
+    try:
+        while True:
+            head = stream.read(4)
+            if len(head) < 4:
+                break
+            size = int.from_bytes(head, "little")
+            data = stream.read(size)
+            if len(data) < size:
+                break
+            answers.put(data)
+    except (OSError, ValueError):  # the pipe closed under it (the writer aborted)
+        pass
+    answers.put(None)

@@ -6,6 +6,7 @@ indices), and answers on stdout with the frame's GIF bytes, preceded by their le
 It imports Pillow and nothing of the package, so that it starts in a few tens of milliseconds.
 """
 
+import os
 import struct
 import sys
 
@@ -25,6 +26,9 @@ def main():
         data = b"".join(GifImagePlugin.getdata(im, offset=(x, y), duration=10 * delay, disposal=1))
         out.write(struct.pack("<I", len(data)) + data)
         out.flush()
+    # every answer is flushed and nothing else is held: leave without the interpreter's teardown,
+    # which the writer would wait for (tens of milliseconds with Pillow loaded)
+    os._exit(0)
 
 
 if __name__ == "__main__":
