@@ -336,8 +336,12 @@ class Torn:
     def __del__(self):
         (here / "teardown").write_text("ran")
 torn = Torn()
+def straggle():  # until the main thread has ended, however long the command takes
+    while threading.main_thread().is_alive():
+        time.sleep(0.02)
+    (here / "straggler").write_text("done")
 if {straggler!r}:  # a thread that is not a daemon: the exit must wait for it
-    threading.Thread(target=lambda: (time.sleep(0.5), (here / "straggler").write_text("done"))).start()
+    threading.Thread(target=straggle).start()
 sys.argv = ["mrmorph", *{argv!r}]
 sys.exit(pipeline.__main__.run())
 """
