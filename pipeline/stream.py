@@ -27,6 +27,7 @@ from .render import choose_canvas, level_labels, panels, rasterize
 
 __all__ = ["FrameStore", "Settler", "stream", "ahead"]
 
+
 class MorphChanged(Exception):
     """A morph settled into another than the one drawn so far: compute and draw again."""
 
