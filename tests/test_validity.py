@@ -65,3 +65,32 @@ def test_all_frames_at_once_agree_with_each_frame_alone():
     at_once = valid_frames(frames, offsets, parent)
     alone = [is_valid_frame(f, offsets, parent) for f in frames]
     assert at_once.tolist() == alone and 5 < sum(alone) < 55
+
+
+def test_which_ring_holds_which_is_what_geos_says_of_every_pair():
+    """Nested, disjoint, overlapping, touching from inside and self-crossing rings: the rings found to
+    hold others (one vertex inside, for simple rings apart) are those GEOS's polygon-in-polygon test
+    finds, pair by pair."""
+    import shapely
+
+    from pipeline.validity import _containing
+
+    rng = np.random.default_rng(7)
+    angles = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    for trial in range(40):
+        rings = []
+        for _ in range(8):
+            c, r = rng.uniform(0, 10, 2), rng.uniform(0.3, 4)
+            ring = c + r * np.c_[np.cos(angles), np.sin(angles)] * rng.uniform(0.7, 1.0, (24, 1))
+            rings.append(ring)
+        rings.append(rings[0] * 0.5 + 0.5 * rings[0].mean(axis=0))  # inside ring 0
+        rings.append(np.r_[rings[0][:12], rings[0][:12].mean(axis=0, keepdims=True)])  # touches ring 0 inside
+        rings.append(rings[1][[0, 6, 12, 18, 3, 9, 15, 21]])  # a star that crosses itself
+        lines = shapely.linearrings(np.concatenate(rings), indices=np.repeat(np.arange(len(rings)), [len(r) for r in rings]))
+        fills = shapely.polygons(lines)
+        a, b = np.triu_indices(len(rings), 1)
+        meet = shapely.intersects(lines[a], lines[b])
+        simple = shapely.is_simple(lines)
+        got = set(zip(*(k.tolist() for k in _containing(lines, fills, a, b, exact=meet | ~simple[a] | ~simple[b]))))
+        want = {(i, j) for i in range(len(rings)) for j in range(len(rings)) if i != j and shapely.contains(fills[i], fills[j])}
+        assert got == want, trial

@@ -85,7 +85,10 @@ def _phases(phi0, dphi, t, step=None):
             done += k
         return out
     angle = phi0 + t[..., None] * dphi
-    return np.cos(angle) + 1j * np.sin(angle)
+    out = np.empty(angle.shape, dtype=np.complex128)
+    np.cos(angle, out=out.real)  # into the halves of the result: no complex product, no sum
+    np.sin(angle, out=out.imag)
+    return out
 
 
 def even_paced(alpha_s, beta_s, alpha_t, beta_t, *, slack=5.0):
