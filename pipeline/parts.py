@@ -145,6 +145,8 @@ class PartsMorph:
     """
 
     def __init__(self, source, target, *, coarse=3, points=None, match="minx", method="mr", times=None, level=None):
+        from concurrent.futures import ThreadPoolExecutor
+
         from .errors import InputError
         from .geometry import check_times
         from .partsfix import repair
@@ -158,20 +160,28 @@ class PartsMorph:
         self.kept = None  # (level, times, frames) of the last check, when they were all valid (see partsfix.check)
         self.windows, self.spans = (0.0, 0.0), {}  # see phases()
         self.notes = []
-        self.tracks = self.prepared(build_tracks(source, target, self.rules))
-        self.phases()
-        times = np.linspace(0, 1, 101) if times is None else np.asarray(times, dtype=np.float64)
-        if level is not None and level > self.finest:
-            n = max(tr.count for tr in self.tracks)
-            raise InputError(f"level {level} is out of range: the largest ring's {n} points give levels 0 to {self.finest}")
-        self.level = self.finest if level is None else level
-        repair(self, check_times(np.unique(times)))
+        built = build_tracks(source, target, self.rules)
+        finest = max(self._levels(tr) for tr in built)
+        if level is not None and level > finest:
+            n = max(tr.count for tr in built)
+            raise InputError(f"level {level} is out of range: the largest ring's {n} points give levels 0 to {finest}")
+        times = check_times(np.unique(np.linspace(0, 1, 101) if times is None else np.asarray(times, dtype=np.float64)))
+        # each matched ring's morph is settled in a thread as soon as it is made, beside the making of
+        # the others and the first check (pipeline.partsfix.repair waits for them)
+        pool, settling = ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-settle"), {}
+        try:
+            self.tracks = self.prepared(built, made=lambda k, m: settling.update({k: pool.submit(m.settle)}))
+            self.phases()
+            self.level = self.finest if level is None else level
+            repair(self, times, settling=settling)
+        finally:
+            pool.shutdown(cancel_futures=True)  # none is left but where the run stops: then only the one under way
 
     # -- building -----------------------------------------------------------------------------
 
-    def prepared(self, tracks):
+    def prepared(self, tracks, *, made=None):
         """The tracks in frame order, ready (:func:`pipeline.tracks.prepare_tracks`)."""
-        return prepare_tracks(tracks, self.rules)
+        return prepare_tracks(tracks, self.rules, made=made)
 
     def window(self, tracks, tr):
         """The window of a ring left over: as long, in parts of the transition, as the ring reaches from the

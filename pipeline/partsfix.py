@@ -78,34 +78,31 @@ def check(morph, times, *, chunk=None):
     return found
 
 
-def _settled(morph):
-    """The matched rings' morphs settled (pipeline.MRMorph.settle): the tracks, and whether any changed."""
+def _settled(morph, settling):
+    """The tracks with the matched rings' morphs settled (``settling``: track -> the future of its morph
+    settled, pipeline.MRMorph.settle), and whether any changed."""
     tracks, changed = list(morph.tracks), False
-    for k, tr in enumerate(tracks):
-        if tr.kind == "matched":
-            done = tr.morph.settle()
-            if not tr.morph.same_frames(done):
-                tracks[k], changed = replace(tr, morph=done), True
+    for k, future in settling.items():
+        done = future.result()
+        if not tracks[k].morph.same_frames(done):
+            tracks[k], changed = replace(tracks[k], morph=done), True
     return tracks, changed
 
 
-def repair(morph, times):
+def repair(morph, times, *, settling):
     """Loosen ``morph`` (in place) until every frame at ``times`` is valid.
 
     The matched rings' morphs are made unsettled (:class:`pipeline.MRMorph` with ``settle=False``) and
-    settled in a thread beside the first check; a morph that settles into another (re-timed, or
-    another choice of coarse vertices) is checked again. Where the frames are many vertex-frames (over
+    settled beside the first check (``settling``: track -> the future of its morph settled, begun as
+    each was made, see :class:`pipeline.parts.PartsMorph`); a morph that settles into another
+    (re-timed, or another choice of coarse vertices) is checked again. Where the frames are many vertex-frames (over
     twice :data:`CHECK_BLOCK`), the rounds of loosening check every :data:`SAMPLE`-th frame; once
     those are valid, every frame is checked, and loosened again if need be, so that no frame is left
     unchecked."""
-    from concurrent.futures import ThreadPoolExecutor
-
     heavy = len(times) * int(morph.layout(morph.level)[-1]) > 2 * CHECK_BLOCK  # light ones are checked whole at once
     sample = times[::SAMPLE] if heavy and len(times) > 2 * SAMPLE else times
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-settle") as pool:
-        settling = pool.submit(_settled, morph)
-        found = check(morph, sample)
-        tracks, changed = settling.result()
+    found = check(morph, sample)
+    tracks, changed = _settled(morph, settling)
     if changed:
         morph.tracks, morph.kept = tracks, None
         found = check(morph, sample)

@@ -203,10 +203,11 @@ def _holes(rules, s, t, k, part, source_holes, target_holes):
     return out
 
 
-def prepare_tracks(tracks, rules):
+def prepare_tracks(tracks, rules, *, made=None):
     """The tracks in frame order (parts first, then the holes part by part), each with its target
     brought into its carrier's source frame and, when matched, its morph (unsettled: see
-    :func:`pipeline.partsfix.repair`)."""
+    :func:`pipeline.partsfix.repair`). ``made(k, morph)``, if given, is called with each morph made
+    here, k its track in that order, as soon as it is made."""
     from .methods import morpher
 
     parts = [k for k, tr in enumerate(tracks) if tr.parent < 0]
@@ -227,5 +228,7 @@ def prepare_tracks(tracks, rules):
             hole = tr.parent >= 0
             src, tgt = (ccw(tr.source), ccw(tr.local)) if hole else (tr.source, tr.local)
             tr = replace(tr, morph=morpher(rules.method, src, tgt, coarse=rules.coarse, settle=False))
+            if made is not None:
+                made(len(out), tr.morph)
         out.append(tr)
     return out

@@ -34,7 +34,8 @@ import numpy as np
 from ..geometry import extent, largest_moves
 from ..multires import check_resolution
 from .hierarchy import Choice, Hierarchy
-from .search import CHECK, INNER_SEARCH, PREVIEW, PREVIEW_POINTS, WILD_GROW, Previewer, best_of, crossing_count, score, search
+from .search import (CHECK, INNER_SEARCH, PREVIEW, PREVIEW_POINTS, WILD_GROW, Found, Preview, Previewer, best_of,
+                     crossing_count, score, search)
 
 __all__ = ["Built", "Paced", "FlowMorph", "build", "settle", "FLOW_RUNGS", "PACE_ABOVE"]
 
@@ -157,12 +158,16 @@ class Route:
 
 @dataclass(frozen=True)
 class Pending:
-    """What :func:`settle` needs to check a build made with ``settle=False``."""
+    """What :func:`settle` needs to check a build made with ``settle=False``: the inputs, and where its
+    search stopped (the choices it rejected, and how many it looked at), so that the search goes on
+    from there."""
 
     source: np.ndarray
     target: np.ndarray
     limit: int
     size: float
+    rejected: tuple = ()
+    tried: int = 0
 
 
 @dataclass(frozen=True)
@@ -188,8 +193,11 @@ class Built:
     pending: Pending = None
 
 
-def build(source, target, *, coarse, shift=None, limit, robust, settle=True):
-    """The :class:`Built` of the MR morph of checked ``source`` and ``target``; see :class:`pipeline.MRMorph`."""
+def build(source, target, *, coarse, shift=None, limit, robust, settle=True, resume=None):
+    """The :class:`Built` of the MR morph of checked ``source`` and ``target``; see :class:`pipeline.MRMorph`.
+
+    ``resume``: a :class:`pipeline.mr.search.Found` of the same search stopped early (by
+    :func:`settle`), which it goes on from."""
     finest = check_resolution(len(source), coarse, name="source")
     if shift is not None:
         h = Hierarchy(source, target, Choice(int(shift) % len(source)), coarse=coarse)
@@ -199,10 +207,12 @@ def build(source, target, *, coarse, shift=None, limit, robust, settle=True):
     grid = CHECK if robust else PREVIEW
     later = robust and not settle and limit > 1
     previewer = Previewer(source, target, levels=finest, coarse=coarse)
-    found = search(previewer, limit=limit, level=level, size=size, grid=grid, whole=finest if robust else level, later=later)
+    found = search(previewer, limit=limit, level=level, size=size, grid=grid, whole=finest if robust else level, later=later,
+                   resume=resume)
     if later and found.unchecked is not None:  # a choice previews clean quickly: settle() checks it
         h = previewer.hierarchy(found.unchecked)
-        return Built(h, h, source, target, found.tried, preview_crossings=0, pending=Pending(source, target, limit, size))
+        return Built(h, h, source, target, found.tried, preview_crossings=0,
+                     pending=Pending(source, target, limit, size, found.rejected, found.tried))
     clean = found.best is not None and found.best.score.faults == 0
     route = _flow_route(source, target, coarse=coarse, size=size) if robust and limit > 1 and not clean else None
     best = found.best
@@ -236,8 +246,10 @@ def settle(built):
         return built
     h = built.hierarchy
     frames = h.frames(CHECK.times, h.levels)
-    if score(frames, p.size, CHECK).faults != 0:
-        return build(p.source, p.target, coarse=h.coarse, limit=p.limit, robust=True)
+    checked = score(frames, p.size, CHECK)
+    if checked.faults != 0:  # the search goes on after this choice, as it would have gone on at once
+        stopped = Found(Preview(h.choice, checked, frames), p.rejected, p.tried)
+        return build(p.source, p.target, coarse=h.coarse, limit=p.limit, robust=True, resume=stopped)
     pace = checked_pace(frames, p.size)
     done = replace(built, pending=None, motion=built.motion if pace is None else Paced(h, pace))
     _say(done)

@@ -213,20 +213,29 @@ def _candidates(source, target, *, levels, coarse, rigid):
     yield from poor
 
 
-def search(previewer, *, limit, level, size, grid, whole, later=False):
+def search(previewer, *, limit, level, size, grid, whole, later=False, resume=None):
     """Preview up to ``limit`` choices of coarse vertices; stop at the first clean one.
 
     Each choice is previewed on the QUICK_TIMES frames at ``level`` first, and only if those are all
     simple, on ``grid`` at level ``whole``. With ``later``, the first choice whose quick frames are
-    simple ends the search unchecked; so does the first choice when ``limit`` is 1.
+    simple ends the search unchecked; so does the first choice when ``limit`` is 1. ``resume``: the
+    :class:`Found` of the same search stopped after its ``tried``-th choice, previewed whole as
+    ``best`` (see :func:`pipeline.mr.robust.settle`): the search goes on from the next choice, and
+    finds what it would have found without stopping.
 
     Returns
     -------
     Found
     """
     best, rejected, tried = None, [], 0
+    if resume is not None:
+        best, rejected, tried = resume.best, list(resume.rejected), resume.tried
+        if best.score.faults == 0 or tried >= limit:
+            return Found(best, tuple(rejected), tried)
     p = previewer
     for tried, choice in enumerate(choices(p.source, p.target, levels=p.levels, coarse=p.coarse), start=1):
+        if tried <= (0 if resume is None else resume.tried):
+            continue  # looked at before the search stopped
         if limit == 1:
             return Found(None, (), tried, unchecked=choice)
         # most choices cross in many frames: a few spread-out frames reject them cheaply, and only a
