@@ -352,6 +352,23 @@ SETTLING = {
 }
 
 
+def test_a_settling_that_searches_again_goes_on_where_the_search_stopped(monkeypatch):
+    """The choices looked at before the search stopped, and the one it stopped at (just checked at full
+    resolution), are not previewed again: fewer previews than the search made at once."""
+    from pipeline.mr import search
+
+    a, b = (data_contour(name, 384) for name in SETTLING["searched again"])
+    later = MRMorph(a, b, settle=False)
+    previews = []
+    real = search.Previewer.frames
+    monkeypatch.setattr(search.Previewer, "frames", lambda self, *args: (previews.append(args[0]), real(self, *args))[1])
+    final = later.settle()
+    resumed, previews[:] = list(previews), []
+    now = MRMorph(a, b)
+    assert final.shift == now.shift != later.shift
+    assert len(resumed) < len(previews) and later._built.hierarchy.choice not in resumed
+
+
 @pytest.mark.parametrize("way", SETTLING)
 def test_a_morph_settled_later_is_the_morph_settled_at_once(way):
     a, b = (data_contour(name, 384) for name in SETTLING[way])
@@ -365,7 +382,7 @@ def test_a_morph_settled_later_is_the_morph_settled_at_once(way):
             "re-timed": not final.same_frames(later) and final.source_mr is later.source_mr,
             "searched again": final.source_mr is not later.source_mr, "at once": final is later}
     assert kind[way] and final.settled and final.settle() is final
-    for name in ("shift", "rigid_level", "linear_coarse", "path", "flow_defect", "paced", "preview_crossings"):
+    for name in ("shift", "rigid_level", "linear_coarse", "path", "flow_defect", "paced", "preview_crossings", "tried"):
         assert getattr(final, name) == getattr(now, name), name
     np.testing.assert_array_equal(final.frames(t), now.frames(t))
     np.testing.assert_array_equal(later.frames(t), drawn)  # settling never changes the morph it settles

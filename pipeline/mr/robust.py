@@ -34,8 +34,20 @@ import numpy as np
 from ..geometry import extent, largest_moves
 from ..multires import check_resolution
 from .hierarchy import Choice, Hierarchy
-from .search import (CHECK, INNER_SEARCH, PREVIEW, PREVIEW_POINTS, WILD_GROW, Found, Preview, Previewer, best_of,
-                     crossing_count, score, search)
+from .search import (
+    CHECK,
+    INNER_SEARCH,
+    PREVIEW,
+    PREVIEW_POINTS,
+    WILD_GROW,
+    Found,
+    Preview,
+    Previewer,
+    best_of,
+    crossing_count,
+    score,
+    search,
+)
 
 __all__ = ["Built", "Paced", "FlowMorph", "build", "settle", "FLOW_RUNGS", "PACE_ABOVE"]
 
