@@ -88,6 +88,16 @@ def stage_spans(tracks, window):
     return spans
 
 
+def _check_level(level, tracks, coarse):
+    """An InputError for a level finer than the largest ring's finest."""
+    from .errors import InputError
+
+    finest = max(levels(tr, coarse) for tr in tracks)
+    if level is not None and level > finest:
+        n = max(tr.count for tr in tracks)
+        raise InputError(f"level {level} is out of range: the largest ring's {n} points give levels 0 to {finest}")
+
+
 def _checked(source, target, *, coarse, points, match, method):
     """The checked ``coarse`` and ``points`` of a :class:`PartsMorph`; an InputError for what cannot be."""
     from .choices import METHODS, check_choice
@@ -145,11 +155,8 @@ class PartsMorph:
     """
 
     def __init__(self, source, target, *, coarse=3, points=None, match="minx", method="mr", times=None, level=None):
-        from concurrent.futures import ThreadPoolExecutor
-
-        from .errors import InputError
         from .geometry import check_times
-        from .partsfix import repair
+        from .partsfix import Settling, repair
 
         coarse, points = _checked(source, target, coarse=coarse, points=points, match=match, method=method)
         self.coarse = coarse
@@ -161,21 +168,13 @@ class PartsMorph:
         self.windows, self.spans = (0.0, 0.0), {}  # see phases()
         self.notes = []
         built = build_tracks(source, target, self.rules)
-        finest = max(self._levels(tr) for tr in built)
-        if level is not None and level > finest:
-            n = max(tr.count for tr in built)
-            raise InputError(f"level {level} is out of range: the largest ring's {n} points give levels 0 to {finest}")
+        _check_level(level, built, coarse)
         times = check_times(np.unique(np.linspace(0, 1, 101) if times is None else np.asarray(times, dtype=np.float64)))
-        # each matched ring's morph is settled in a thread as soon as it is made, beside the making of
-        # the others and the first check (pipeline.partsfix.repair waits for them)
-        pool, settling = ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-settle"), {}
-        try:
-            self.tracks = self.prepared(built, made=lambda k, m: settling.update({k: pool.submit(m.settle)}))
+        with Settling() as settling:  # each matched ring's morph settles from when it is made
+            self.tracks = self.prepared(built, made=settling.begin)
             self.phases()
             self.level = self.finest if level is None else level
             repair(self, times, settling=settling)
-        finally:
-            pool.shutdown(cancel_futures=True)  # none is left but where the run stops: then only the one under way
 
     # -- building -----------------------------------------------------------------------------
 

@@ -17,7 +17,7 @@ import numpy as np
 from .tracks import Track, host_of, pole
 from .validity import faults, valid_frames
 
-__all__ = ["repair", "check", "ROUNDS"]
+__all__ = ["repair", "check", "Settling", "ROUNDS"]
 
 #: Rounds of loosening before the last resort.
 ROUNDS = 8
@@ -78,11 +78,30 @@ def check(morph, times, *, chunk=None):
     return found
 
 
+class Settling:
+    """The matched rings' morphs settled (:meth:`pipeline.MRMorph.settle`) in a thread of their own, each
+    from when it is made (:meth:`begin`), beside the making of the others and the first check; a
+    context: at its end, settlings not begun are dropped (only where the run stops early)."""
+
+    def __enter__(self):
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._pool, self.futures = ThreadPoolExecutor(max_workers=1, thread_name_prefix="pipeline-settle"), {}
+        return self
+
+    def begin(self, k, morph):
+        """Settle ``morph``, the morph of track k."""
+        self.futures[k] = self._pool.submit(morph.settle)
+
+    def __exit__(self, *exc):
+        self._pool.shutdown(cancel_futures=True)
+        return False
+
+
 def _settled(morph, settling):
-    """The tracks with the matched rings' morphs settled (``settling``: track -> the future of its morph
-    settled, pipeline.MRMorph.settle), and whether any changed."""
+    """The tracks with the matched rings' morphs settled (a :class:`Settling`), and whether any changed."""
     tracks, changed = list(morph.tracks), False
-    for k, future in settling.items():
+    for k, future in settling.futures.items():
         done = future.result()
         if not tracks[k].morph.same_frames(done):
             tracks[k], changed = replace(tracks[k], morph=done), True
@@ -93,8 +112,8 @@ def repair(morph, times, *, settling):
     """Loosen ``morph`` (in place) until every frame at ``times`` is valid.
 
     The matched rings' morphs are made unsettled (:class:`pipeline.MRMorph` with ``settle=False``) and
-    settled beside the first check (``settling``: track -> the future of its morph settled, begun as
-    each was made, see :class:`pipeline.parts.PartsMorph`); a morph that settles into another
+    settled beside the first check (``settling``, a :class:`Settling` begun as each was made); a
+    morph that settles into another
     (re-timed, or another choice of coarse vertices) is checked again. Where the frames are many vertex-frames (over
     twice :data:`CHECK_BLOCK`), the rounds of loosening check every :data:`SAMPLE`-th frame; once
     those are valid, every frame is checked, and loosened again if need be, so that no frame is left

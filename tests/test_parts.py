@@ -172,3 +172,15 @@ def test_rings_that_would_meet_while_vanishing_vanish_one_after_the_other():
     dot, c = sorted((a for a, (k, _) in kinds.items() if k == "gone"))
     assert kinds[dot][1] < kinds[c][1]  # the dot vanishes first, then the C closes over where it was
     assert all(_polygons(f, m.layout(), m.parent).is_valid for f in m.frames(T))
+
+
+def test_a_level_finer_than_the_largest_ring_is_refused_before_any_ring_is_morphed(monkeypatch):
+    import pipeline.parts
+    from pipeline import InputError
+
+    made = []
+    monkeypatch.setattr(pipeline.parts, "prepare_tracks", lambda *a, **k: made.append(1))
+    ma, mb = read_mask(GLYPHS / "upper_A.png"), read_mask(GLYPHS / "upper_B.png")
+    with pytest.raises(InputError, match=r"level 30 is out of range: the largest ring's \d+ points give levels 0 to \d+"):
+        PartsMorph(trace_rings(ma), trace_rings(mb), times=T, level=30)
+    assert not made
