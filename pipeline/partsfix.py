@@ -113,11 +113,10 @@ def repair(morph, times, *, settling):
 
     The matched rings' morphs are made unsettled (:class:`pipeline.MRMorph` with ``settle=False``) and
     settled beside the first check (``settling``, a :class:`Settling` begun as each was made); a
-    morph that settles into another
-    (re-timed, or another choice of coarse vertices) is checked again. Where the frames are many vertex-frames (over
-    twice :data:`CHECK_BLOCK`), the rounds of loosening check every :data:`SAMPLE`-th frame; once
-    those are valid, every frame is checked, and loosened again if need be, so that no frame is left
-    unchecked."""
+    morph that settles into another (re-timed, or another choice of coarse vertices) is checked
+    again. Where the frames are many vertex-frames (over twice :data:`CHECK_BLOCK`), the rounds of
+    loosening check every :data:`SAMPLE`-th frame; once those are valid, every frame is checked, and
+    loosened again if need be, so that no frame is left unchecked."""
     heavy = len(times) * int(morph.layout(morph.level)[-1]) > 2 * CHECK_BLOCK  # light ones are checked whole at once
     sample = times[::SAMPLE] if heavy and len(times) > 2 * SAMPLE else times
     found = check(morph, sample)

@@ -122,7 +122,8 @@ def _containing(lines, fills, a, b, *, exact):
     import shapely
 
     i, j, exact = np.concatenate([a, b]), np.concatenate([b, a]), np.concatenate([exact, exact])
-    lo, hi = shapely.bounds(lines)[:, :2], shapely.bounds(lines)[:, 2:]
+    box = shapely.bounds(lines)
+    lo, hi = box[:, :2], box[:, 2:]
     boxed = np.all((lo[i] <= lo[j]) & (hi[i] >= hi[j]), axis=1)  # only a box can hold a box
     i, j, exact = i[boxed], j[boxed], exact[boxed]
     inside = np.zeros(len(i), dtype=bool)
