@@ -37,19 +37,22 @@ def frame_multipolygon(points, offsets, parent):
 
 def ring_areas(frames, offsets):
     """The signed area of every ring of every frame: (T, R) for frames (T, M, 2)."""
-    m = frames.shape[-2]
-    following = np.arange(1, m + 1)
-    following[offsets[1:] - 1] = offsets[:-1]  # each ring's last vertex is followed by its first
     x, y = frames[..., 0], frames[..., 1]
-    cross = x * y[..., following] - x[..., following] * y
-    return 0.5 * np.add.reduceat(cross, offsets[:-1], axis=-1)
+    cross = np.empty(frames.shape[:-1])
+    np.multiply(x[..., :-1], y[..., 1:], out=cross[..., :-1])  # each vertex with the next (slices: no gather)
+    cross[..., :-1] -= x[..., 1:] * y[..., :-1]
+    last, first = offsets[1:] - 1, offsets[:-1]  # each ring's last vertex is followed by its first
+    cross[..., last] = x[..., last] * y[..., first] - x[..., first] * y[..., last]
+    return 0.5 * np.add.reduceat(cross, first, axis=-1)
 
 
 def valid_frames(frames, offsets, parent):
     """Whether each frame (T, M, 2) is a valid set of polygons (see the module's description): (T,) bool.
 
-    The same verdict as :func:`is_valid_frame` frame by frame, with every geometry of every frame
-    made and checked by one call of shapely each (ten times faster for a hundred frames).
+    The same verdict as :func:`is_valid_frame` frame by frame. The frames are taken in groups with the
+    same rings of area (all of them, mostly: a ring is born or vanishes in a few frames); each
+    group's MultiPolygons are made at once from one array of coordinates (``shapely.from_ragged_array``)
+    and checked by one call of ``shapely.is_valid`` (twenty times faster than frame by frame).
 
     Examples
     --------
@@ -63,31 +66,36 @@ def valid_frames(frames, offsets, parent):
 
     frames = np.asarray(frames, dtype=np.float64)
     parent = np.asarray(parent)
-    r_count = len(parent)
     alive = ring_areas(frames, offsets) != 0  # (T, R)
-    ok = ~np.any(alive[:, parent >= 0] & ~alive[:, np.maximum(parent, 0)][:, parent >= 0], axis=1)
-    owner = np.where(parent < 0, np.arange(r_count), parent)  # the part each ring belongs to
-    # rings in the order polygons want them: frame by frame, part by part, the shell first
-    key = np.lexsort((parent >= 0, owner))
-    t_idx, r_idx = np.nonzero(alive[:, key])
-    r_idx = key[r_idx]
-    if not len(r_idx):
-        return ok
-    serial = t_idx * r_count + r_idx  # one id per ring of a frame
-    counts = np.diff(offsets)[r_idx]
-    starts = offsets[r_idx]
-    vertex = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
-    coords = frames[np.repeat(t_idx, counts), vertex]
-    order = np.repeat(np.arange(len(serial)), counts)
-    rings = shapely.linearrings(coords, indices=order)
-    polygon = t_idx * r_count + owner[r_idx]
-    _, polygon_index = np.unique(polygon, return_inverse=True)
-    polygons = shapely.polygons(rings, indices=polygon_index)
-    frame_of_polygon = np.unique(polygon) // r_count
-    present, frame_index = np.unique(frame_of_polygon, return_inverse=True)
-    shapes = shapely.multipolygons(polygons, indices=frame_index)
-    ok[present] &= shapely.is_valid(shapes)
+    holes = parent >= 0
+    ok = ~np.any(alive[:, holes] & ~alive[:, np.maximum(parent, 0)][:, holes], axis=1)  # no hole without its part
+    patterns, group = np.unique(alive, axis=0, return_inverse=True)
+    group = group.ravel()
+    for k, live in enumerate(patterns):
+        at = np.flatnonzero(group == k)
+        shapes = _multipolygons(frames, at, offsets, parent, live)
+        if shapes is not None:
+            ok[at] &= shapely.is_valid(shapes)
     return ok
+
+
+def _multipolygons(frames, at, offsets, parent, live):
+    """The MultiPolygons of frames ``at``, whose rings of area are those ``live`` (R,) says (the others
+    left out), or None when no part is live; each ring closed by its first vertex (GeoArrow's layout)."""
+    import shapely
+
+    polygons = [[p] + [h for h in np.flatnonzero(parent == p) if live[h]] for p in np.flatnonzero((parent < 0) & live)]
+    if not polygons:
+        return None
+    order = [r for rings in polygons for r in rings]  # each part, then its holes
+    vertex = np.concatenate([np.r_[offsets[r] : offsets[r + 1], offsets[r]] for r in order])
+    run = at[-1] - at[0] + 1 == len(at)  # frames in a row (mostly all of them): a slice, not a copy
+    coords = (frames[at[0] : at[-1] + 1] if run else frames[at]).take(vertex, axis=1).reshape(-1, 2)
+    count = len(at)
+    ring_end = np.cumsum(np.tile(np.diff(offsets)[order] + 1, count))
+    polygon_end = np.cumsum(np.tile([len(rings) for rings in polygons], count))
+    return shapely.from_ragged_array(shapely.GeometryType.MULTIPOLYGON, coords,
+                                     (np.r_[0, ring_end], np.r_[0, polygon_end], np.arange(count + 1) * len(polygons)))
 
 
 def is_valid_frame(points, offsets, parent):

@@ -3,6 +3,7 @@
 import numpy as np
 
 from pipeline.validity import faults, frame_multipolygon, is_valid_frame, valid_frames
+from pipeline.validity import ring_areas as validity_ring_areas
 
 SQ = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]])
 HOLE = (SQ * 0.25 + 1.5)[::-1]  # clockwise, in the middle
@@ -65,6 +66,43 @@ def test_all_frames_at_once_agree_with_each_frame_alone():
     at_once = valid_frames(frames, offsets, parent)
     alone = [is_valid_frame(f, offsets, parent) for f in frames]
     assert at_once.tolist() == alone and 5 < sum(alone) < 55
+
+
+def test_groups_of_frames_with_the_same_rings_alive_agree_with_each_frame_alone():
+    """Frames in runs and scattered, where a part vanishes with or without its hole, a hole vanishes
+    and the holes come after both parts (not beside their part): each frame judged as GEOS judges it."""
+    rng = np.random.default_rng(11)
+    part2, hole2 = SQ + [6.0, 0.0], HOLE + [6.0, 0.0]
+    parent, frames = np.array([-1, -1, 0, 1]), []
+    for k in range(80):
+        hole = HOLE + rng.uniform(-2.5, 2.5, 2)
+        other, other_hole = part2 + [rng.uniform(-5, 1), 0.0], hole2 + rng.uniform(-1, 1, 2)
+        if 20 <= k < 30 or rng.random() < 0.1:  # a run of frames, then scattered ones, with part 1 gone
+            other = np.repeat(other[:1], 4, axis=0)
+            other_hole = np.repeat(other_hole[:1], 4, axis=0) if k % 2 else other_hole  # its hole alive, or not
+        if 40 <= k < 50 or rng.random() < 0.1:
+            hole = np.repeat(hole[:1], 4, axis=0)
+        frames.append(np.concatenate([SQ, other, hole, other_hole]))
+    frames, offsets = np.stack(frames), np.array([0, 4, 8, 12, 16])
+    at_once = valid_frames(frames, offsets, parent)
+    alone = [is_valid_frame(f, offsets, parent) for f in frames]
+    assert at_once.tolist() == alone and 10 < sum(alone) < 70
+    assert not at_once[20:30:2].any()  # a hole without its part
+
+
+def test_ring_areas_are_the_signed_areas_geos_finds():
+    import shapely
+
+    rng = np.random.default_rng(3)
+    rings = [rng.uniform(0, 10, (n, 2)) for n in (3, 7, 12)] + [SQ, HOLE]
+    frames = np.concatenate(rings)[None] * [[[1.0, 1.0]], [[2.0, -1.0]]]  # and a mirrored, stretched copy
+    offsets = np.concatenate([[0], np.cumsum([len(r) for r in rings])])
+    got = validity_ring_areas(frames, offsets)
+    for k, frame in enumerate(frames):
+        for r, (a, b) in enumerate(zip(offsets[:-1], offsets[1:])):
+            ring = shapely.LinearRing(frame[a:b])
+            area = shapely.Polygon(ring).area
+            assert np.isclose(got[k, r], area if ring.is_ccw else -area, rtol=1e-12, atol=1e-12)
 
 
 def test_which_ring_holds_which_is_what_geos_says_of_every_pair():
