@@ -50,13 +50,14 @@ _PUBLIC = {
     "morph_images": "compose",
     "NotBinaryWarning": "images",
     "read_mask": "images",
+    "read_svg": "svg",
     "open_writer": "writers",
 }
 #: The submodules, loaded on first use (``pipeline.metrics`` and so on).
 _SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage",
                "crossings", "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires",
                "options", "parts", "partsfix", "plan", "regress", "render", "ringmatch", "rings", "sampling",
-               "shapes", "signals", "sinks", "stopwatch", "stream", "sweep", "testing", "tracks", "validity", "writers")
+               "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep", "testing", "tracks", "validity", "writers")
 
 __all__ = list(_PUBLIC)
 

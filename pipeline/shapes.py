@@ -22,6 +22,7 @@ from .images import read_mask
 from .options import DEFAULT_POINTS_CAP, MAX_PIXELS, MAX_POINTS, MorphOptions
 from .sampling import resample
 from .stopwatch import Stopwatch
+from .svg import is_svg
 
 __all__ = ["Shape", "load_contour", "load_rings", "prepare_shapes", "choose_points", "DEFAULT_POINTS_CAP"]
 
@@ -87,6 +88,8 @@ def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="l
 
     With ``parts='all'`` the shape keeps every ring (``rings``) when it has more than one."""
     path = Path(path)
+    if is_svg(path):
+        return _read_svg_shape(path, parts=parts, min_area=min_area, coarse=coarse, watch=watch)
     with watch("read"):
         mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
     if not mask.any():
@@ -108,6 +111,30 @@ def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="l
             f"{path}: the foreground is too small: its outline has {len(outline.points)} points, at least {max(coarse, 8)} needed"
         )
     return Shape(path, mask.shape, outline.points), outline.ignored(path)
+
+
+def _read_svg_shape(path, *, parts, min_area, coarse, watch):
+    """An SVG read (:func:`pipeline.svg.read_svg`): (Shape, note), as :func:`_read_shape` for an image.
+
+    With ``parts='largest'`` the contour is the outer ring of the largest part, and the note names
+    what it leaves out, as for an image."""
+    from .svg import read_svg
+
+    with watch("read"):
+        rings, shape = read_svg(path, min_area=min_area)
+    notes = [rings.note(path)] if rings.note(path) else []
+    if parts == "all" and len(rings) > 1:
+        return Shape(path, shape, rings.rings[0], rings=rings), "; ".join(notes) or None
+    outline = rings.rings[0]
+    if len(outline) < 3 or contour_length(outline) < max(coarse, 8):
+        raise InputError(f"{path}: the SVG's largest shape is too small: its outline is {contour_length(outline):.1f} "
+                         f"pixels long, at least {max(coarse, 8)} needed")
+    others, holes = len(rings.parts) - 1, len(rings) - len(rings.parts)
+    left = [f"{n} {w}{'s' * (n > 1)}" for n, w in ((others, "other part"), (holes, "hole")) if n]
+    if left:
+        notes.append(f"{path}: {' and '.join(left)} ignored: the morph follows the outer boundary of the largest "
+                     "shape (--parts all keeps them)")
+    return Shape(path, shape, outline), "; ".join(notes) or None
 
 
 def _read_shapes(paths, **options):
@@ -251,6 +278,13 @@ def load_rings(path, *, min_area=None, foreground="auto", max_pixels=MAX_PIXELS)
 
     MorphOptions.check([path], least=1, foreground=foreground, max_pixels=max_pixels, parts="all", min_area=min_area)
     path = Path(path)
+    if is_svg(path):
+        from .svg import read_svg
+
+        rings = read_svg(path, min_area=min_area)[0]
+        if rings.note(path):
+            log.info(rings.note(path))
+        return rings
     mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
     if not mask.any():
         raise InputError(f"{path}: the image has no foreground pixels")

@@ -3,6 +3,8 @@ silhouettes of data/ (read with OpenCV, as a plain largest-contour extraction), 
 strategies for random polygons. Test modules import it as ``shapes`` (tests/ is on pytest's
 pythonpath); conftest.py turns the data pairs into a fixture."""
 
+import os
+import shutil
 from functools import lru_cache
 from pathlib import Path
 
@@ -134,3 +136,33 @@ def label_rows(sheet, cells):
     step = cells + LABEL_HEIGHT + 4
     count = (sheet.shape[0] + 4) // step
     return [sheet[r * step + cells : r * step + cells + LABEL_HEIGHT] for r in range(count)]
+
+
+# ---- a real browser: Debian's headless Chromium through its chromedriver ----------------------
+CHROMEDRIVER = shutil.which("chromedriver")
+#: .ci/run sets this: there a missing browser is a failure, not a skip.
+REQUIRE_BROWSER = os.environ.get("MRMORPH_REQUIRE_BROWSER") == "1"
+
+
+def chromium(*, logging=False):
+    """A Selenium driver of headless Chromium at one device pixel per CSS pixel (skips the test, or
+    fails it under .ci/run, when the browser is missing)."""
+    import pytest
+
+    if CHROMEDRIVER is None:
+        if REQUIRE_BROWSER:
+            pytest.fail("chromedriver is missing (apt-get install chromium chromium-driver)")
+        pytest.skip("no chromedriver: apt-get install chromium chromium-driver")
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1200,900",
+                "--force-device-scale-factor=1", "--hide-scrollbars", "--disable-background-networking"):
+        options.add_argument(arg)
+    if logging:
+        options.set_capability("goog:loggingPrefs", {"performance": "ALL"})
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser:
+        options.binary_location = browser
+    return webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)

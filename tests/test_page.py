@@ -1,13 +1,11 @@
 """The sweep's page (pipeline.sweep.page, report.html): summary, plots, worst pairs, every row, in a real browser."""
 
 import csv
-import os
-import shutil
 from html.parser import HTMLParser
 
 import numpy as np
 import pytest
-from shapes import DATA, grey, label_rows
+from shapes import DATA, chromium, grey, label_rows
 
 from pipeline import InputError
 from pipeline.cli import main
@@ -17,9 +15,6 @@ from pipeline.sweep.page import build_page, read_results
 
 IMAGES = [DATA / "mpeg7" / f"{n}.png" for n in ("bat-1", "bird-1", "ray-1")]
 FAST = {"points": 96, "frames": 9}
-CHROMEDRIVER = shutil.which("chromedriver")
-#: .ci/run sets this: there a missing browser is a failure, not a skip.
-REQUIRE_BROWSER = os.environ.get("MRMORPH_REQUIRE_BROWSER") == "1"
 
 
 @pytest.fixture(scope="module")
@@ -107,21 +102,7 @@ def test_bad_figure_and_foreign_csv_are_clear_errors(swept, tmp_path):
 
 
 def _driver():
-    if CHROMEDRIVER is None:
-        if REQUIRE_BROWSER:
-            pytest.fail("chromedriver is missing (apt-get install chromium chromium-driver)")
-        pytest.skip("no chromedriver: apt-get install chromium chromium-driver")
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1200,900"):
-        options.add_argument(arg)
-    options.set_capability("goog:loggingPrefs", {"performance": "ALL"})
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    if browser:
-        options.binary_location = browser
-    return webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)
+    return chromium(logging=True)
 
 
 def test_the_report_in_a_real_browser(swept):

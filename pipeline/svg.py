@@ -1,0 +1,310 @@
+"""From an SVG file to the rings of its filled shapes: the read and trace stages of a vector input.
+
+    read (XML, checked) -> shapes (svgelements) -> curves flattened -> fill rule -> union -> rings
+
+Every filled ``path``, ``rect``, ``circle``, ``ellipse``, ``polygon`` and ``polyline`` counts, in the
+order it is painted: a fill of any colour adds to the silhouette, an opaque white one (the page's
+colour) takes from what is beneath it, as a browser shows it on a white page. A stroke, text and
+images do not count: the morph is of the filled silhouette, in one colour. Curves and
+arcs are flattened in the picture's pixels, after the element's whole transform (its own, its
+groups', the ``viewBox`` with ``preserveAspectRatio``), until no chord strays more than the
+tolerance from its curve. Each element's subpaths fill by its ``fill-rule`` (``nonzero`` or
+``evenodd``: the subpaths are cut where they cross, and each face kept by its winding number), and
+the elements' fills are united.
+
+The rings follow the convention of :mod:`pipeline.rings`: in the picture's pixel coordinates with
+the centre of pixel (r, c) at (c, r), so that an SVG's point (x, y) is the rings' (x - 0.5, y - 0.5)
+and the first frame covers the pixels a browser fills; the picture is the SVG's own width and height
+(its ``viewBox`` when it has none), rounded up to whole pixels.
+
+The document is read by Python's expat first, which refuses entity expansions that grow beyond its
+limits (a billion laughs) and never fetches an external entity; a ``<use>`` may only refer to an
+element of the same file, and not to one that holds it (a loop); a number that is not one (NaN,
+infinity) is refused. Each refusal is one line naming the file.
+"""
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, one_line
+
+__all__ = ["read_svg", "is_svg", "TOLERANCE"]
+
+#: The most a flattened chord strays from its curve, in pixels of the picture.
+TOLERANCE = 0.02
+#: The most points a single curve is flattened into, and the most elements a file may expand to.
+MAX_CURVE_POINTS = 2**16
+MAX_ELEMENTS = 100_000
+#: The largest SVG file read (bytes).
+MAX_BYTES = 64 * 2**20
+
+_NUMBER_ATTRIBUTES = ("d", "points", "x", "y", "width", "height", "cx", "cy", "r", "rx", "ry", "transform", "viewBox")
+_NOT_A_NUMBER = re.compile(r"(?i)(?<![a-z])(nan|inf)")
+_SHAPES = ("path", "rect", "circle", "ellipse", "polygon", "polyline")
+
+
+def is_svg(path):
+    """Whether ``path`` names an SVG file (by its suffix, as a browser would)."""
+    return Path(path).suffix.lower() == ".svg"
+
+
+def _local(tag):
+    return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else ""
+
+
+def _href(elem):
+    return elem.get("href", elem.get("{http://www.w3.org/1999/xlink}href"))
+
+
+def _checked_tree(data, path):
+    """The document parsed by expat, checked for what svgelements would loop on or read wrongly."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise InputError(f"{path}: not a readable SVG file ({one_line(exc)})") from None
+    if _local(root.tag) != "svg":
+        raise InputError(f"{path}: not an SVG file: its root element is <{_local(root.tag)}>, not <svg>")
+    if root.get("viewBox") is None and (root.get("width") is None or root.get("height") is None):
+        raise InputError(f"{path}: the SVG has no size: give its <svg> a width and a height, or a viewBox")
+    ids = {e.get("id"): e for e in root.iter() if e.get("id") is not None}
+    for elem in root.iter():
+        for name in _NUMBER_ATTRIBUTES:
+            value = elem.get(name)
+            if value is not None and _NOT_A_NUMBER.search(value):
+                raise InputError(f"{path}: <{_local(elem.tag)}> has a {name} that is not a number ({value[:40]!r})")
+        if _local(elem.tag) == "use":
+            ref = _href(elem)
+            if ref is not None and not ref.startswith("#"):
+                raise InputError(f"{path}: <use> refers to another file ({ref[:60]!r}), which is never fetched; "
+                                 "copy what it shows into this file")
+    _expanded_size(root, ids, path)
+    return root
+
+
+def _expanded_size(root, ids, path):
+    """The number of elements the document shows with every ``<use>`` expanded; raises on a loop or
+    when it passes MAX_ELEMENTS (uses of uses that multiply)."""
+    sizes, busy = {}, set()
+
+    def size(elem):
+        key = id(elem)
+        if key in sizes:
+            return sizes[key]
+        if key in busy:
+            raise InputError(f"{path}: <use> refers to an element that holds it (a loop of references)")
+        busy.add(key)
+        total = 1 + sum(size(child) for child in elem)
+        if _local(elem.tag) == "use":
+            ref = _href(elem)
+            target = ids.get(ref[1:]) if ref else None
+            total += size(target) if target is not None else 0
+        busy.discard(key)
+        sizes[key] = total
+        if total > MAX_ELEMENTS:
+            raise InputError(f"{path}: the SVG expands to more than {MAX_ELEMENTS} elements (uses of uses)")
+        return total
+
+    import sys
+
+    depth = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(depth, 10_000))
+    try:
+        return size(root)
+    except RecursionError:
+        raise InputError(f"{path}: the SVG's elements nest too deeply") from None
+    finally:
+        sys.setrecursionlimit(depth)
+
+
+def _matrix(m):
+    return np.array([[m.a, m.c, m.e], [m.b, m.d, m.f]], dtype=np.float64)
+
+
+def _flatten(segment, affine, tolerance):
+    """Points of one curve segment in the picture (its end included, its start not), chords within ``tolerance``."""
+    n = 4
+    while True:
+        t = np.linspace(0.0, 1.0, 2 * n + 1)
+        local = np.asarray(segment.npoint(t), dtype=np.float64)
+        pts = local @ affine[:, :2].T + affine[:, 2]
+        ends, mids = pts[0::2], pts[1::2]
+        stray = np.hypot(*(mids - 0.5 * (ends[:-1] + ends[1:])).T).max() if n else 0.0
+        if stray <= tolerance or 2 * n > MAX_CURVE_POINTS:
+            return ends[1:]
+        n *= 2
+
+
+def _subpaths(element, tolerance):
+    """The element's subpaths in the picture's pixels (SVG coordinates, not yet shifted): list of (n, 2)."""
+    import svgelements as se
+
+    affine = _matrix(element.transform)
+    out, current = [], []
+    for seg in element.segments(transformed=False):
+        if isinstance(seg, se.Move):
+            if len(current) >= 3:
+                out.append(np.array(current))
+            current = [np.array([seg.end.x, seg.end.y]) @ affine[:, :2].T + affine[:, 2]]
+        elif isinstance(seg, (se.Line, se.Close)):
+            if seg.end is not None:
+                current.append(np.array([seg.end.x, seg.end.y]) @ affine[:, :2].T + affine[:, 2])
+        elif current:
+            current.extend(_flatten(seg, affine, tolerance))
+    if len(current) >= 3:
+        out.append(np.array(current))
+    out = [np.vstack(p) for p in out]
+    if any(not np.isfinite(p).all() for p in out):
+        raise ValueError("a coordinate that is not a number")
+    return out
+
+
+def _paint(e, se):
+    """How element ``e`` paints the silhouette: 'shape' (adds to it), 'white' (an opaque white fill,
+    the page's colour: takes from what is beneath, as a browser shows it on a white page) or None
+    (not a shape, not filled, hidden, or transparent)."""
+    if not isinstance(e, se.Shape) or type(e).__name__.lower() not in _SHAPES:
+        return None
+    if e.fill is None or e.fill.value is None or e.values.get("visibility") in ("hidden", "collapse"):
+        return None
+    opacity = [float(e.values.get(k, 1) or 1) for k in ("fill-opacity", "opacity")]
+    if e.fill.alpha == 0 or min(opacity) <= 0:
+        return None
+    white = (e.fill.red, e.fill.green, e.fill.blue, e.fill.alpha) == (255, 255, 255, 255) and min(opacity) >= 1
+    return "white" if white else "shape"
+
+
+def _winding(points, ring):
+    """The winding number of ``ring`` (n, 2) about each of ``points`` (F, 2)."""
+    a, b = ring, np.roll(ring, -1, axis=0)
+    x, y = points[:, :1], points[:, 1:]
+    cross = (b[:, 0] - a[:, 0]) * (y - a[:, 1]) - (x - a[:, 0]) * (b[:, 1] - a[:, 1])
+    up = (a[:, 1] <= y) & (b[:, 1] > y) & (cross > 0)
+    down = (a[:, 1] > y) & (b[:, 1] <= y) & (cross < 0)
+    return up.sum(axis=1) - down.sum(axis=1)
+
+
+def _region(subpaths, rule):
+    """The area that ``subpaths`` fill by the fill rule ``rule`` ('nonzero' or 'evenodd'): a shapely geometry."""
+    import shapely
+
+    closed = [np.vstack([p, p[:1]]) for p in subpaths]
+    lines = shapely.linestrings(np.concatenate(closed), indices=np.repeat(np.arange(len(closed)), [len(c) for c in closed]))
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
+    if not len(faces):
+        return shapely.Polygon()
+    inside = shapely.get_coordinates(shapely.point_on_surface(faces))
+    winding = sum(_winding(inside, p) for p in subpaths)
+    keep = winding != 0 if rule != "evenodd" else winding % 2 == 1
+    return shapely.union_all(faces[keep])
+
+
+def _rings_of(region, *, min_area):
+    """The region's polygons as :class:`pipeline.rings.Rings` (parts largest first, then their holes)."""
+    import shapely
+
+    from .geometry import orient_ccw, signed_area, start_at_min_x
+    from .rings import MIN_AREA_FRACTION, Rings
+
+    polygons = sorted(shapely.get_parts(region), key=lambda g: -g.area)
+    polygons = [g for g in polygons if isinstance(g, shapely.Polygon) and g.area > 0]
+    if not polygons:
+        return None
+    least = MIN_AREA_FRACTION * polygons[0].area if min_area is None else float(min_area)
+    parts, holes, dropped = [], [], 0
+    for g in polygons:
+        if g.area < least:
+            dropped += 1 + len(g.interiors)
+            continue
+        parts.append(start_at_min_x(orient_ccw(np.asarray(g.exterior.coords)[:-1])))
+        for ring in g.interiors:
+            hole = np.asarray(ring.coords)[:-1]
+            if abs(signed_area(hole)) < least:
+                dropped += 1
+                continue
+            holes.append((len(parts) - 1, start_at_min_x(orient_ccw(hole)[::-1])))
+    if not parts:
+        raise InputError(f"no part is at least {least:g} square pixels (--min-area): nothing is left to morph")
+    parent = np.array([-1] * len(parts) + [i for i, _ in holes], dtype=np.int64)
+    return Rings(tuple(parts + [h for _, h in holes]), parent, dropped)
+
+
+def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
+    """Read an SVG file: the rings of its filled shapes and the size of its picture.
+
+    Parameters
+    ----------
+    path : str or Path
+    tolerance : float, keyword-only
+        The most a flattened chord strays from its curve or arc, in the picture's pixels.
+    min_area : float, optional, keyword-only
+        Parts and holes smaller than this (square pixels) are left out and counted; by default 0.1%
+        of the largest part's area, as for images (:data:`pipeline.rings.MIN_AREA_FRACTION`).
+
+    Returns
+    -------
+    rings : pipeline.rings.Rings
+        In the picture's pixel coordinates (see the module's description).
+    shape : tuple of int
+        The picture's (height, width).
+
+    Examples
+    --------
+    A square with a square hole (even-odd) and a dot beside it, in a picture of 40 x 30 pixels (the
+    dot's area is a little below pi * 16: its arcs are flattened into chords):
+
+    >>> import tempfile
+    >>> doc = ('<svg xmlns="http://www.w3.org/2000/svg" width="40" height="30">'
+    ...        '<path fill-rule="evenodd" d="M4 4H24V24H4Z M10 10H18V18H10Z"/><circle cx="32" cy="8" r="4"/></svg>')
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     _ = (Path(d) / "a.svg").write_text(doc)
+    ...     rings, shape = read_svg(Path(d) / "a.svg")
+    >>> shape, rings.parent.tolist(), [round(float(a), 1) for a in rings.areas()]
+    ((30, 40), [-1, -1, 0], [400.0, 49.9, -64.0])
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it ({one_line(exc.strerror or exc)})") from None
+    if len(data) > MAX_BYTES:
+        raise InputError(f"{path}: the SVG is {len(data) / 2**20:.0f} MB, more than the {MAX_BYTES // 2**20} MB read")
+    if not (isinstance(tolerance, (int, float)) and 0 < tolerance <= 1):
+        raise InputError(f"tolerance must be a number of pixels in (0, 1], got {tolerance!r}")
+    _checked_tree(data, path)
+    import io
+
+    import shapely
+    import svgelements as se
+
+    try:
+        doc = se.SVG.parse(io.BytesIO(data), reify=False)
+        width, height = float(doc.width), float(doc.height)
+        if not (np.isfinite(width) and np.isfinite(height) and width >= 1 and height >= 1):
+            raise InputError(f"{path}: the SVG's picture is {width:g} x {height:g}: give it a width and a height "
+                             "(or a viewBox) of at least one pixel")
+        region = shapely.Polygon()
+        for e in doc.elements():
+            paint = _paint(e, se)
+            if paint is None:
+                continue
+            subpaths = _subpaths(e, tolerance)
+            if subpaths:
+                filled = _region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())
+                region = shapely.difference(region, filled) if paint == "white" else shapely.union(region, filled)
+    except InputError:
+        raise
+    except (ValueError, TypeError, ArithmeticError, AttributeError, IndexError, KeyError) as exc:
+        raise InputError(f"{path}: cannot read the SVG's shapes ({one_line(exc)})") from None
+    region = shapely.affinity.translate(region, -0.5, -0.5)  # pixel (r, c) spans c - 0.5 .. c + 0.5
+    try:
+        rings = _rings_of(region, min_area=min_area)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    if rings is None:
+        raise InputError(f"{path}: the SVG fills nothing: no path, rect, circle, ellipse, polygon or polyline "
+                         "with a fill")
+    return rings, (int(np.ceil(height - 1e-9)), int(np.ceil(width - 1e-9)))
