@@ -21,6 +21,7 @@ from .choices import EASES, FOREGROUNDS, MATCHES, METHODS, MP4_PRESETS, PARTS, S
 from .errors import InputError, one_line
 from .options import (
     DEFAULT_PAIR,
+    FRAME_FORMATS,
     MAX_PIXELS,
     MAX_SIDE,
     MP4_CRF,
@@ -141,9 +142,11 @@ def _morph_parser(sub):
         "With no image, morphs France to Germany from the package's data/.",
         epilog=EXAMPLES,
     )
-    m.add_argument("images", nargs="*", metavar="IMAGE", help="PNG, GIF, JPEG, TIFF or BMP silhouettes (2 or more)")
+    m.add_argument("images", nargs="*", metavar="IMAGE",
+                   help="PNG, GIF, JPEG, TIFF or BMP silhouettes, or SVG files (2 or more)")
     m.add_argument("-o", "--output", default="morph.gif",
-                   help="output: .gif, .mp4, or a folder for PNG frames (default: morph.gif)")
+                   help="output: .gif, .mp4, .svg (animated SVG), .json (Lottie), or a folder for PNG frames "
+                   "(SVG frames with --format svg) (default: morph.gif)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
     # the options of MorphOptions: only those given reach it, so that its defaults are the only ones
     _contour_options(m)
@@ -195,6 +198,8 @@ def _picture_options(m):
     g.add_argument("--size", metavar="WxH", type=_parsed(parse_size),
                    help=f"the picture's size (default: the inputs' size, at most {MAX_SIDE} on a side; "
                    "the view zooms out only where a frame would leave it)")
+    g.add_argument("--format", dest="frame_format", choices=FRAME_FORMATS,
+                   help="the frames of -o FOLDER/: png (default) or svg, one static SVG per frame")
     g.add_argument("--crf", type=float, help=f"MP4: x264's quality, 0 (lossless) to 51 (default: {MP4_CRF:g})")
     g.add_argument("--preset", help=f"MP4: x264's speed, {MP4_PRESETS[0]} ... {MP4_PRESETS[-1]} (default: {MP4_PRESET})")
     g = m.add_argument_group("other outputs", argument_default=argparse.SUPPRESS)

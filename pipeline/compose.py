@@ -50,9 +50,10 @@ def morph_images(paths, out, **options):
     Parameters
     ----------
     paths : sequence of str or Path
-        Two images, or more for a keyframe sequence.
+        Two images, or more for a keyframe sequence; SVG files too (:func:`pipeline.read_svg`).
     out : str or Path
-        ``.gif``, ``.mp4``, or a folder for PNG frames.
+        ``.gif``, ``.mp4``, ``.svg`` (an animated SVG, :mod:`pipeline.writers.svg`), ``.json`` (a
+        Lottie animation, :mod:`pipeline.writers.lottie`), or a folder of frames.
     method : str, keyword-only
         One of :data:`pipeline.METHODS` (default ``'mr'``).
     points, coarse, smooth, foreground, max_pixels
@@ -84,6 +85,8 @@ def morph_images(paths, out, **options):
     crf, preset : float and str, optional, keyword-only
         x264's constant rate factor (0 lossless to 51) and preset for an MP4 (default
         :data:`pipeline.options.MP4_CRF`, :data:`~pipeline.options.MP4_PRESET`).
+    frame_format : {'png', 'svg'}, keyword-only
+        The frames of a folder ``out``: PNG (the default) or one static SVG per frame.
     progress : bool, keyword-only
         Show a progress bar on stderr.
 

@@ -50,6 +50,10 @@ MP4_PRESET = "veryfast"
 MP4_CRF = 16
 #: Output kinds by file-name ending; any other path names a folder of PNG frames.
 VIDEO_SUFFIXES = (".gif", ".mp4")
+#: Vector outputs by their ending: an animated SVG, a Lottie animation (JSON).
+VECTOR_SUFFIXES = {".svg": "svg", ".json": "lottie"}
+#: The formats of a folder of frames (``--format``).
+FRAME_FORMATS = ("png", "svg")
 
 _NAMED = {
     "white": (255, 255, 255), "black": (0, 0, 0), "red": (220, 30, 30), "green": (30, 160, 60),
@@ -145,13 +149,17 @@ def parse_size(text):
 
 
 def output_kind(path):
-    """``'gif'``, ``'mp4'`` or ``'folder'`` for an output path; other image endings are refused."""
+    """``'gif'``, ``'mp4'``, ``'svg'`` (animated), ``'lottie'`` (``.json``) or ``'folder'`` (of frames)
+    for an output path; other endings are refused."""
     suffix = Path(path).suffix.lower()
     if suffix in VIDEO_SUFFIXES:
         return suffix[1:]
+    if suffix in VECTOR_SUFFIXES:
+        return VECTOR_SUFFIXES[suffix]
     if suffix == "" or Path(path).is_dir():
         return "folder"
-    raise InputError(f"{path}: {suffix!r} is not a valid output, must be '.gif', '.mp4' or a folder for PNG frames")
+    raise InputError(f"{path}: {suffix!r} is not a valid output, must be '.gif', '.mp4', '.svg' (animated), '.json' "
+                     "(Lottie) or a folder of frames")
 
 
 def check_fps(fps):
@@ -162,14 +170,14 @@ def check_fps(fps):
 
 
 def check_frames_folder(target):
-    """Refuse to replace a folder that holds anything but ``frame_NNNNN.png`` files."""
+    """Refuse to replace a folder that holds anything but frames (``frame_NNNNN.png`` or ``.svg`` files)."""
     target = Path(target)
     if target.is_dir():
-        others = [p.name for p in target.iterdir() if not re.fullmatch(r"frame_\d{5}\.png", p.name)]
+        others = [p.name for p in target.iterdir() if not re.fullmatch(r"frame_\d{5}\.(png|svg)", p.name)]
         if others:
             raise InputError(
                 f"{target}: the folder exists and holds other files ({others[0]}, ...); "
-                "give a new folder, or one that holds only frame_*.png"
+                "give a new folder, or one that holds only frame_*.png or frame_*.svg"
             )
 
 
@@ -280,6 +288,7 @@ class MorphOptions:
     sheet_frames: int = None
     crf: float = None
     preset: str = None
+    frame_format: str = "png"
     progress: bool = False
 
     @classmethod
@@ -396,10 +405,12 @@ def _picture_fields(o, out):
     if o.preset is not None:
         check_choice("preset", o.preset)
     check_choice("ease", o.ease)
+    _check_vector(o, out, levels)
     return {
         "levels": levels, "level": None if o.level is None else whole("level", o.level, 0, 30),
         "crf": None if o.crf is None else _number("crf", o.crf, 0, 51),
-        "frames": whole("frames", o.frames, 1, 100_000), "hold": whole("hold", o.hold, 0, 100_000),
+        "frame_format": o.frame_format, "frames": whole("frames", o.frames, 1, 100_000),
+        "hold": whole("hold", o.hold, 0, 100_000),
         "fps": check_fps(o.fps), "thickness": _number("thickness", o.thickness, 0.25, 64),
         "color": parse_color(o.color), "background": parse_color(o.background),
         "size": None if o.size is None else parse_size(o.size),
@@ -408,6 +419,22 @@ def _picture_fields(o, out):
         "sheet": None if o.sheet is None else _path("sheet", o.sheet),
         "pingpong": bool(o.pingpong), "progress": bool(o.progress),
     }
+
+
+def _check_vector(o, out, levels):
+    """The options that a vector output (an animated SVG, Lottie, SVG frames) cannot honour."""
+    if o.frame_format not in FRAME_FORMATS:
+        raise InputError(f"--format {o.frame_format!r} is not a format of frames, must be one of {', '.join(FRAME_FORMATS)}")
+    kind = None if out is None else output_kind(out)
+    if o.frame_format != "png" and kind != "folder":
+        raise InputError(f"--format sets the frames of a folder, but {out} is not one: give -o FOLDER/")
+    if kind not in ("svg", "lottie") and o.frame_format != "svg":
+        return
+    what = f"{out}: an animated SVG" if kind == "svg" else f"{out}: a Lottie file" if kind == "lottie" else "SVG frames"
+    if levels is not None and len(levels) > 1:
+        raise InputError(f"{what} has one level of detail: give --level L, not --levels")
+    if o.outline:
+        raise InputError(f"{what} fills the shapes: --outline draws them in pixels only (PNG, GIF, MP4)")
 
 
 def _check_outputs(out, kind, o, paths):

@@ -27,7 +27,7 @@ class Sinks:
     def __init__(self, outputs, out, options):
         self.options = options
         self.colours = palette(options.color, options.background)
-        self.kind, self.video = stage_video(outputs, out)
+        self.kind, self.video = stage_video(outputs, out, options.frame_format)
         self.sheet = None if options.sheet is None else outputs.stage(options.sheet)
         self.curves = None if options.curves is None else outputs.stage(options.curves)
         self.writer = self._writer()
@@ -40,6 +40,9 @@ class Sinks:
     def begin(self, canvas):
         """Start the encoder for frames of this canvas (its levels side by side)."""
         o = self.options
+        if getattr(self.writer, "vector", False):
+            self.writer.begin(canvas)  # the rings' layout comes with the plan (write)
+            return
         self.writer.begin((canvas.height, canvas.width * (len(o.levels) if o.levels is not None else 1)))
 
     def restart(self, canvas):
@@ -62,8 +65,12 @@ class Sinks:
         o, plan = self.options, store.plan
         style = {"outline": o.outline, "thickness": o.thickness, "closed": plan.closed}
         sheet = None if self.sheet is None else SheetSink(self.sheet, canvas, o.sheet_frames, self.colours, plan=plan)
-        images = ahead(draw(store, canvas, style=style, sheet=sheet, watch=watch, settler=settler, inside=inside),
-                       nice=self.writer.drawing_nice)
+        vector = getattr(self.writer, "vector", False)
+        if vector:  # curves, not pixels: the frames' points at the drawn level, with the rings' layout
+            rings = plan.level_rings()[0]
+            self.writer.begin(canvas, rings, None if rings is None else plan.layout.parent)
+        images = ahead(draw(store, canvas, style=style, sheet=sheet, watch=watch, settler=settler, inside=inside,
+                            raster=not vector), nice=self.writer.drawing_nice)
         with _progress(len(plan.t), o.progress) as bar:
             for image in images:
                 with watch("encode"):

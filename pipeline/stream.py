@@ -214,9 +214,20 @@ def ahead(items, depth=4, *, nice=0):
         worker.join()
 
 
-def draw(store, canvas, *, style, sheet, watch, settler, inside=None):
+def _picture(per_level, canvas, rings, names, style):
+    """One frame's coverage image: its levels drawn side by side, each labelled when there are several."""
+    drawn = [rasterize(f, canvas, rings=r, **style) for f, r in zip(per_level, rings)]
+    if names is not None:
+        for panel, name in zip(drawn, names):
+            corner = panel[-name.shape[0]:, : name.shape[1]]
+            np.maximum(corner, name, out=corner)
+    return panels(drawn)
+
+
+def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=True):
     """Every output frame of the store's plan as one coverage image (its levels side by side); fills
-    the contact sheet on the way.
+    the contact sheet on the way. With ``raster`` False, each frame's points at the first drawn level
+    instead (for the vector writers), the sheet filled all the same.
 
     A morph that ``settler`` settled into another raises MorphChanged (the last frame is not handed
     over before the morphs have settled). With ``inside`` = (lower, upper), a chunk of frames that
@@ -236,12 +247,7 @@ def draw(store, canvas, *, style, sheet, watch, settler, inside=None):
         for k in range(len(frames)):
             with watch("render"):
                 per_level = [v[k] for v in views]
-                drawn = [rasterize(f, canvas, rings=r, **style) for f, r in zip(per_level, rings)]
-                if names is not None:
-                    for panel, name in zip(drawn, names):
-                        corner = panel[-name.shape[0]:, : name.shape[1]]
-                        np.maximum(corner, name, out=corner)
-                image = panels(drawn)
+                image = _picture(per_level, canvas, rings, names, style) if raster else per_level[0]
                 if sheet is not None:
                     sheet.add(start + k, per_level, style)
             if start + k == len(plan.t) - 1 and settler.changed(wait=True):

@@ -59,7 +59,8 @@ def test_first_and_last_frames_are_what_chromium_draws(tmp_path):
     out = tmp_path / "frames"
     assert main(["morph", str(a), str(b), "-o", str(out), "--parts", "all", "--frames", "5", "--color", "black",
                  "--background", "white", "--curves", str(tmp_path / "c.npz"), "-q"]) == 0
-    assert np.allclose(np.load(tmp_path / "c.npz")["to_pixels"], [[1, 0, 0], [0, 1, 0]])  # the view is the pictures'
+    with np.load(tmp_path / "c.npz") as curves:
+        assert np.allclose(curves["to_pixels"], [[1, 0, 0], [0, 1, 0]])  # the view is the pictures'
     frames = sorted(out.glob("*.png"))
     driver = chromium()
     try:

@@ -1,4 +1,5 @@
-"""The writers of the frames: GIF, MP4 and folders of PNG frames, one class a format, one frame at a time.
+"""The writers of the frames: GIF, MP4 and folders of PNG frames, one class a format, one frame at a time;
+and the vector writers (animated SVG, SVG frames, Lottie), which take the frames' curves instead.
 
 Frames are *coverage* images (uint8, 0 = background, 255 = foreground, anti-aliased values between)
 that a writer colours with a :func:`palette` from background to foreground colour (GIF keeps them
@@ -9,6 +10,8 @@ written and synced: a failed run leaves an existing output as it was.
 
 * :class:`FrameWriter`: the interface (``begin``, ``append``, ``close``, ``abort``);
 * :mod:`~pipeline.writers.gif`, :mod:`~pipeline.writers.mp4`, :mod:`~pipeline.writers.png`: the formats;
+* :mod:`~pipeline.writers.svg`, :mod:`~pipeline.writers.lottie`: the vector formats
+  (:mod:`~pipeline.writers.vector`: what they share);
 * :mod:`~pipeline.writers.npz`: the one NPZ writer (``--curves``, :meth:`pipeline.MRCurve.save`);
 * :func:`frame_writer` and :func:`open_writer`: a writer by the output's kind or ending.
 """
@@ -22,7 +25,7 @@ from ..atomic import Transaction, describe
 from ..errors import InputError
 from ..options import check_fps, check_frames_folder, output_kind
 
-__all__ = ["FrameWriter", "palette", "frame_writer", "stage_video", "open_writer", "widen_pipe"]
+__all__ = ["FrameWriter", "palette", "frame_writer", "stage_video", "open_writer", "widen_pipe", "VECTOR_KINDS"]
 
 
 def palette(foreground=(255, 255, 255), background=(0, 0, 0)):
@@ -128,16 +131,28 @@ class FrameWriter:
             pass
 
 
-def stage_video(outputs, path):
-    """Stage ``path`` (a .gif, .mp4 or frames folder) in a :class:`pipeline.atomic.Transaction`: (kind, staged)."""
+def stage_video(outputs, path, frame_format="png"):
+    """Stage ``path`` (a .gif, .mp4, .svg, .json or frames folder) in a :class:`pipeline.atomic.Transaction`:
+    (kind, staged); a folder of SVG frames (``frame_format`` 'svg') is the kind 'svg-folder'."""
     kind = output_kind(path)
     if kind == "folder":
         check_frames_folder(path)
-    return kind, outputs.stage(path, folder=kind == "folder")
+    staged = outputs.stage(path, folder=kind == "folder")
+    return ("svg-folder" if kind == "folder" and frame_format == "svg" else kind), staged
+
+
+#: The kinds of output whose writers take curves, not pixels (:class:`pipeline.writers.vector.VectorWriter`).
+VECTOR_KINDS = ("svg", "lottie", "svg-folder")
 
 
 def frame_writer(kind, staged, colours, *, fps, **mp4):
     """The writer of ``kind`` for a staged output (``mp4``: ``crf`` and ``preset`` for x264)."""
+    if kind in VECTOR_KINDS:
+        from .lottie import LottieWriter
+        from .svg import SvgAnimationWriter, SvgFramesWriter
+
+        cls = {"svg": SvgAnimationWriter, "lottie": LottieWriter, "svg-folder": SvgFramesWriter}[kind]
+        return cls(staged.path, colours, fps=fps, name=staged.target)
     if kind == "gif":
         from .gif import GIF_SHORTEST_DELAY, GifWriter
 
