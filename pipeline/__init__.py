@@ -51,13 +51,15 @@ _PUBLIC = {
     "NotBinaryWarning": "images",
     "read_mask": "images",
     "read_svg": "svg",
+    "text_rings": "text",
     "open_writer": "writers",
 }
 #: The submodules, loaded on first use (``pipeline.metrics`` and so on).
 _SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage",
                "crossings", "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires",
                "options", "parts", "partsfix", "plan", "regress", "render", "ringmatch", "rings", "sampling",
-               "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep", "testing", "tracks", "validity", "writers")
+               "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep", "testing", "text", "tracks",
+               "validity", "writers")
 
 __all__ = list(_PUBLIC)
 

@@ -50,6 +50,8 @@ examples:
   mrmorph morph a.png b.png --points 1536 --method intrinsic-affine
   mrmorph morph a.png b.png --match elastic    features meet features (nose to nose)
   mrmorph morph A.png B.png --parts all        every part and hole: letters, islands, lakes
+  mrmorph morph logo1.svg logo2.svg -o m.svg   vector in, an animated SVG out (or .json: Lottie)
+  mrmorph morph HELLO WORLD --text -o hw.gif   words set in a font (--font F.ttf; default DejaVu Sans Bold)
   mrmorph morph a.png b.png --anchors "10,40 200,35 120,300" --anchors "5,60 180,20 90,250"
   mrmorph sweep data/mpeg7 -o results --pairs random:40 --methods mr,linear
   mrmorph report results                      rebuild results/report.html (open it in a browser)
@@ -163,8 +165,12 @@ def _contour_options(m):
                    help="3 to 8 corresponding points on the outline, in pixels, clockwise on the screen; give it once per image")
     g.add_argument("--smooth", type=float, metavar="SIGMA", help="blur the mask by SIGMA pixels first")
     g.add_argument("--parts", choices=PARTS,
-                   help="largest (default): the outer boundary of the largest part; all: every part and every hole "
-                        "(letters, logos, countries with islands), rings matched to rings, the others born or vanishing")
+                   help="largest: the outer boundary of the largest part (the default for images); all: every part and "
+                        "every hole (letters, logos, countries with islands), rings matched to rings, the others born or "
+                        "vanishing (the default for two SVGs or texts)")
+    g.add_argument("--text", action="store_true",
+                   help="the inputs are texts, one line each, set in --font (default: DejaVu Sans Bold, shipped)")
+    g.add_argument("--font", metavar="FILE.ttf", help="set every input as a text in this font (.ttf or .otf)")
     g.add_argument("--min-area", type=float, metavar="PX",
                    help="with --parts all, leave out parts and holes smaller than PX square pixels "
                         "(default: 0.1%% of the largest part)")

@@ -50,7 +50,8 @@ def morph_images(paths, out, **options):
     Parameters
     ----------
     paths : sequence of str or Path
-        Two images, or more for a keyframe sequence; SVG files too (:func:`pipeline.read_svg`).
+        Two images, or more for a keyframe sequence; SVG files too (:func:`pipeline.read_svg`), or
+        texts with ``text`` or ``font``.
     out : str or Path
         ``.gif``, ``.mp4``, ``.svg`` (an animated SVG, :mod:`pipeline.writers.svg`), ``.json`` (a
         Lottie animation, :mod:`pipeline.writers.lottie`), or a folder of frames.
@@ -60,6 +61,11 @@ def morph_images(paths, out, **options):
         As for :func:`load_contour` (``coarse`` defaults to 3, or the number of anchors).
     anchors : sequence of array_like (K, 2) or str, keyword-only
         One set per image; they fix the correspondence (not with ``match``).
+    parts : {'largest', 'all'}, optional, keyword-only
+        The outer boundary of the largest part, or every part and hole (:class:`pipeline.PartsMorph`);
+        by default every ring for two SVGs or texts, the largest part's outline otherwise.
+    min_area : float, optional, keyword-only
+        With ``parts='all'``, parts and holes smaller than this (square pixels) are left out.
     match : {'minx', 'shift', 'elastic'}, keyword-only
         How each image's contour is matched to the one before it (:func:`pipeline.correspond`):
         from the vertices of minimal x (the default), by the best cyclic shift under a
@@ -85,6 +91,9 @@ def morph_images(paths, out, **options):
     crf, preset : float and str, optional, keyword-only
         x264's constant rate factor (0 lossless to 51) and preset for an MP4 (default
         :data:`pipeline.options.MP4_CRF`, :data:`~pipeline.options.MP4_PRESET`).
+    text, font : bool and str or Path, optional, keyword-only
+        The inputs are texts (one line each) set in ``font``, a .ttf or .otf (DejaVu Sans Bold,
+        shipped with the package, when None); ``font`` alone implies ``text`` (:func:`pipeline.text.text_rings`).
     frame_format : {'png', 'svg'}, keyword-only
         The frames of a folder ``out``: PNG (the default) or one static SVG per frame.
     progress : bool, keyword-only
@@ -115,7 +124,7 @@ def _run(paths, out, o):
         try:
             shapes, notes = prepare_shapes(paths, points=o.points, coarse=o.coarse, anchors=o.anchors, smooth=o.smooth,
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels,
-                                           parts=o.parts, min_area=o.min_area, watch=watch)
+                                           parts=o.parts, min_area=o.min_area, text=o.text, font=o.font, watch=watch)
             images = [s.image_shape for s in shapes]
             canvas, _ = choose_canvas(images, np.full(2, np.inf), np.full(2, -np.inf), size=o.size)  # the inputs' view
             panels = len(o.levels) if o.levels is not None else 1

@@ -268,8 +268,10 @@ class MorphOptions:
     smooth: float = 0.0
     foreground: str = "auto"
     match: str = "minx"
-    parts: str = "largest"
+    parts: str = None
     min_area: float = None
+    text: bool = False
+    font: Path = None
     max_pixels: int = None
     frames: int = 60
     fps: float = 30.0
@@ -307,15 +309,15 @@ class MorphOptions:
         o = replace(cls(), **options)
         if isinstance(paths, (str, bytes, os.PathLike)):
             raise InputError(f"paths must be a list of image files, got one: {paths!r}; give [source, target, ...]")
-        paths = [_path("an image", p) for p in paths]
+        paths = [_path("a text" if o.text or o.font is not None else "an image", p) for p in paths]
         if out is not None:
             out = _path("the output", out)
         if len(paths) < least:
             raise InputError(f"a morph needs at least {least} images, got {len(paths)}")
-        checked = replace(o, **_contour_fields(o, len(paths)), **_picture_fields(o, out))
+        checked = replace(o, **_contour_fields(o, paths), **_picture_fields(o, out))
         if out is not None:
             out = Path(out)
-            _check_outputs(out, output_kind(out), checked, paths)
+            _check_outputs(out, output_kind(out), checked, [] if checked.text else paths)  # a text is no file
             if checked.size is not None:
                 panels = len(checked.levels) if checked.levels is not None else 1
                 check_picture(checked.size[0] * panels, checked.size[1], kind=output_kind(out))
@@ -330,6 +332,8 @@ class MorphOptions:
             levels=None if self.levels is None else list(self.levels),
             curves=None if self.curves is None else str(self.curves), sheet=None if self.sheet is None else str(self.sheet),
             color=list(self.color), background=list(self.background), size=None if self.size is None else list(self.size),
+            font=str(self.font) if self.font is not None else _default_font() if self.text else None,
+            input_kinds=[input_kind(p, text=self.text) for p in paths],
         )
         return record
 
@@ -342,8 +346,32 @@ def _real(path):
         return Path(os.path.abspath(path))
 
 
-def _contour_fields(o, count):
-    """The checked options of the contours and their correspondence: method, match, anchors, coarse, points."""
+def _default_font():
+    from .text import DEFAULT_FONT
+
+    return str(DEFAULT_FONT)
+
+
+def input_kind(path, *, text=False):
+    """What an input is: 'text' (set in a font), 'svg' (by its ending) or 'image'."""
+    return "text" if text else "svg" if Path(path).suffix.lower() == ".svg" else "image"
+
+
+def _font(o):
+    """The checked font and text options: (text, font), the font a Path or None (the package's own)."""
+    font = None if o.font is None else _path("the font", o.font)
+    if font is not None and not font.is_file():
+        raise InputError(f"{font}: no such font file (give a .ttf or .otf; without --font, --text uses DejaVu Sans Bold)")
+    if not isinstance(o.text, bool):
+        raise InputError(f"text must be True or False, got {o.text!r}")
+    return o.text or font is not None, font
+
+
+def _contour_fields(o, paths):
+    """The checked options of the contours and their correspondence: method, match, anchors, coarse, points,
+    parts (by default every ring of texts and SVGs where that goes, the largest part's outline otherwise)."""
+    count = len(paths)
+    text, font = _font(o)
     check_choice("method", o.method)
     check_choice("match", o.match)
     check_choice("foreground", o.foreground)
@@ -357,12 +385,19 @@ def _contour_fields(o, count):
                              "coarse vertices, so give one or the other")
         coarse = len(anchors[0])
     coarse = 3 if coarse is None else whole("coarse", coarse, 3, 64)
+    parts = o.parts
+    if parts is None:  # a text or an SVG is a shape of several rings, where the morph of several rings goes
+        vector = all(input_kind(p, text=text) != "image" for p in paths)
+        parts = "all" if vector and anchors is None and count == 2 and not o.smooth and METHODS[o.method].closed \
+            else "largest"
+    o = replace(o, parts=parts)
     _check_parts(o, count, anchors)
     min_area = o.min_area
     if min_area is not None and (not isinstance(min_area, numbers.Real) or isinstance(min_area, bool)
                                  or not 0 <= min_area < float("inf")):
         raise InputError(f"min_area (--min-area) must be an area of 0 or more square pixels, got {min_area!r}")
     return {"coarse": coarse, "min_area": min_area, "anchors": anchors, "points": _points(o.points, coarse),
+            "parts": parts, "text": text, "font": font,
             "smooth": _number("smooth", o.smooth, 0, 50),
             "max_pixels": MAX_PIXELS if o.max_pixels is None else whole("max_pixels", o.max_pixels, 1)}
 
@@ -372,7 +407,7 @@ def _check_parts(o, count, anchors):
     check_choice("parts", o.parts)
     if o.parts != "all":
         if o.min_area is not None:
-            raise InputError("--min-area goes with --parts all (with the default --parts largest there is only one ring)")
+            raise InputError("--min-area goes with --parts all (with --parts largest there is only one ring)")
         return
     if anchors is not None:
         raise InputError("--anchors place the coarse vertices of one outline; with --parts all there are several: "

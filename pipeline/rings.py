@@ -21,7 +21,7 @@ from .contour import _binary_cycles, components, contour_length, trace
 from .errors import InputError
 from .geometry import orient_ccw, signed_area, start_at_min_x
 
-__all__ = ["Rings", "trace_rings", "MIN_AREA_FRACTION"]
+__all__ = ["Rings", "trace_rings", "fill_region", "rings_from_region", "MIN_AREA_FRACTION"]
 
 #: Parts and holes smaller than this fraction of the largest part's area are dropped by default.
 MIN_AREA_FRACTION = 1e-3
@@ -137,3 +137,60 @@ def trace_rings(mask, *, min_area=None):
     rings = tuple(parts + [h for _, h in holes])
     parent = np.array([-1] * len(parts) + [i for i, _ in holes], dtype=np.int64)
     return Rings(rings, parent, dropped)
+
+
+def _winding(points, ring):
+    """The winding number of ``ring`` (n, 2) about each of ``points`` (F, 2)."""
+    a, b = ring, np.roll(ring, -1, axis=0)
+    x, y = points[:, :1], points[:, 1:]
+    cross = (b[:, 0] - a[:, 0]) * (y - a[:, 1]) - (x - a[:, 0]) * (b[:, 1] - a[:, 1])
+    up = (a[:, 1] <= y) & (b[:, 1] > y) & (cross > 0)
+    down = (a[:, 1] > y) & (b[:, 1] <= y) & (cross < 0)
+    return up.sum(axis=1) - down.sum(axis=1)
+
+
+def fill_region(subpaths, rule):
+    """The area that closed ``subpaths`` (list of (n, 2)) fill by the fill rule ``rule`` ('nonzero' or
+    'evenodd'), as a shapely geometry: the subpaths are cut where they cross (GEOS), and each face is kept
+    by the winding number of a point inside it, so that crossing and overlapping subpaths fill as a
+    browser or a font rasteriser fills them."""
+    import shapely
+
+    closed = [np.vstack([p, p[:1]]) for p in subpaths]
+    lines = shapely.linestrings(np.concatenate(closed), indices=np.repeat(np.arange(len(closed)), [len(c) for c in closed]))
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
+    if not len(faces):
+        return shapely.Polygon()
+    inside = shapely.get_coordinates(shapely.point_on_surface(faces))
+    winding = sum(_winding(inside, p) for p in subpaths)
+    keep = winding != 0 if rule != "evenodd" else winding % 2 == 1
+    return shapely.union_all(faces[keep])
+
+
+def rings_from_region(region, *, min_area=None):
+    """The polygons of a shapely ``region`` as :class:`Rings` (parts largest first, then their holes, each
+    ring started at its vertex of minimal x), or None when it has none; parts and holes below
+    ``min_area`` (by default :data:`MIN_AREA_FRACTION` of the largest part) are dropped and counted."""
+    import shapely
+
+    polygons = sorted(shapely.get_parts(region), key=lambda g: -g.area)
+    polygons = [g for g in polygons if isinstance(g, shapely.Polygon) and g.area > 0]
+    if not polygons:
+        return None
+    least = MIN_AREA_FRACTION * polygons[0].area if min_area is None else float(min_area)
+    parts, holes, dropped = [], [], 0
+    for g in polygons:
+        if g.area < least:
+            dropped += 1 + len(g.interiors)
+            continue
+        parts.append(start_at_min_x(orient_ccw(np.asarray(g.exterior.coords)[:-1])))
+        for ring in g.interiors:
+            hole = np.asarray(ring.coords)[:-1]
+            if abs(signed_area(hole)) < least:
+                dropped += 1
+                continue
+            holes.append((len(parts) - 1, start_at_min_x(orient_ccw(hole)[::-1])))
+    if not parts:
+        raise InputError(f"no part is at least {least:g} square pixels (--min-area): nothing is left to morph")
+    parent = np.array([-1] * len(parts) + [i for i, _ in holes], dtype=np.int64)
+    return Rings(tuple(parts + [h for _, h in holes]), parent, dropped)

@@ -83,13 +83,24 @@ class Shape:
     rings: object = None  # with parts='all': every part and hole (pipeline.rings.Rings), dense; resampled by the morph
 
 
-def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="largest", min_area=None):
-    """One image read and traced: (Shape, the note of what its contour ignores or None).
+def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="largest", min_area=None, text=False,
+                font=None):
+    """One image (an SVG, or a text set in ``font`` with ``text``) read and traced: (Shape, the note of what
+    its contour ignores or None).
 
     With ``parts='all'`` the shape keeps every ring (``rings``) when it has more than one."""
     path = Path(path)
-    if is_svg(path):
-        return _read_svg_shape(path, parts=parts, min_area=min_area, coarse=coarse, watch=watch)
+    if text or is_svg(path):
+        with watch("read"):
+            if text:
+                from .text import text_rings
+
+                rings, shape = text_rings(str(path), font, min_area=min_area)
+            else:
+                from .svg import read_svg
+
+                rings, shape = read_svg(path, min_area=min_area)
+        return _vector_shape(path, rings, shape, parts=parts, coarse=coarse, what="text" if text else "SVG")
     with watch("read"):
         mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
     if not mask.any():
@@ -113,21 +124,17 @@ def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="l
     return Shape(path, mask.shape, outline.points), outline.ignored(path)
 
 
-def _read_svg_shape(path, *, parts, min_area, coarse, watch):
-    """An SVG read (:func:`pipeline.svg.read_svg`): (Shape, note), as :func:`_read_shape` for an image.
+def _vector_shape(path, rings, shape, *, parts, coarse, what):
+    """The Shape of an SVG's or a text's rings: (Shape, note), as :func:`_read_shape` for an image.
 
     With ``parts='largest'`` the contour is the outer ring of the largest part, and the note names
     what it leaves out, as for an image."""
-    from .svg import read_svg
-
-    with watch("read"):
-        rings, shape = read_svg(path, min_area=min_area)
     notes = [rings.note(path)] if rings.note(path) else []
     if parts == "all" and len(rings) > 1:
         return Shape(path, shape, rings.rings[0], rings=rings), "; ".join(notes) or None
     outline = rings.rings[0]
     if len(outline) < 3 or contour_length(outline) < max(coarse, 8):
-        raise InputError(f"{path}: the SVG's largest shape is too small: its outline is {contour_length(outline):.1f} "
+        raise InputError(f"{path}: the {what}'s largest shape is too small: its outline is {contour_length(outline):.1f} "
                          f"pixels long, at least {max(coarse, 8)} needed")
     others, holes = len(rings.parts) - 1, len(rings) - len(rings.parts)
     left = [f"{n} {w}{'s' * (n > 1)}" for n, w in ((others, "other part"), (holes, "hole")) if n]
@@ -152,7 +159,7 @@ def _read_shapes(paths, **options):
 
 
 def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0, foreground="auto", match="minx",
-                   max_pixels=MAX_PIXELS, parts="largest", min_area=None, watch=None):
+                   max_pixels=MAX_PIXELS, parts="largest", min_area=None, text=False, font=None, watch=None):
     """Read every image, resample every contour to the same N and match each to the one before it.
 
     The first six stages. ``coarse`` is 3 by default, or the number of anchors (one set per
@@ -170,10 +177,11 @@ def prepare_shapes(paths, *, points=None, coarse=None, anchors=None, smooth=0.0,
     """
     options = MorphOptions.check(paths, least=1, points=points, coarse=coarse, anchors=anchors, smooth=smooth,
                                  foreground=foreground, match=match, max_pixels=max_pixels, parts=parts,
-                                 min_area=min_area)
+                                 min_area=min_area, text=text, font=font)
     watch = watch or Stopwatch()
     read = _read_shapes(paths, smooth=options.smooth, foreground=options.foreground, coarse=options.coarse,
-                        max_pixels=options.max_pixels, parts=options.parts, min_area=options.min_area, watch=watch)
+                        max_pixels=options.max_pixels, parts=options.parts, min_area=options.min_area, text=options.text,
+                        font=options.font, watch=watch)
     shapes, notes = [s for s, _ in read], [note for _, note in read if note]
     if any(s.rings is not None for s in shapes):
         from .rings import Rings

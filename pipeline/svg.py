@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, one_line
+from .rings import fill_region, rings_from_region
 
 __all__ = ["read_svg", "is_svg", "TOLERANCE"]
 
@@ -177,61 +178,6 @@ def _paint(e, se):
     return "white" if white else "shape"
 
 
-def _winding(points, ring):
-    """The winding number of ``ring`` (n, 2) about each of ``points`` (F, 2)."""
-    a, b = ring, np.roll(ring, -1, axis=0)
-    x, y = points[:, :1], points[:, 1:]
-    cross = (b[:, 0] - a[:, 0]) * (y - a[:, 1]) - (x - a[:, 0]) * (b[:, 1] - a[:, 1])
-    up = (a[:, 1] <= y) & (b[:, 1] > y) & (cross > 0)
-    down = (a[:, 1] > y) & (b[:, 1] <= y) & (cross < 0)
-    return up.sum(axis=1) - down.sum(axis=1)
-
-
-def _region(subpaths, rule):
-    """The area that ``subpaths`` fill by the fill rule ``rule`` ('nonzero' or 'evenodd'): a shapely geometry."""
-    import shapely
-
-    closed = [np.vstack([p, p[:1]]) for p in subpaths]
-    lines = shapely.linestrings(np.concatenate(closed), indices=np.repeat(np.arange(len(closed)), [len(c) for c in closed]))
-    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
-    if not len(faces):
-        return shapely.Polygon()
-    inside = shapely.get_coordinates(shapely.point_on_surface(faces))
-    winding = sum(_winding(inside, p) for p in subpaths)
-    keep = winding != 0 if rule != "evenodd" else winding % 2 == 1
-    return shapely.union_all(faces[keep])
-
-
-def _rings_of(region, *, min_area):
-    """The region's polygons as :class:`pipeline.rings.Rings` (parts largest first, then their holes)."""
-    import shapely
-
-    from .geometry import orient_ccw, signed_area, start_at_min_x
-    from .rings import MIN_AREA_FRACTION, Rings
-
-    polygons = sorted(shapely.get_parts(region), key=lambda g: -g.area)
-    polygons = [g for g in polygons if isinstance(g, shapely.Polygon) and g.area > 0]
-    if not polygons:
-        return None
-    least = MIN_AREA_FRACTION * polygons[0].area if min_area is None else float(min_area)
-    parts, holes, dropped = [], [], 0
-    for g in polygons:
-        if g.area < least:
-            dropped += 1 + len(g.interiors)
-            continue
-        parts.append(start_at_min_x(orient_ccw(np.asarray(g.exterior.coords)[:-1])))
-        for ring in g.interiors:
-            hole = np.asarray(ring.coords)[:-1]
-            if abs(signed_area(hole)) < least:
-                dropped += 1
-                continue
-            holes.append((len(parts) - 1, start_at_min_x(orient_ccw(hole)[::-1])))
-    if not parts:
-        raise InputError(f"no part is at least {least:g} square pixels (--min-area): nothing is left to morph")
-    parent = np.array([-1] * len(parts) + [i for i, _ in holes], dtype=np.int64)
-    return Rings(tuple(parts + [h for _, h in holes]), parent, dropped)
-
-
 def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
     """Read an SVG file: the rings of its filled shapes and the size of its picture.
 
@@ -293,7 +239,7 @@ def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
                 continue
             subpaths = _subpaths(e, tolerance)
             if subpaths:
-                filled = _region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())
+                filled = fill_region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())
                 region = shapely.difference(region, filled) if paint == "white" else shapely.union(region, filled)
     except InputError:
         raise
@@ -301,7 +247,7 @@ def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
         raise InputError(f"{path}: cannot read the SVG's shapes ({one_line(exc)})") from None
     region = shapely.affinity.translate(region, -0.5, -0.5)  # pixel (r, c) spans c - 0.5 .. c + 0.5
     try:
-        rings = _rings_of(region, min_area=min_area)
+        rings = rings_from_region(region, min_area=min_area)
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
     if rings is None:

@@ -129,9 +129,16 @@ def test_strokes_unfilled_and_hidden_shapes_do_not_count(tmp_path):
     assert len(rings) == 1 and abs(rings.areas()[0]) == pytest.approx(100)
 
 
-def test_one_ring_stage_keeps_the_largest_part_and_says_what_it_ignores(tmp_path, capsys):
+def test_two_svgs_keep_every_ring_unless_told_the_largest_part(tmp_path, capsys):
+    import json
+
     a, b = _write(tmp_path, "a.svg", SOURCE), _write(tmp_path, "b.svg", TARGET)
-    assert main(["morph", str(a), str(b), "-o", str(tmp_path / "m.gif"), "--frames", "3"]) == 0
+    assert main(["morph", str(a), str(b), "-o", str(tmp_path / "m.gif"), "--frames", "3",
+                 "--curves", str(tmp_path / "c.npz"), "-q"]) == 0
+    with np.load(tmp_path / "c.npz") as c:
+        options, parent = json.loads(str(c["options"])), c["ring_parent"]
+    assert options["parts"] == "all" and options["input_kinds"] == ["svg", "svg"] and len(parent) >= 4
+    assert main(["morph", str(a), str(b), "-o", str(tmp_path / "m.gif"), "--frames", "3", "--parts", "largest"]) == 0
     err = capsys.readouterr().err
     assert "a.svg: 2 other parts and 1 hole ignored" in err and (tmp_path / "m.gif").stat().st_size > 0
 
