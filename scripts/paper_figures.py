@@ -14,6 +14,8 @@
   after ``--match minx``, ``shift`` and ``elastic`` (pipeline.correspond), one row each.
 * Shapes of several rings (``--parts all``, ``--match elastic``): A to B, Italy to Japan, i to j
   (data/parts), one row each.
+* SVG in, SVG out: data/svg/ring.svg to star.svg (``--match elastic``, level 6, 40 frames) as an animated SVG
+  (data/figures/vector.svg) with its contact sheet (vector.png).
 * The table: ``mrmorph sweep`` over the 45 consecutive pairs of the 46 images of data/ by every
   method, written to data/figures/sweep/ (results.csv, summary.json) and printed.
 """
@@ -147,6 +149,16 @@ def figure_parts(k=6, height=170):
     return "parts.png"
 
 
+def figure_vector():
+    """SVG in, SVG out: data/svg/ring.svg to star.svg as an animated SVG, and its contact sheet."""
+    from pipeline import morph_images
+
+    a, b = DATA / "svg" / "ring.svg", DATA / "svg" / "star.svg"
+    morph_images([a, b], OUT / "vector.svg", match="elastic", level=6, frames=40, color="#1d4ed8", background="white",
+                 sheet=OUT / "vector.png", sheet_frames=6)
+    return "vector.svg, vector.png"
+
+
 def sweep_table():
     images = sorted((DATA / "maps").glob("*.png")) + sorted((DATA / "mpeg7").glob("*.png"))
     for old in ("results.csv", "summary.json"):  # a fresh sweep, not a resumed one
@@ -164,6 +176,7 @@ def main():
     print("wrote", figure5())
     print("wrote", figure_matching())
     print("wrote", figure_parts())
+    print("wrote", figure_vector())
     for pair, name in (((DATA / "maps" / "france.png", DATA / "maps" / "germany.png"), "figure6_9_france_germany.png"),
                        ((DATA / "mpeg7" / "horse-1.png", DATA / "mpeg7" / "horse-2.png"), "figure6_9_methods.png")):
         name, counts = figure6_9(pair, name)
