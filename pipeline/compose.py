@@ -50,26 +50,24 @@ def morph_images(paths, out, **options):
     Parameters
     ----------
     paths : sequence of str or Path
-        Two images, or more for a keyframe sequence; SVG files too (:func:`pipeline.read_svg`), or
-        texts with ``text`` or ``font``.
+        Two images or SVG files (:func:`pipeline.read_svg`), or more for a keyframe sequence.
     out : str or Path
-        ``.gif``, ``.mp4``, ``.svg`` (an animated SVG, :mod:`pipeline.writers.svg`), ``.json`` (a
-        Lottie animation, :mod:`pipeline.writers.lottie`), or a folder of frames.
+        ``.gif``, ``.mp4``, ``.svg`` (animated, :mod:`pipeline.writers.svg`), ``.json`` (Lottie,
+        :mod:`pipeline.writers.lottie`), or a folder of frames, ``frame_format`` ``'png'`` or ``'svg'``.
     method : str, keyword-only
         One of :data:`pipeline.METHODS` (default ``'mr'``).
     points, coarse, smooth, foreground, max_pixels
         As for :func:`load_contour` (``coarse`` defaults to 3, or the number of anchors).
     anchors : sequence of array_like (K, 2) or str, keyword-only
         One set per image; they fix the correspondence (not with ``match``).
-    parts : {'largest', 'all'}, optional, keyword-only
-        The outer boundary of the largest part, or every part and hole (:class:`pipeline.PartsMorph`);
-        by default every ring for two SVGs or texts, the largest part's outline otherwise.
-    min_area : float, optional, keyword-only
-        With ``parts='all'``, parts and holes smaller than this (square pixels) are left out.
+    parts, min_area : {'largest', 'all'} and float, optional, keyword-only
+        The largest part's outline, or every ring (:class:`pipeline.PartsMorph`, the default for two
+        SVGs or texts), leaving out parts and holes below ``min_area`` square pixels.
+    text, font : bool and str or Path, optional, keyword-only
+        The inputs are lines of text in ``font`` (:func:`pipeline.text.text_rings`); a font implies text.
     match : {'minx', 'shift', 'elastic'}, keyword-only
-        How each image's contour is matched to the one before it (:func:`pipeline.correspond`):
-        from the vertices of minimal x (the default), by the best cyclic shift under a
-        similarity, or elastically.
+        How each contour is matched to the one before it (:func:`pipeline.correspond`): from the
+        vertices of minimal x (the default), by the best cyclic shift under a similarity, or elastically.
     frames, fps, hold, pingpong, ease : keyword-only
         Timing: frames per transition (default 60), frames per second (30), extra frames on every
         key shape (0), there and back (False), ``'linear'`` or ``'smooth'`` easing.
@@ -81,9 +79,8 @@ def morph_images(paths, out, **options):
     color, background : str or tuple, keyword-only
         Colours (names, ``#rrggbb``, ``r,g,b`` or a tuple).
     size : str or tuple, optional, keyword-only
-        ``'WxH'``: the picture's size. By default the inputs' size (the largest width and height),
-        at most :data:`pipeline.options.MAX_SIDE` on a side; the view zooms out only when a frame
-        would leave the inputs' frame, so no frame is clipped.
+        ``'WxH'``: the picture's size; by default the inputs' (at most :data:`pipeline.options.MAX_SIDE`
+        on a side), the view zooming out only where a frame would leave it, so no frame is clipped.
     curves : str or Path, optional, keyword-only
         Also write the curves to this ``.npz`` (see :func:`pipeline.sinks.write_curves`).
     sheet : str or Path, optional, keyword-only
@@ -91,27 +88,20 @@ def morph_images(paths, out, **options):
     crf, preset : float and str, optional, keyword-only
         x264's constant rate factor (0 lossless to 51) and preset for an MP4 (default
         :data:`pipeline.options.MP4_CRF`, :data:`~pipeline.options.MP4_PRESET`).
-    text, font : bool and str or Path, optional, keyword-only
-        The inputs are texts (one line each) set in ``font``, a .ttf or .otf (DejaVu Sans Bold,
-        shipped with the package, when None); ``font`` alone implies ``text`` (:func:`pipeline.text.text_rings`).
-    frame_format : {'png', 'svg'}, keyword-only
-        The frames of a folder ``out``: PNG (the default) or one static SVG per frame.
     progress : bool, keyword-only
         Show a progress bar on stderr.
 
     Returns
     -------
     dict
-        What was written: ``output``, ``frames``, ``size`` (width, height), ``points``,
-        ``method``, ``levels``, ``notes``, for ``mr`` and ``mr-plain`` the coarse-vertex ``shifts``
-        and the ``paths`` taken (per transition: ``'mr'``, or ``'flow'`` where the MR morph would
-        cross itself; see :class:`~pipeline.MRMorph`), the ``canvas``
-        (a :class:`~pipeline.render.Canvas`: ``canvas.to_pixels`` maps the curves to the picture's
-        pixels), and ``seconds`` spent per stage (read, contour, resample, correspond, morph, render,
-        encode).
+        What was written: ``output``, ``frames``, ``size`` (width, height), ``points``, ``method``,
+        ``levels``, ``notes``, for ``mr`` and ``mr-plain`` the coarse-vertex ``shifts`` and the ``paths``
+        taken (per transition: ``'mr'``, or ``'flow'`` where the MR morph would cross itself), the
+        ``canvas`` (:class:`~pipeline.render.Canvas`; ``canvas.to_pixels`` maps the curves to the
+        picture), and ``seconds`` spent per stage (read, contour, resample, correspond, morph, render, encode).
     """
     if out is None:
-        raise InputError("out must be where the morph goes: a .gif, an .mp4 or a folder for PNG frames, got None")
+        raise InputError("out must be where the morph goes: a .gif, .mp4, .svg, .json or a folder of frames, got None")
     checked = MorphOptions.check(paths, out, **options)
     return _run([Path(p) for p in paths], out, checked)
 

@@ -178,6 +178,33 @@ def _paint(e, se):
     return "white" if white else "shape"
 
 
+def _painted(data, path, tolerance):
+    """The region the checked document ``data`` paints, in SVG coordinates, and its picture's width and height."""
+    import io
+
+    import shapely
+    import svgelements as se
+
+    try:
+        doc = se.SVG.parse(io.BytesIO(data), reify=False)
+        width, height = float(doc.width), float(doc.height)
+        if not (np.isfinite(width) and np.isfinite(height) and width >= 1 and height >= 1):
+            raise InputError(f"{path}: the SVG's picture is {width:g} x {height:g}: give it a width and a height "
+                             "(or a viewBox) of at least one pixel")
+        region = shapely.Polygon()
+        for e in doc.elements():
+            paint = _paint(e, se)
+            subpaths = [] if paint is None else _subpaths(e, tolerance)
+            if subpaths:
+                filled = fill_region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())
+                region = shapely.difference(region, filled) if paint == "white" else shapely.union(region, filled)
+    except InputError:
+        raise
+    except (ValueError, TypeError, ArithmeticError, AttributeError, IndexError, KeyError) as exc:
+        raise InputError(f"{path}: cannot read the SVG's shapes ({one_line(exc)})") from None
+    return region, width, height
+
+
 def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
     """Read an SVG file: the rings of its filled shapes and the size of its picture.
 
@@ -221,30 +248,9 @@ def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
     if not (isinstance(tolerance, (int, float)) and 0 < tolerance <= 1):
         raise InputError(f"tolerance must be a number of pixels in (0, 1], got {tolerance!r}")
     _checked_tree(data, path)
-    import io
-
     import shapely
-    import svgelements as se
 
-    try:
-        doc = se.SVG.parse(io.BytesIO(data), reify=False)
-        width, height = float(doc.width), float(doc.height)
-        if not (np.isfinite(width) and np.isfinite(height) and width >= 1 and height >= 1):
-            raise InputError(f"{path}: the SVG's picture is {width:g} x {height:g}: give it a width and a height "
-                             "(or a viewBox) of at least one pixel")
-        region = shapely.Polygon()
-        for e in doc.elements():
-            paint = _paint(e, se)
-            if paint is None:
-                continue
-            subpaths = _subpaths(e, tolerance)
-            if subpaths:
-                filled = fill_region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())
-                region = shapely.difference(region, filled) if paint == "white" else shapely.union(region, filled)
-    except InputError:
-        raise
-    except (ValueError, TypeError, ArithmeticError, AttributeError, IndexError, KeyError) as exc:
-        raise InputError(f"{path}: cannot read the SVG's shapes ({one_line(exc)})") from None
+    region, width, height = _painted(data, path, tolerance)
     region = shapely.affinity.translate(region, -0.5, -0.5)  # pixel (r, c) spans c - 0.5 .. c + 0.5
     try:
         rings = rings_from_region(region, min_area=min_area)

@@ -81,6 +81,31 @@ def _flattener():
     return Flattening
 
 
+def _set(tt, text, name):
+    """The text set in the open font ``tt``: its glyphs' contours in the picture's pixels, the pen's advance,
+    the font's ascender and descender (font units) and its pixels per font unit."""
+    from fontTools.ttLib import TTLibError
+
+    try:
+        cmap, glyphs, upem = tt.getBestCmap() or {}, tt.getGlyphSet(), tt["head"].unitsPerEm
+        ascender, descender = tt["hhea"].ascent, tt["hhea"].descent
+    except (OSError, TTLibError, KeyError, AssertionError, ValueError, TypeError, struct_error) as exc:
+        raise InputError(f"{name}: not a font that can be read ({one_line(exc)})") from None
+    missing = [c for c in text if ord(c) not in cmap and not c.isspace()]
+    if missing:
+        raise InputError(f"{name}: the font has no glyph for {missing[0]!r} (in {text!r})")
+    scale, margin = EM / upem, MARGIN * EM
+    pen_x, contours = 0.0, []
+    flattening = _flattener()
+    for c in text:
+        glyph_name = cmap.get(ord(c), ".notdef")
+        flat = flattening(glyphs, scale=scale, tolerance=TOLERANCE)
+        glyphs[glyph_name].draw(flat)  # a pen of the glyph set draws a composite's components itself
+        contours += [np.c_[margin + (pen_x + k[:, 0]) * scale, margin + (ascender - k[:, 1]) * scale] for k in flat.contours]
+        pen_x += glyphs[glyph_name].width
+    return contours, pen_x, ascender, descender, scale
+
+
 def text_rings(text, font=None, *, min_area=None):
     """The rings of ``text`` set in ``font`` (a .ttf or .otf file; :data:`DEFAULT_FONT` when None).
 
@@ -124,25 +149,9 @@ def text_rings(text, font=None, *, min_area=None):
     except (OSError, TTLibError, AssertionError, ValueError, TypeError, struct_error) as exc:
         raise InputError(f"{name}: not a font that can be read ({one_line(exc)})") from None
     with tt:
-        try:
-            cmap, glyphs, upem = tt.getBestCmap() or {}, tt.getGlyphSet(), tt["head"].unitsPerEm
-            ascender, descender = tt["hhea"].ascent, tt["hhea"].descent
-        except (OSError, TTLibError, KeyError, AssertionError, ValueError, TypeError, struct_error) as exc:
-            raise InputError(f"{name}: not a font that can be read ({one_line(exc)})") from None
-        missing = [c for c in text if ord(c) not in cmap and not c.isspace()]
-        if missing:
-            raise InputError(f"{name}: the font has no glyph for {missing[0]!r} (in {text!r})")
-        scale, margin = EM / upem, MARGIN * EM
-        pen_x, contours = 0.0, []
-        flattening = _flattener()
-        for c in text:
-            glyph_name = cmap.get(ord(c), ".notdef")
-            flat = flattening(glyphs, scale=scale, tolerance=TOLERANCE)
-            glyphs[glyph_name].draw(flat)  # a pen of the glyph set draws a composite's components itself
-            contours += [np.c_[margin + (pen_x + k[:, 0]) * scale, margin + (ascender - k[:, 1]) * scale]
-                         for k in flat.contours]
-            pen_x += glyphs[glyph_name].width
-    height, width = int(np.ceil((ascender - descender) * scale + 2 * margin)), int(np.ceil(pen_x * scale + 2 * margin))
+        contours, advance, ascender, descender, scale = _set(tt, text, name)
+    margin = MARGIN * EM
+    height, width = int(np.ceil((ascender - descender) * scale + 2 * margin)), int(np.ceil(advance * scale + 2 * margin))
     region = fill_region(contours, "nonzero") if contours else None
     rings = None if region is None else rings_from_region(region, min_area=min_area)
     if rings is None:
