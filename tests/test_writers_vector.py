@@ -4,13 +4,14 @@ curves, and the options they refuse."""
 
 import io
 import json
+import os
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
-from shapes import DATA, chromium
+from shapes import DATA, REQUIRE_BROWSER, chromium
 
 from pipeline.cli import main
 from pipeline.svg import read_svg
@@ -137,6 +138,42 @@ def test_the_lottie_file_validates_and_keyframes_the_curves(camel_horse):
         want = curves["points"][k] @ to_pixels[:, :2].T + to_pixels[:, 2]
         assert np.abs(v - want).max() <= 0.05
     assert doc["layers"][0]["ks"]["p"]["k"][:2] == [0.5, 0.5]  # pixel (r, c) between c and c + 1
+
+
+def _lottie_web():
+    """lottie-web's player (npm, MIT), which .ci/run fetches and names in MRMORPH_LOTTIE_JS."""
+    path = os.environ.get("MRMORPH_LOTTIE_JS")
+    if not path or not Path(path).is_file():
+        if REQUIRE_BROWSER:
+            pytest.fail("MRMORPH_LOTTIE_JS names no lottie.min.js (.ci/run fetches lottie-web with npm)")
+        pytest.skip("no lottie-web: set MRMORPH_LOTTIE_JS to its build/player/lottie.min.js (npm pack lottie-web)")
+    return Path(path)
+
+
+def test_lottie_web_draws_keyframe_k_as_png_frame_k(camel_horse):
+    """The Lottie file played by lottie-web (its SVG renderer, in headless Chromium), stopped at frame k."""
+    from selenium.webdriver.common.by import By
+
+    player = _lottie_web()
+    doc = json.loads((camel_horse / "m.json").read_text())
+    page = camel_horse / "lottie.html"
+    page.write_text(f'<html><body style="margin:0;background:#fff"><div id="c" style="width:{doc["w"]}px;'
+                    f'height:{doc["h"]}px"></div><script src="{player.as_uri()}"></script><script>'
+                    'window.anim = lottie.loadAnimation({container: document.getElementById("c"), renderer: "svg", '
+                    f'loop: false, autoplay: false, animationData: {json.dumps(doc)}}});</script></body></html>')
+    frames = sorted((camel_horse / "frames").glob("*.png"))
+    driver = chromium()
+    try:
+        driver.get(page.as_uri())
+        for k in (0, 13, 30, 47, 60):
+            driver.execute_script(f"window.anim.goToAndStop({k}, true);")
+            theirs = np.asarray(Image.open(io.BytesIO(driver.find_element(By.ID, "c").screenshot_as_png)).convert("L"), float)
+            ours = np.asarray(Image.open(frames[k]).convert("L"), float)
+            a, b = ours < 128, theirs < 128
+            iou = (a & b).sum() / (a | b).sum()
+            assert iou >= 0.996 and np.abs(ours - theirs).mean() <= 0.6, (k, iou, np.abs(ours - theirs).mean())
+    finally:
+        driver.quit()
 
 
 CASES = {
