@@ -138,9 +138,10 @@ def _morph_parser(sub):
     m = _command(
         sub,
         "morph",
-        help="morph two or more binary images into a GIF, an MP4 or PNG frames",
-        description="Morph binary images: largest contour of each, counterclockwise, from its vertex of "
-        "minimal x (or the first anchor), resampled to N = D * 2**n points, morphed, rendered and written. "
+        help="morph two or more binary images, SVGs or texts into a GIF, an MP4, an SVG, a Lottie file or frames",
+        description="Morph binary images: largest contour of each (every part and hole with --parts all, the "
+        "default for two SVGs or texts), counterclockwise, from its vertex of minimal x (or the first anchor), "
+        "resampled to N = D * 2**n points, morphed, rendered and written. "
         "With no image, morphs France to Germany from the package's data/.",
         epilog=EXAMPLES,
     )
@@ -312,9 +313,11 @@ def _regress_parser(sub):
 
 
 def _run_morph(args):
+    if not args.images and (getattr(args, "text", False) or getattr(args, "font", None)):
+        raise InputError("--text and --font set the inputs as texts: give two or more, e.g. mrmorph morph A B --text")
     images = args.images or [str(p) for p in DEFAULT_PAIR]
     if len(images) == 1:
-        raise InputError(f"{images[0]}: a morph needs a second image")
+        raise InputError(f"{images[0]}: a morph needs a second input")
     options = {k: v for k, v in vars(args).items() if k in DEFAULTS.names()}
     options["progress"] = not args.quiet and sys.stderr.isatty()
     MorphOptions.check(images, args.output, **options)  # a refusal before anything heavy is loaded

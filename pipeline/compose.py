@@ -103,7 +103,7 @@ def morph_images(paths, out, **options):
     if out is None:
         raise InputError("out must be where the morph goes: a .gif, .mp4, .svg, .json or a folder of frames, got None")
     checked = MorphOptions.check(paths, out, **options)
-    return _run([Path(p) for p in paths], out, checked)
+    return _run(list(paths) if checked.text else [Path(p) for p in paths], out, checked)  # a text stays as typed
 
 
 def _run(paths, out, o):

@@ -111,8 +111,8 @@ def _decode(data, path, *, max_pixels):
     """
     kind = _format(data)
     if kind is None and b"<svg" in data[:1024].lower():
-        raise InputError(f"{path}: an SVG drawing: only raster images are read (PNG, GIF, JPEG, TIFF, BMP); "
-                         "save it as a PNG first (for example: rsvg-convert -o shape.png shape.svg)")
+        raise InputError(f"{path}: an SVG drawing in a file not named .svg: name it .svg to read it as vectors "
+                         "(a compressed .svgz is not read: unpack it first)")
     try:
         if kind == "TIFF":
             return _tiff(data, path, max_pixels=max_pixels)

@@ -217,7 +217,11 @@ class MorphOptions:
         o = replace(cls(), **options)
         if isinstance(paths, (str, bytes, os.PathLike)):
             raise InputError(f"paths must be a list of image files, got one: {paths!r}; give [source, target, ...]")
-        paths = [_path("a text" if o.text or o.font is not None else "an image", p) for p in paths]
+        texts = o.text or o.font is not None
+        if texts and any(not isinstance(p, str) or not p for p in paths):
+            bad = next(p for p in paths if not isinstance(p, str) or not p)
+            raise InputError(f"a text must be a string of at least one character, got {bad!r}")
+        paths = [_path("an image", p) for p in paths] if not texts else list(paths)
         if out is not None:
             out = _path("the output", out)
         if len(paths) < least:
@@ -293,11 +297,12 @@ def _contour_fields(o, paths):
                              "coarse vertices, so give one or the other")
         coarse = len(anchors[0])
     coarse = 3 if coarse is None else whole("coarse", coarse, 3, 64)
+    vector = [input_kind(p, text=text) != "image" for p in paths]
+    if o.smooth and any(vector):
+        raise InputError("--smooth blurs the mask of an image; SVGs and texts are read as outlines: leave it out")
     parts = o.parts
     if parts is None:  # a text or an SVG is a shape of several rings, where the morph of several rings goes
-        vector = all(input_kind(p, text=text) != "image" for p in paths)
-        parts = "all" if vector and anchors is None and count == 2 and not o.smooth and METHODS[o.method].closed \
-            else "largest"
+        parts = "all" if all(vector) and anchors is None and count == 2 and METHODS[o.method].closed else "largest"
     o = replace(o, parts=parts)
     _check_parts(o, count, anchors)
     min_area = o.min_area

@@ -89,18 +89,19 @@ def _read_shape(path, *, smooth, foreground, coarse, max_pixels, watch, parts="l
     its contour ignores or None).
 
     With ``parts='all'`` the shape keeps every ring (``rings``) when it has more than one."""
-    path = Path(path)
-    if text or is_svg(path):
+    if text:  # the text as typed ("a//b" is no path)
+        from .text import text_rings
+
         with watch("read"):
-            if text:
-                from .text import text_rings
+            rings, shape = text_rings(str(path), font, min_area=min_area)
+        return _vector_shape(path, rings, shape, parts=parts, coarse=coarse, what="text")
+    path = Path(path)
+    if is_svg(path):
+        from .svg import read_svg
 
-                rings, shape = text_rings(str(path), font, min_area=min_area)
-            else:
-                from .svg import read_svg
-
-                rings, shape = read_svg(path, min_area=min_area)
-        return _vector_shape(path, rings, shape, parts=parts, coarse=coarse, what="text" if text else "SVG")
+        with watch("read"):
+            rings, shape = read_svg(path, min_area=min_area)
+        return _vector_shape(path, rings, shape, parts=parts, coarse=coarse, what="SVG")
     with watch("read"):
         mask = read_mask(path, foreground=foreground, max_pixels=max_pixels)
     if not mask.any():

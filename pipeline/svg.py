@@ -4,8 +4,11 @@
 
 Every filled ``path``, ``rect``, ``circle``, ``ellipse``, ``polygon`` and ``polyline`` counts, in the
 order it is painted: a fill of any colour adds to the silhouette, an opaque white one (the page's
-colour) takes from what is beneath it, as a browser shows it on a white page. A stroke, text and
-images do not count: the morph is of the filled silhouette, in one colour. Curves and
+colour) takes from what is beneath it, as a browser shows it on a white page; where every fill is
+white (a white drawing for a dark page, as the package's own SVG frames by default), they are the
+shapes. What lies outside the picture is clipped. A stroke, text and images do not count: the morph
+is of the filled silhouette, in one colour. A ``<symbol>`` or a nested ``<svg>`` (a viewport of its
+own, which svgelements places wrongly) is refused. Curves and
 arcs are flattened in the picture's pixels, after the element's whole transform (its own, its
 groups', the ``viewBox`` with ``preserveAspectRatio``), until no chord strays more than the
 tolerance from its curve. Each element's subpaths fill by its ``fill-rule`` (``nonzero`` or
@@ -29,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, one_line
+from .options import input_kind
 from .rings import fill_region, rings_from_region
 
 __all__ = ["read_svg", "is_svg", "TOLERANCE"]
@@ -38,8 +42,11 @@ TOLERANCE = 0.02
 #: The most points a single curve is flattened into, and the most elements a file may expand to.
 MAX_CURVE_POINTS = 2**16
 MAX_ELEMENTS = 100_000
-#: The largest SVG file read (bytes).
+#: The largest SVG file read (bytes), and the deepest nesting of elements.
 MAX_BYTES = 64 * 2**20
+MAX_DEPTH = 200
+#: Elements that make a viewport of their own, which svgelements places wrongly: refused.
+_NOT_READ = ("svg", "symbol")
 
 _NUMBER_ATTRIBUTES = ("d", "points", "x", "y", "width", "height", "cx", "cy", "r", "rx", "ry", "transform", "viewBox")
 _NOT_A_NUMBER = re.compile(r"(?i)(?<![a-z])(nan|inf)")
@@ -47,8 +54,8 @@ _SHAPES = ("path", "rect", "circle", "ellipse", "polygon", "polyline")
 
 
 def is_svg(path):
-    """Whether ``path`` names an SVG file (by its suffix, as a browser would)."""
-    return Path(path).suffix.lower() == ".svg"
+    """Whether ``path`` names an SVG file (by its suffix, as a browser would; :func:`pipeline.options.input_kind`)."""
+    return input_kind(path) == "svg"
 
 
 def _local(tag):
@@ -71,8 +78,12 @@ def _checked_tree(data, path):
         raise InputError(f"{path}: not an SVG file: its root element is <{_local(root.tag)}>, not <svg>")
     if root.get("viewBox") is None and (root.get("width") is None or root.get("height") is None):
         raise InputError(f"{path}: the SVG has no size: give its <svg> a width and a height, or a viewBox")
+    _check_depth(root, path)
     ids = {e.get("id"): e for e in root.iter() if e.get("id") is not None}
     for elem in root.iter():
+        if _local(elem.tag) in _NOT_READ and elem is not root:
+            raise InputError(f"{path}: <{_local(elem.tag)}> (a viewport of its own) is not read yet: put its shapes "
+                             "in a <g> with the transform that places them")
         for name in _NUMBER_ATTRIBUTES:
             value = elem.get(name)
             if value is not None and _NOT_A_NUMBER.search(value):
@@ -84,6 +95,16 @@ def _checked_tree(data, path):
                                  "copy what it shows into this file")
     _expanded_size(root, ids, path)
     return root
+
+
+def _check_depth(root, path):
+    """Refuse elements nested deeper than MAX_DEPTH (svgelements reads the tree recursively)."""
+    level, depth = [root], 0
+    while level:
+        depth += 1
+        if depth > MAX_DEPTH:
+            raise InputError(f"{path}: the SVG's elements nest more than {MAX_DEPTH} deep")
+        level = [child for elem in level for child in elem]
 
 
 def _expanded_size(root, ids, path):
@@ -109,16 +130,10 @@ def _expanded_size(root, ids, path):
             raise InputError(f"{path}: the SVG expands to more than {MAX_ELEMENTS} elements (uses of uses)")
         return total
 
-    import sys
-
-    depth = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(depth, 10_000))
     try:
         return size(root)
-    except RecursionError:
-        raise InputError(f"{path}: the SVG's elements nest too deeply") from None
-    finally:
-        sys.setrecursionlimit(depth)
+    except RecursionError:  # uses of uses of uses..., each within MAX_DEPTH
+        raise InputError(f"{path}: the SVG's uses refer to uses too deeply") from None
 
 
 def _matrix(m):
@@ -163,6 +178,12 @@ def _subpaths(element, tolerance):
     return out
 
 
+def _fraction(value):
+    """An opacity: a number, or a percentage ('50%')."""
+    text = str(value).strip()
+    return float(text[:-1]) / 100 if text.endswith("%") else float(text or 1)
+
+
 def _paint(e, se):
     """How element ``e`` paints the silhouette: 'shape' (adds to it), 'white' (an opaque white fill,
     the page's colour: takes from what is beneath, as a browser shows it on a white page) or None
@@ -171,7 +192,7 @@ def _paint(e, se):
         return None
     if e.fill is None or e.fill.value is None or e.values.get("visibility") in ("hidden", "collapse"):
         return None
-    opacity = [float(e.values.get(k, 1) or 1) for k in ("fill-opacity", "opacity")]
+    opacity = [_fraction(e.values.get(k, 1)) for k in ("fill-opacity", "opacity")]
     if e.fill.alpha == 0 or min(opacity) <= 0:
         return None
     white = (e.fill.red, e.fill.green, e.fill.blue, e.fill.alpha) == (255, 255, 255, 255) and min(opacity) >= 1
@@ -191,18 +212,30 @@ def _painted(data, path, tolerance):
         if not (np.isfinite(width) and np.isfinite(height) and width >= 1 and height >= 1):
             raise InputError(f"{path}: the SVG's picture is {width:g} x {height:g}: give it a width and a height "
                              "(or a viewBox) of at least one pixel")
-        region = shapely.Polygon()
+        fills = []  # (paint, region) in paint order
         for e in doc.elements():
             paint = _paint(e, se)
             subpaths = [] if paint is None else _subpaths(e, tolerance)
             if subpaths:
-                filled = fill_region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())
-                region = shapely.difference(region, filled) if paint == "white" else shapely.union(region, filled)
+                fills.append((paint, fill_region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())))
     except InputError:
         raise
+    except RecursionError:
+        raise InputError(f"{path}: the SVG's elements nest too deeply to be read") from None
     except (ValueError, TypeError, ArithmeticError, AttributeError, IndexError, KeyError) as exc:
         raise InputError(f"{path}: cannot read the SVG's shapes ({one_line(exc)})") from None
-    return region, width, height
+    if all(paint == "white" for paint, _ in fills):  # white shapes on nothing (a white-on-dark drawing): shapes
+        fills = [("shape", r) for _, r in fills]
+    region, run = shapely.Polygon(), []
+    for paint, filled in fills + [("white", None)]:  # each run of coloured fills united at once
+        if paint == "shape":
+            run.append(filled)
+            continue
+        region = shapely.union_all([region] + run) if run else region
+        run = []
+        if filled is not None:
+            region = shapely.difference(region, filled)
+    return shapely.intersection(region, shapely.box(0, 0, width, height)), width, height  # the picture clips
 
 
 def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
@@ -257,6 +290,6 @@ def read_svg(path, *, tolerance=TOLERANCE, min_area=None):
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
     if rings is None:
-        raise InputError(f"{path}: the SVG fills nothing: no path, rect, circle, ellipse, polygon or polyline "
-                         "with a fill")
+        raise InputError(f"{path}: the SVG fills nothing inside its picture: no path, rect, circle, ellipse, polygon "
+                         "or polyline with a fill (an opaque white fill takes from what is beneath it)")
     return rings, (int(np.ceil(height - 1e-9)), int(np.ceil(width - 1e-9)))

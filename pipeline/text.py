@@ -144,9 +144,18 @@ def text_rings(text, font=None, *, min_area=None):
         raise InputError(f"a text to set in {font.name} must have a character that is not a space, got {text!r}")
     if len(text) > MAX_CHARACTERS:
         raise InputError(f"the text {text[:20]!r}... has {len(text)} characters, more than the {MAX_CHARACTERS} set")
+    if not text.isprintable():
+        raise InputError(f"the text {text!r} has a control character (a tab, a newline): one line is set, "
+                         "with spaces only")
     try:
-        tt = TTFont(io.BytesIO(font.read_bytes()), lazy=True)  # from bytes: a file that is no font is not left open
-    except (OSError, TTLibError, AssertionError, ValueError, TypeError, struct_error) as exc:
+        data = font.read_bytes()  # from bytes: a file that is no font is not left open
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read it ({one_line(exc.strerror or exc)})") from None
+    if data[:4] in (b"wOFF", b"wOF2"):
+        raise InputError(f"{name}: a web font (WOFF): give the .ttf or .otf it was made from")
+    try:
+        tt = TTFont(io.BytesIO(data), lazy=True)
+    except (OSError, TTLibError, AssertionError, ValueError, TypeError, ImportError, struct_error) as exc:
         raise InputError(f"{name}: not a font that can be read ({one_line(exc)})") from None
     with tt:
         contours, advance, ascender, descender, scale = _set(tt, text, name)

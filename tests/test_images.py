@@ -60,7 +60,7 @@ def test_jpeg_is_thresholded_with_a_warning(tmp_path):
         (lambda p: None, "no such file"),
         (lambda p: p.write_text("hello"), "not an image: it starts like no PNG, GIF, JPEG, TIFF or BMP file"),
         (lambda p: p.write_text('<?xml version="1.0"?>\n<svg xmlns="http://www.w3.org/2000/svg"/>'),
-         "an SVG drawing: only raster images are read"),
+         "an SVG drawing in a file not named .svg: name it .svg"),
         (lambda p: p.write_bytes((DATA / "mpeg7" / "bird-1.png").read_bytes()[:300]), "truncated PNG"),
         (lambda p: p.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(40)), "PNG with a damaged header"),
         (lambda p: p.write_bytes(b""), "the file is empty"),

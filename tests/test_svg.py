@@ -183,6 +183,13 @@ HOSTILE = {
     "an external entity": (f'<?xml version="1.0"?><!DOCTYPE svg [<!ENTITY x SYSTEM "SERVER/e">]><svg {NS} width="9" '
                            'height="9">&x;<rect width="5" height="5"/></svg>', "undefined entity"),
     "nothing filled": (f'<svg {NS} width="9" height="9"><rect width="5" height="5" fill="none"/></svg>', "fills nothing"),
+    "outside the picture": (f'<svg {NS} width="9" height="9"><rect x="20" width="5" height="5"/></svg>', "fills nothing"),
+    "a symbol": (f'<svg {NS} width="90" height="90"><symbol id="s" viewBox="0 0 10 10"><rect width="5" height="5"/>'
+                 '</symbol><use href="#s" width="50" height="50"/></svg>', "<symbol> (a viewport of its own) is not read"),
+    "a nested svg": (f'<svg {NS} width="90" height="90"><svg x="30" width="20" height="20"><rect width="9" height="9"/>'
+                     "</svg></svg>", "<svg> (a viewport of its own) is not read"),
+    "deep nesting": (f'<svg {NS} width="9" height="9">' + "<g>" * 1500 + '<rect width="5" height="5"/>' + "</g>" * 1500
+                     + "</svg>", "nest more than 200 deep"),
     "no picture": (f'<svg {NS}><rect width="5" height="5"/></svg>', "the SVG has no size"),
 }
 
@@ -200,3 +207,38 @@ def test_broken_and_hostile_svgs_are_one_line_exit_2_and_nothing_fetched(case, t
     assert not (tmp_path / "m.gif").exists() and _Counting.asked == []
     with pytest.raises(InputError, match="bad.svg"):
         read_svg(bad)
+
+
+def test_what_lies_outside_the_picture_is_clipped(tmp_path):
+    """preserveAspectRatio slice scales the viewBox beyond the picture: the browser shows the picture's part."""
+    doc = (f'<svg {NS} width="200" height="100" viewBox="0 0 10 10" preserveAspectRatio="xMinYMin slice">'
+           '<rect width="10" height="10"/></svg>')
+    rings, shape = read_svg(_write(tmp_path, "s.svg", doc))
+    assert shape == (100, 200) and abs(rings.areas()[0]) == pytest.approx(200 * 100)
+
+
+def test_white_fills_take_from_what_is_beneath_or_are_the_shapes_on_nothing(tmp_path):
+    over = (f'<svg {NS} width="20" height="20"><rect width="20" height="20"/>'
+            '<rect x="5" y="5" width="5" height="5" fill="#fff"/></svg>')
+    rings, _ = read_svg(_write(tmp_path, "o.svg", over))
+    assert rings.parent.tolist() == [-1, 0] and abs(rings.areas()).tolist() == pytest.approx([400, 25])
+    alone = f'<svg {NS} width="20" height="20"><rect x="5" y="5" width="5" height="5" fill="white"/></svg>'
+    rings, _ = read_svg(_write(tmp_path, "w.svg", alone))
+    assert len(rings) == 1 and abs(rings.areas()[0]) == pytest.approx(25)
+
+
+def test_many_elements_are_read_at_once(tmp_path):
+    """Runs of fills are united in one call (a union per element grew with the square of their number)."""
+    import time
+
+    circles = "".join(f'<circle cx="{5 + (k % 60) * 10}" cy="{5 + (k // 60) * 10}" r="3"/>' for k in range(1200))
+    path = _write(tmp_path, "many.svg", f'<svg {NS} width="600" height="200">{circles}</svg>')
+    start = time.perf_counter()
+    rings, _ = read_svg(path)
+    assert len(rings) == 1200 and time.perf_counter() - start < 30  # a loose bound: quadratic took minutes
+
+
+def test_an_svg_with_smooth_is_refused(tmp_path, capsys):
+    a, b = _write(tmp_path, "a.svg", SOURCE), _write(tmp_path, "b.svg", TARGET)
+    assert main(["morph", str(a), str(b), "-o", str(tmp_path / "m.gif"), "--smooth", "3", "-q"]) == 2
+    assert "--smooth blurs the mask of an image" in capsys.readouterr().err

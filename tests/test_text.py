@@ -65,8 +65,23 @@ def test_the_command_morphs_texts_and_records_the_font(tmp_path):
     assert options["font"] == str(DEFAULT_FONT) and options["inputs"] == ["A", "B"]
 
 
+def test_a_text_is_taken_as_typed(tmp_path):
+    """Slashes are no path: "a//b" sets three characters."""
+    import json
+
+    assert main(["morph", "a//b", "B/", "--text", "-o", str(tmp_path / "m.gif"), "--frames", "2",
+                 "--curves", str(tmp_path / "c.npz"), "-q"]) == 0
+    with np.load(tmp_path / "c.npz") as c:
+        assert json.loads(str(c["options"]))["inputs"] == ["a//b", "B/"]
+    assert len(text_rings("a//b")[0].parts) == 4
+
+
 CASES = {
     "no glyph": (["A", "\u4e00"], "the font has no glyph for '\u4e00'"),
+    "a tab": (["A", "B\tC"], "has a control character"),
+    "a web font": (["A", "B", "--font", "web.woff2"], "web.woff2: a web font (WOFF)"),
+    "no texts": (["--text"], "--text and --font set the inputs as texts: give two or more"),
+    "an empty text": (["A", ""], "a text must be a string of at least one character"),
     "only spaces": (["A", "   "], "must have a character that is not a space"),
     "not a font": (["A", "B", "--font", "fake.ttf"], "fake.ttf: not a font that can be read"),
     "no font file": (["A", "B", "--font", "missing.ttf"], "missing.ttf: no such font file"),
@@ -77,8 +92,9 @@ CASES = {
 def test_bad_texts_and_fonts_are_one_line_exit_2(case, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "fake.ttf").write_text("not a font")
+    (tmp_path / "web.woff2").write_bytes(b"wOF2" + bytes(60))
     argv, message = CASES[case]
-    code = main(["morph"] + argv + ([] if "--font" in argv else ["--text"]) + ["-o", "m.gif", "-q"])
+    code = main(["morph"] + argv + ([] if "--font" in argv or "--text" in argv else ["--text"]) + ["-o", "m.gif", "-q"])
     err = capsys.readouterr().err
     assert code == 2 and message in err and err.count("\n") == 1, err
     assert not (tmp_path / "m.gif").exists()

@@ -119,6 +119,21 @@ def test_svg_frames_read_back_as_their_rings(tmp_path):
             assert best <= 0.01, (k, best)
 
 
+def test_svg_frames_in_the_default_colours_read_back_too(tmp_path):
+    """White on a black page (the defaults): every fill is white, so the fills are the shapes."""
+    folder = tmp_path / "frames"
+    assert main(["morph", CAMEL, HORSE, "-o", str(folder), "--format", "svg", "--frames", "2", "--points", "384",
+                 "--curves", str(tmp_path / "c.npz"), "-q"]) == 0
+    curves = _curves(tmp_path / "c.npz")
+    a = curves["to_pixels"]
+    for k, svg in enumerate(sorted(folder.glob("frame_*.svg"))):
+        rings, _ = read_svg(svg, min_area=0)
+        import shapely
+
+        want = shapely.LinearRing(curves["points"][k] @ a[:, :2].T + a[:, 2])
+        assert shapely.hausdorff_distance(want, shapely.LinearRing(rings.rings[0])) <= 0.01
+
+
 def test_the_lottie_file_validates_and_keyframes_the_curves(camel_horse):
     jsonschema = pytest.importorskip("jsonschema")
     doc = json.loads((camel_horse / "m.json").read_text())
