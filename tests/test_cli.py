@@ -87,7 +87,7 @@ CASES = {
     "anchors once": ([BAT, BIRD, "--anchors", "1,1 2,2 3,3"], "once per image"),
     "no output folder": ([BAT, BIRD, "-o", "missing/out.gif"], "does not exist"),
     "output is input": (["copy.gif", BIRD, "-o", "copy.gif"], "would overwrite an input"),
-    "one image": ([BAT], "needs a second image"),
+    "one image": ([BAT], "needs a second input"),
     "output is a folder": ([BAT, BIRD, "-o", "afolder.gif"], "afolder.gif: is a folder"),
     "frames output is a file": ([BAT, BIRD, "-o", "afile"], "afile: is a file, not a folder"),
     "input inside the frames folder": (["fr/frame_00000.png", BIRD, "-o", "fr"], "fr: the output folder holds the input image"),
