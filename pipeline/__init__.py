@@ -58,7 +58,7 @@ _PUBLIC = {
 _SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage",
                "crossings", "errors", "flow", "geometry", "images", "methods", "metrics", "mr", "multires",
                "options", "parsing", "parts", "partsfix", "plan", "regress", "render", "ringmatch", "rings", "sampling",
-               "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep", "testing", "text", "tracks",
+               "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep", "testing", "text", "texture", "tracks",
                "validity", "writers")
 
 __all__ = list(_PUBLIC)
