@@ -41,8 +41,7 @@ class Sinks:
         """Start the encoder for frames of this canvas (its levels side by side)."""
         o = self.options
         if getattr(self.writer, "vector", False):
-            self.writer.begin(canvas)  # the rings' layout comes with the plan (write)
-            return
+            return  # a vector writer begins in write(), given the canvas and the plan's rings at once
         self.writer.begin((canvas.height, canvas.width * (len(o.levels) if o.levels is not None else 1)))
 
     def restart(self, canvas):

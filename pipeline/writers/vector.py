@@ -64,7 +64,8 @@ class VectorWriter:
         self.size = self.affine = self.offsets = self.parts = None
 
     def begin(self, canvas, offsets=None, parent=None):
-        """Frames of ``canvas`` (its size and affine map) with rings at ``offsets`` (R + 1,) and ``parent`` (R,)."""
+        """Frames of ``canvas`` (its size and affine map) with rings at ``offsets`` (R + 1,) and ``parent`` (R,);
+        one ring when None."""
         self.size = (int(canvas.height), int(canvas.width))
         self.affine = np.asarray(canvas.affine, dtype=np.float64)
         if offsets is not None:
