@@ -27,6 +27,8 @@ __all__ = ["mean_value_coordinates", "interior_map", "warp_picture", "MAP_VERTIC
 MAP_VERTICES = 128
 #: Pixels between the grid points where the map is computed exactly.
 GRID = 8
+#: Grid points whose coordinates are computed at once.
+CHUNK = 1024
 
 
 def mean_value_coordinates(points, polygon):
@@ -112,8 +114,14 @@ def interior_map(frame, source, shape, *, grid=GRID):
     h, w = int(shape[0]), int(shape[1])
     ny, nx = (h - 1) // grid + 2, (w - 1) // grid + 2  # grid points every `grid` pixels, one beyond the last
     gx, gy = np.meshgrid(np.arange(nx) * float(grid), np.arange(ny) * float(grid))
-    lam = mean_value_coordinates(np.c_[gx.ravel(), gy.ravel()], f)
-    coarse = (lam @ s).reshape(ny, nx, 2).astype(np.float32)
+    points = np.c_[gx.ravel(), gy.ravel()]
+    lo, hi = f.min(axis=0) - grid, f.max(axis=0) + grid  # the cells the frame's pixels interpolate from
+    near = np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1))
+    coarse = np.zeros((ny * nx, 2), np.float32)  # far from the frame: never inside it
+    for i in range(0, len(near), CHUNK):  # chunks of coordinates that stay in the cache
+        at = near[i : i + CHUNK]
+        coarse[at] = mean_value_coordinates(points[at], f) @ s
+    coarse = coarse.reshape(ny, nx, 2)
     if grid == 1:
         return np.ascontiguousarray(coarse[:h, :w])
     px = np.arange(w, dtype=np.float32) / grid
