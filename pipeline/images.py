@@ -26,7 +26,7 @@ from .atomic import describe
 from .choices import check_choice
 from .errors import InputError
 
-__all__ = ["NotBinaryWarning", "read_mask", "mask_from_pixels", "read_frames", "IMAGE_SUFFIXES", "MAX_PIXELS"]
+__all__ = ["read_picture", "NotBinaryWarning", "read_mask", "mask_from_pixels", "read_frames", "IMAGE_SUFFIXES", "MAX_PIXELS"]
 
 #: The endings of the image files read (a folder's frames, a sweep's images).
 IMAGE_SUFFIXES = (".png", ".gif", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
@@ -291,6 +291,35 @@ def read_mask(path, *, foreground="auto", max_pixels=MAX_PIXELS):
     check_choice("foreground", foreground)
     path = Path(path)
     return mask_from_pixels(_read_pixels(path, max_pixels=max_pixels), foreground=foreground, name=path)
+
+
+def read_picture(path, *, foreground="auto", max_pixels=MAX_PIXELS):
+    """Read an image file as a picture: (H, W, 4) uint8 RGBA, its alpha the foreground mask (255 inside).
+
+    The colours are the image's own (gray repeated into RGB; 16-bit and floating-point values scaled
+    to 0..255); the mask is :func:`read_mask`'s, so that the picture's alpha and the morph's outline
+    agree. For textured morphs (:mod:`pipeline.texture`).
+
+    Examples
+    --------
+    >>> from pipeline.options import DEFAULT_PAIR
+    >>> p = read_picture(DEFAULT_PAIR[0])
+    >>> p.shape, p.dtype.name, sorted(set(p[..., 3].ravel().tolist()))
+    ((1024, 1024, 4), 'uint8', [0, 255])
+    """
+    check_choice("foreground", foreground)
+    path = Path(path)
+    img = _read_pixels(path, max_pixels=max_pixels)
+    mask = mask_from_pixels(img, foreground=foreground, name=path)
+    colour, _ = _colours_and_alpha(img if img.dtype != bool else img.astype(np.uint8))
+    c = colour.astype(np.float64)
+    if colour.dtype.kind == "f":
+        c = c * 255.0  # _read_pixels mapped floats onto [0, 1]
+    elif colour.dtype.itemsize > 1:
+        c = c / np.iinfo(colour.dtype).max * 255.0
+    c = np.clip(np.round(c), 0, 255).astype(np.uint8)
+    rgb = np.repeat(c, 3, axis=-1) if c.shape[-1] == 1 else c[..., :3]
+    return np.concatenate([rgb, (mask * np.uint8(255))[..., None]], axis=-1)
 
 
 def mask_from_pixels(img, *, foreground="auto", name="the image", warn=True):

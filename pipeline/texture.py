@@ -21,7 +21,7 @@ matter.
 
 import numpy as np
 
-__all__ = ["mean_value_coordinates", "interior_map", "warp_picture", "MAP_VERTICES", "GRID"]
+__all__ = ["mean_value_coordinates", "interior_map", "warp_picture", "bleed", "textured_frame", "MAP_VERTICES", "GRID"]
 
 #: Vertices of the subsampled polygons the map is computed for.
 MAP_VERTICES = 128
@@ -130,13 +130,84 @@ def interior_map(frame, source, shape, *, grid=GRID):
     return cv2.remap(coarse, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
-def warp_picture(picture, mapping):
+def warp_picture(picture, mapping, *, premultiplied=True):
     """``picture`` (H', W', C) uint8 with alpha last (RGBA), resampled at ``mapping`` (H, W, 2): (H, W, C) float32,
-    premultiplied by alpha (colour channels times alpha / 255), bilinear, zero outside the picture."""
+    bilinear, zero outside the picture; ``premultiplied``: its colours times alpha / 255 first (no dark
+    fringe where alpha falls off), else as they are (a :func:`bleed` picture)."""
     import cv2
 
     pic = np.asarray(picture, dtype=np.float32)
     pre = pic.copy()
-    pre[..., :-1] *= pic[..., -1:] / 255.0  # premultiplied: no dark fringe where alpha falls off
+    if premultiplied:
+        pre[..., :-1] *= pic[..., -1:] / 255.0
     return cv2.remap(pre, mapping[..., 0], mapping[..., 1], interpolation=cv2.INTER_LINEAR,
                      borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+
+def bleed(picture):
+    """The picture with every pixel outside its mask (alpha 0) given the colour of the nearest pixel
+    inside, its alpha kept: a warp that samples just outside a shape's edge then finds the shape's
+    colour, not the background's (no fringe)."""
+    import cv2
+
+    pic = np.asarray(picture, np.uint8)
+    outside = (pic[..., 3] == 0).astype(np.uint8)
+    if not outside.any() or outside.all():
+        return pic.copy()
+    _, labels = cv2.distanceTransformWithLabels(outside, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
+    inside = np.flatnonzero(outside.ravel() == 0)  # labels number the zero pixels (inside) in scan order
+    nearest = inside[labels.ravel() - 1]
+    out = pic.reshape(-1, 4).copy()
+    out[:, :3] = out[nearest, :3]
+    return out.reshape(pic.shape)
+
+
+def textured_frame(frame, source, target, pictures, t, shape, *, coverage=None, grid=GRID):
+    """One textured frame: the source picture warped into ``frame``, cross-dissolved with the target's.
+
+    Parameters
+    ----------
+    frame, source, target : ndarray of shape (n, 2)
+        Corresponding polygons: the frame's in this picture, the source's and the target's in their
+        pictures.
+    pictures : (ndarray, ndarray)
+        The source and target pictures, (H', W', 4) uint8 RGBA (:func:`pipeline.images.read_picture`),
+        best :func:`bleed` once beforehand.
+    t : float
+        The time: the source's weight is ``1 - t``, the target's ``t``.
+    shape : tuple
+        The frame's (H, W).
+    coverage : ndarray of shape (H, W), optional
+        The frame's silhouette (0..255, as :func:`pipeline.render.rasterize` draws it): the result's
+        alpha, so that a textured frame has the very silhouette of the untextured one. When None, the
+        warped pictures' own alpha.
+
+    Returns
+    -------
+    ndarray of shape (H, W, 4), uint8
+        Straight (not premultiplied) RGBA.
+
+    Examples
+    --------
+    At t = 0, a frame that is the source itself shows the source picture:
+
+    >>> pic = np.zeros((32, 32, 4), np.uint8); pic[4:28, 4:28] = [200, 50, 10, 255]
+    >>> sq = np.array([[3.5, 3.5], [27.5, 3.5], [27.5, 27.5], [3.5, 27.5]])
+    >>> out = textured_frame(sq, sq, sq, (pic, pic), 0.0, (32, 32))
+    >>> out[10, 10].tolist(), out[1, 1].tolist()
+    ([200, 50, 10, 255], [0, 0, 0, 0])
+    """
+    mix = np.zeros(tuple(shape) + (4,), np.float32)
+    straight = coverage is not None  # the silhouette given: the (bled) colours as they are, its alpha the coverage
+    for weight, poly, picture in ((1.0 - t, source, pictures[0]), (t, target, pictures[1])):
+        if weight > 0:
+            warped = warp_picture(picture, interior_map(frame, poly, shape, grid=grid), premultiplied=not straight)
+            mix += np.float32(weight) * warped
+    if straight:
+        rgb, a = mix[..., :3], np.asarray(coverage, np.float32)
+    else:
+        alpha = mix[..., 3:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rgb = np.where(alpha > 0, mix[..., :3] * (255.0 / alpha), 0.0)  # un-premultiplied
+        a = alpha[..., 0]
+    return np.clip(np.round(np.concatenate([rgb, a[..., None]], axis=-1)), 0, 255).astype(np.uint8)

@@ -88,3 +88,75 @@ def test_warped_pictures_are_premultiplied_so_edges_get_no_dark_fringe():
     at[0, 0] = [3.5, 4.0]
     out = warp_picture(pic, at)[0, 0]
     assert out[3] == pytest.approx(127.5, abs=1) and out[0] == pytest.approx(out[3], abs=1) and out[1] == 0
+
+
+def _checkered(mask, cell=14):
+    """A picture of ``mask``: a checkerboard of ``cell``-pixel cells, one colour per cell, alpha the mask."""
+    h, w = mask.shape
+    ys, xs = np.mgrid[0:h, 0:w]
+    cy, cx = ys // cell, xs // cell
+    rng = np.random.default_rng(1)
+    colours = rng.integers(30, 226, size=(cy.max() + 1, cx.max() + 1, 3))
+    pic = np.zeros((h, w, 4), np.uint8)
+    pic[..., :3] = colours[cy, cx]
+    pic[..., 3] = mask * 255
+    return pic
+
+
+def _eroded(mask, px=2):
+    import cv2
+
+    return cv2.erode(mask.astype(np.uint8), np.ones((2 * px + 1, 2 * px + 1), np.uint8)).astype(bool)
+
+
+def test_the_first_and_last_frames_are_the_pictures_themselves():
+    import pipeline
+    from pipeline.images import read_mask
+    from pipeline.render import Canvas, rasterize
+    from pipeline.texture import bleed, textured_frame
+    from shapes import DATA
+
+    masks = [read_mask(DATA / "mpeg7" / f) for f in ("camel-1.png", "horse-1.png")]
+    pics = [bleed(_checkered(m)) for m in masks]
+    src = pipeline.load_contour(DATA / "mpeg7" / "camel-1.png", points=768)
+    tgt = pipeline.load_contour(DATA / "mpeg7" / "horse-1.png", points=768)
+    frames = pipeline.morph(src, tgt, np.array([0.0, 1.0]))
+    for k, (frame, mask, pic) in enumerate(zip(frames, masks, pics)):
+        shape = mask.shape
+        cov = rasterize(frame, Canvas(shape[1], shape[0]))
+        out = textured_frame(frame, src, tgt, pics, float(k), shape, coverage=cov)
+        inside = _eroded(mask)
+        assert np.abs(out[inside][:, :3].astype(float) - pic[inside][:, :3]).mean() <= 2.0
+        assert np.array_equal(out[..., 3], cov)  # the untextured silhouette
+
+
+def test_a_picture_and_its_turned_copy_morph_rigidly():
+    """Frame t = 0.5 of a shape and its copy turned by 60 degrees (--match shift) is the source picture
+    moved by the similarity that takes the source curve onto that frame's curve."""
+    import cv2
+
+    import pipeline
+    from pipeline.contour import largest_contour
+    from pipeline.images import read_mask
+    from pipeline.render import Canvas, rasterize
+    from pipeline.texture import bleed, textured_frame
+    from pipeline.tracks import apply, as_complex, similarity
+    from shapes import DATA
+
+    mask = np.pad(read_mask(DATA / "mpeg7" / "horse-1.png"), 120)
+    h, w = mask.shape
+    turn = cv2.getRotationMatrix2D((w / 2, h / 2), 60, 1.0)
+    pic = _checkered(mask)
+    turned = cv2.warpAffine(pic, turn, (w, h), flags=cv2.INTER_NEAREST)
+    src = pipeline.resample(largest_contour(mask), 1536)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(turned[..., 3] > 127), 1536), match="shift")
+    frame = pipeline.morph(src, tgt, np.array([0.5]))[0]
+    a, b = similarity(as_complex(src), as_complex(frame))
+    assert np.hypot(*(apply(a, b, src) - frame).T).mean() < 2.0  # nearly a similar copy (the turned raster differs)
+    cov = rasterize(frame, Canvas(w, h))
+    out = textured_frame(frame, src, tgt, (bleed(pic), bleed(turned)), 0.5, (h, w), coverage=cov)
+    m = np.array([[a.real, -a.imag, b.real], [a.imag, a.real, b.imag]])  # z -> a z + b as a 2x3 matrix
+    want = cv2.warpAffine(pic, m, (w, h), flags=cv2.INTER_LINEAR)
+    inside = _eroded(cov > 127) & _eroded(want[..., 3] > 127)
+    assert inside.sum() > 5000
+    assert np.abs(out[inside][:, :3].astype(float) - want[inside][:, :3]).mean() <= 6.0
