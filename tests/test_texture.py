@@ -110,11 +110,12 @@ def _eroded(mask, px=2):
 
 
 def test_the_first_and_last_frames_are_the_pictures_themselves():
+    from shapes import DATA
+
     import pipeline
     from pipeline.images import read_mask
     from pipeline.render import Canvas, rasterize
     from pipeline.texture import bleed, textured_frame
-    from shapes import DATA
 
     masks = [read_mask(DATA / "mpeg7" / f) for f in ("camel-1.png", "horse-1.png")]
     pics = [bleed(_checkered(m)) for m in masks]
@@ -134,6 +135,7 @@ def test_a_picture_and_its_turned_copy_morph_rigidly():
     """Frame t = 0.5 of a shape and its copy turned by 60 degrees (--match shift) is the source picture
     moved by the similarity that takes the source curve onto that frame's curve."""
     import cv2
+    from shapes import DATA
 
     import pipeline
     from pipeline.contour import largest_contour
@@ -141,7 +143,6 @@ def test_a_picture_and_its_turned_copy_morph_rigidly():
     from pipeline.render import Canvas, rasterize
     from pipeline.texture import bleed, textured_frame
     from pipeline.tracks import apply, as_complex, similarity
-    from shapes import DATA
 
     mask = np.pad(read_mask(DATA / "mpeg7" / "horse-1.png"), 120)
     h, w = mask.shape
