@@ -56,6 +56,7 @@ VECTOR_SUFFIXES = {".svg": "svg", ".json": "lottie"}
 #: The formats of a folder of frames (``--format``).
 FRAME_FORMATS = ("png", "svg")
 
+
 def output_kind(path):
     """``'gif'``, ``'mp4'``, ``'svg'`` (animated), ``'lottie'`` (``.json``) or ``'folder'`` (of frames)
     for an output path; other endings are refused."""
