@@ -162,7 +162,9 @@ def fill_region(subpaths, rule):
     if not len(faces):
         return shapely.Polygon()
     inside = shapely.get_coordinates(shapely.point_on_surface(faces))
-    winding = sum(_winding(inside, p) for p in subpaths)
+    step = max(1, 2**22 // max(sum(len(p) for p in subpaths), 1))  # faces at a time: memory stays bounded
+    winding = np.concatenate([sum(_winding(inside[i : i + step], p) for p in subpaths)
+                              for i in range(0, len(inside), step)])
     keep = winding != 0 if rule != "evenodd" else winding % 2 == 1
     return shapely.union_all(faces[keep])
 

@@ -39,6 +39,8 @@ __all__ = ["read_svg", "is_svg", "TOLERANCE"]
 
 #: The most a flattened chord strays from its curve, in pixels of the picture.
 TOLERANCE = 0.02
+#: The farthest a point may lie from the picture's origin (pixels); pictures have at most 16384 a side.
+FAR = 1e6
 #: The most points a single curve is flattened into, and the most elements a file may expand to.
 MAX_CURVE_POINTS = 2**16
 MAX_ELEMENTS = 100_000
@@ -140,6 +142,13 @@ def _matrix(m):
     return np.array([[m.a, m.c, m.e], [m.b, m.d, m.f]], dtype=np.float64)
 
 
+def _near(points):
+    """Refuse points that are not numbers or lie further than FAR pixels from the picture's origin (an
+    arc of radius 1e30 would be flattened into millions of chords, and GEOS would overflow on it)."""
+    if not (np.isfinite(points).all() and np.abs(points).max(initial=0) <= FAR):
+        raise InputError(f"a coordinate is not a number, or lies more than {FAR:g} pixels from the picture")
+
+
 def _flatten(segment, affine, tolerance):
     """Points of one curve segment in the picture (its end included, its start not), chords within ``tolerance``."""
     n = 4
@@ -147,10 +156,14 @@ def _flatten(segment, affine, tolerance):
         t = np.linspace(0.0, 1.0, 2 * n + 1)
         local = np.asarray(segment.npoint(t), dtype=np.float64)
         pts = local @ affine[:, :2].T + affine[:, 2]
+        _near(pts)
         ends, mids = pts[0::2], pts[1::2]
         stray = np.hypot(*(mids - 0.5 * (ends[:-1] + ends[1:])).T).max() if n else 0.0
-        if stray <= tolerance or 2 * n > MAX_CURVE_POINTS:
+        if stray <= tolerance:
             return ends[1:]
+        if 2 * n > MAX_CURVE_POINTS:  # a curve of sane numbers within FAR converges long before
+            raise InputError(f"a curve does not flatten into {MAX_CURVE_POINTS} chords within {tolerance:g} px "
+                             "(its numbers are out of range)")
         n *= 2
 
 
@@ -173,8 +186,8 @@ def _subpaths(element, tolerance):
     if len(current) >= 3:
         out.append(np.array(current))
     out = [np.vstack(p) for p in out]
-    if any(not np.isfinite(p).all() for p in out):
-        raise ValueError("a coordinate that is not a number")
+    for p in out:
+        _near(p)
     return out
 
 
@@ -218,8 +231,8 @@ def _painted(data, path, tolerance):
             subpaths = [] if paint is None else _subpaths(e, tolerance)
             if subpaths:
                 fills.append((paint, fill_region(subpaths, (e.values.get("fill-rule") or "nonzero").strip())))
-    except InputError:
-        raise
+    except InputError as exc:
+        raise exc if str(exc).startswith(f"{path}:") else InputError(f"{path}: {exc}") from None
     except RecursionError:
         raise InputError(f"{path}: the SVG's elements nest too deeply to be read") from None
     except (ValueError, TypeError, ArithmeticError, AttributeError, IndexError, KeyError) as exc:

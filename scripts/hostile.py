@@ -4,6 +4,7 @@
     python scripts/hostile.py early [--runs 20]
     python scripts/hostile.py sweeps [--runs 20]
     python scripts/hostile.py images [--count 300]
+    python scripts/hostile.py svgs [--count 300]
     python scripts/hostile.py sizes
 
 Every run must end one of the two ways README promises:
@@ -19,7 +20,8 @@ from which moment on each ends as (b) every time (before it, a signal ends the i
 default does, before anything was read or written). ``sweeps``: Ctrl-C twice, 50 ms
 apart, to the process group of a running sweep: exit 130, one line, no worker alive 5 s later, and
 its rerun ends with the rows of an uninterrupted sweep. ``images``: damaged, truncated and odd
-files of every format the command reads: every refusal is exactly one line. ``sizes``: a picture
+files of every format the command reads: every refusal is exactly one line. ``svgs``: the same for
+damaged SVG files (cut, flipped, extreme numbers, elements repeated or attributes dropped). ``sizes``: a picture
 beyond the limit is refused at once; the largest accepted one is written as GIF, MP4 and frames in
 under 1 GB. Prints a Markdown table; exits 1 if any run broke a promise.
 """
@@ -319,6 +321,77 @@ def images_trial(count, seed):
     return not broken
 
 
+def _hostile_svgs(folder, count, seed):
+    """``count`` damaged or odd SVG files made from data/svg: cut short, bytes flipped, numbers replaced by
+    extreme ones (1e308, -1e-320, 0, huge counts), attributes and elements duplicated or dropped."""
+    import re
+
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    sources = [p.read_text() for p in sorted((ROOT / "data" / "svg").glob("*.svg"))]
+    extreme = ["1e308", "-1e308", "1e-320", "0", "-0", "999999999", "1e30", ".", "-", "1e", "0x10", "∞", ""]
+    kinds = ("truncated", "flipped", "numbers", "duplicated", "dropped")
+    made = []
+    for k in range(count):
+        text = sources[k % len(sources)]
+        kind = kinds[(k // len(sources)) % len(kinds)]
+        if kind == "truncated":
+            data = text.encode()[: int(rng.integers(1, len(text)))]
+        elif kind == "flipped":
+            data = bytearray(text.encode())
+            for i in rng.integers(0, len(data), int(rng.integers(1, 12))):
+                data[i] = int(rng.integers(32, 127))
+            data = bytes(data)
+        elif kind == "numbers":
+            numbers = list(re.finditer(r"-?\d+(\.\d+)?", text))
+            for m in sorted(rng.choice(numbers, size=min(len(numbers), int(rng.integers(1, 6))), replace=False).tolist(),
+                            key=lambda m: -m.start()):
+                text = text[: m.start()] + str(rng.choice(extreme)) + text[m.end():]
+            data = text.encode()
+        elif kind == "duplicated":
+            body = re.findall(r"<(?:path|rect|circle|g)[^>]*/?>", text)
+            extra = "".join(str(rng.choice(body)) for _ in range(int(rng.integers(1, 200))))
+            data = text.replace("</svg>", extra + "</svg>").encode()
+        else:
+            data = re.sub(r'\s(width|height|viewBox|d|points|r|rx)="[^"]*"', "", text, count=int(rng.integers(1, 4))).encode()
+        path = folder / f"{kind}-{k}.svg"
+        path.write_bytes(data)
+        made.append(path)
+    return made
+
+
+def svgs_trial(count, seed):
+    """Damaged SVGs as the source of a morph to a good one: each is read (exit 0, the output whole) or refused
+    in exactly one line naming it (exit 2); never a traceback, never a hang (each run at most 60 s)."""
+    work = Path(tempfile.mkdtemp(prefix="hostile-svgs-"))
+    paths = _hostile_svgs(work, count, seed)
+    good = str(ROOT / "data" / "svg" / "star.svg")
+    refused, accepted, broken, slowest = 0, 0, [], 0.0
+    for path in paths:
+        t = time.perf_counter()
+        try:
+            run = subprocess.run([*MRMORPH, "morph", str(path), good, "-o", str(work / "out.svg"), "--frames", "2",
+                                  "--points", "96", "-q"], capture_output=True, text=True, timeout=60)
+        except subprocess.TimeoutExpired:
+            broken.append(f"{path.name}: no answer in 60 s")
+            continue
+        slowest = max(slowest, time.perf_counter() - t)
+        lines = [line for line in run.stderr.splitlines() if line.strip()]
+        if run.returncode == 2 and len(lines) == 1 and str(path) in lines[0]:
+            refused += 1
+        elif run.returncode == 0 and not lines and (work / "out.svg").stat().st_size > 0:
+            accepted += 1
+        else:
+            broken.append(f"{path.name}: exit {run.returncode}, {len(lines)} lines: {' / '.join(lines)[:200]}")
+    shutil.rmtree(work, ignore_errors=True)
+    print(f"| broken SVGs | {count} | {accepted} read | {refused} refused in one line | {len(broken)} | "
+          f"slowest run {slowest:.1f} s |")
+    for b in broken:
+        print(f"  broken: {b}")
+    return not broken
+
+
 def sizes_trial():
     from pipeline.options import MAX_PICTURE
 
@@ -348,7 +421,7 @@ def sizes_trial():
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("trial", choices=("signals", "early", "sweeps", "images", "sizes"))
+    ap.add_argument("trial", choices=("signals", "early", "sweeps", "images", "svgs", "sizes"))
     ap.add_argument("--runs", type=int, default=None)
     ap.add_argument("--count", type=int, default=300)
     ap.add_argument("--output", choices=("gif", "mp4", "frames"), default="gif")
@@ -366,6 +439,8 @@ def main():
         good = sweeps_trial(args.runs or 20, args.seed)
     elif args.trial == "images":
         good = images_trial(args.count, args.seed)
+    elif args.trial == "svgs":
+        good = svgs_trial(args.count, args.seed)
     else:
         good = sizes_trial()
     return 0 if good else 1

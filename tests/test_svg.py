@@ -188,6 +188,9 @@ HOSTILE = {
                  '</symbol><use href="#s" width="50" height="50"/></svg>', "<symbol> (a viewport of its own) is not read"),
     "a nested svg": (f'<svg {NS} width="90" height="90"><svg x="30" width="20" height="20"><rect width="9" height="9"/>'
                      "</svg></svg>", "<svg> (a viewport of its own) is not read"),
+    "a far arc": (f'<svg {NS} width="9" height="9"><path d="M 1 1 A 2 1e30 0 1 0 5 1 Z"/></svg>', "lies more than 1e+06 pixels"),
+    "a curve of subnormal numbers": (f'<svg {NS} width="90" height="90"><rect x="5" y="5" width="40" height="1e-320" '
+                                     'rx="10"/></svg>', "a curve does not flatten"),
     "deep nesting": (f'<svg {NS} width="9" height="9">' + "<g>" * 1500 + '<rect width="5" height="5"/>' + "</g>" * 1500
                      + "</svg>", "nest more than 200 deep"),
     "no picture": (f'<svg {NS}><rect width="5" height="5"/></svg>', "the SVG has no size"),
