@@ -96,7 +96,8 @@ def interior_map(frame, source, shape, *, grid=GRID):
     ``frame`` and ``source`` are corresponding polygons (n, 2) (vertex k of one is vertex k of the
     other): the frame's in the picture, the source's in its own picture. The map is the mean value
     map of the subsampled frame polygon onto the subsampled source polygon, computed on a grid every
-    ``grid`` pixels and interpolated bilinearly between (OpenCV's remap of the grid itself).
+    ``grid`` pixels and interpolated bilinearly between (OpenCV's remap of the grid itself). ``grid``
+    is a power of two up to 32: OpenCV interpolates in steps of 1/32, which then land on the pixels.
 
     Examples
     --------
@@ -109,6 +110,8 @@ def interior_map(frame, source, shape, *, grid=GRID):
     """
     import cv2
 
+    if grid not in (1, 2, 4, 8, 16, 32):
+        raise ValueError(f"grid must be a power of two up to 32, got {grid!r}")
     keep = _subsampled(len(frame))
     f, s = np.asarray(frame, np.float64)[keep], np.asarray(source, np.float64)[keep]
     h, w = int(shape[0]), int(shape[1])
