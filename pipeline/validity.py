@@ -9,7 +9,7 @@ vanished) are left out.
 
 import numpy as np
 
-__all__ = ["frame_multipolygon", "is_valid_frame", "valid_frames", "ring_areas", "faults"]
+__all__ = ["part_rings", "frame_multipolygon", "is_valid_frame", "valid_frames", "ring_areas", "faults"]
 
 
 def _rings(points, offsets):
@@ -21,18 +21,27 @@ def _live(points, offsets):
     return (ring_areas(np.asarray(points, dtype=np.float64)[None], offsets)[0] != 0).tolist()
 
 
+def part_rings(parent, live=None):
+    """For each part, its ring and then its holes' rings: list of lists of ring indices; with ``live``
+    (R,) bool, only the live parts and their live holes.
+
+    Examples
+    --------
+    >>> part_rings(np.array([-1, -1, 0, 1, 0]))
+    [[0, 2, 4], [1, 3]]
+    """
+    parent = np.asarray(parent)
+    live = np.ones(len(parent), bool) if live is None else np.asarray(live, bool)
+    return [[int(p)] + [int(h) for h in np.flatnonzero((parent == p) & live)] for p in np.flatnonzero((parent < 0) & live)]
+
+
 def frame_multipolygon(points, offsets, parent):
     """The frame as a shapely MultiPolygon (rings of zero area left out)."""
     import shapely
 
     rings = _rings(points, offsets)
-    live = _live(points, offsets)
-    polygons = []
-    for p in np.flatnonzero(np.asarray(parent) < 0):
-        if live[p]:
-            holes = [rings[h] for h in np.flatnonzero(np.asarray(parent) == p) if live[h]]
-            polygons.append(shapely.Polygon(rings[p], holes))
-    return shapely.MultiPolygon(polygons)
+    return shapely.MultiPolygon([shapely.Polygon(rings[p], [rings[h] for h in holes])
+                                 for p, *holes in part_rings(parent, _live(points, offsets))])
 
 
 def ring_areas(frames, offsets):
@@ -84,7 +93,7 @@ def _multipolygons(frames, at, offsets, parent, live):
     left out), or None when no part is live; each ring closed by its first vertex (GeoArrow's layout)."""
     import shapely
 
-    polygons = [[p] + [h for h in np.flatnonzero(parent == p) if live[h]] for p in np.flatnonzero((parent < 0) & live)]
+    polygons = part_rings(parent, live)
     if not polygons:
         return None
     order = [r for rings in polygons for r in rings]  # each part, then its holes

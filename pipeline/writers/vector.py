@@ -20,8 +20,9 @@ import numpy as np
 
 from ..atomic import describe
 from ..errors import InputError
+from ..validity import part_rings
 
-__all__ = ["VectorWriter", "DECIMALS", "HALF_PIXEL", "hex_colour", "part_rings"]
+__all__ = ["VectorWriter", "DECIMALS", "HALF_PIXEL", "hex_colour"]
 
 #: Decimals of the coordinates written.
 DECIMALS = 2
@@ -32,12 +33,6 @@ HALF_PIXEL = 0.5
 def hex_colour(rgb):
     """'#rrggbb' of an (r, g, b) triple of 0..255."""
     return "#" + "".join(f"{int(v):02x}" for v in rgb)
-
-
-def part_rings(parent):
-    """For each part, its ring and then its holes' rings: list of lists of ring indices."""
-    parent = np.asarray(parent)
-    return [[int(p)] + np.flatnonzero(parent == p).tolist() for p in np.flatnonzero(parent < 0)]
 
 
 class VectorWriter:
