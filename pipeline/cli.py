@@ -199,6 +199,10 @@ def _picture_options(m):
     g.add_argument("--ease", choices=EASES, help=f"time easing within a transition (default: {d.ease})")
     g = m.add_argument_group("picture", argument_default=argparse.SUPPRESS)
     g.add_argument("--outline", action="store_true", help="draw outlines instead of filled shapes")
+    g.add_argument("--texture", action="store_true",
+                   help="fill the shapes with the pictures' own colours: the source picture warped into each frame, "
+                   "cross-dissolved with the target's (raster inputs; transparent outside in PNG frames; vector "
+                   "outputs stay silhouettes)")
     g.add_argument("--thickness", type=float, help=f"outline width in pixels (default: {d.thickness:g})")
     g.add_argument("--color", type=_parsed(parse_color), help="shape colour: a name, #rrggbb or r,g,b (default: white)")
     g.add_argument("--background", type=_parsed(parse_color), help="background colour (default: black)")

@@ -76,6 +76,11 @@ def morph_images(paths, out, **options):
         (the paper's Figure 5); one or the other.
     outline : bool, keyword-only
         Draw outlines ``thickness`` pixels wide instead of filled shapes (open chains stay open).
+    texture : bool, keyword-only
+        Fill each frame with the pictures' own colours instead of one colour: the source picture
+        warped into the frame's shape, cross-dissolved with the target's warped likewise
+        (:mod:`pipeline.texture`); outside the shape the background, or transparency in PNG frames.
+        Raster inputs only; vector outputs stay silhouettes.
     color, background : str or tuple, keyword-only
         Colours (names, ``#rrggbb``, ``r,g,b`` or a tuple).
     size : str or tuple, optional, keyword-only
@@ -106,6 +111,18 @@ def morph_images(paths, out, **options):
     return _run(list(paths) if checked.text else [Path(p) for p in paths], out, checked)  # a text stays as typed
 
 
+def _textures(sinks, shapes, o, watch):
+    """Read each key shape's picture for ``--texture`` (its alpha the very mask its contour was traced in):
+    the notes for the user."""
+    from .images import read_picture
+
+    with watch("read"):
+        sinks.set_pictures(read_picture(s.path, foreground=o.foreground, max_pixels=o.max_pixels) for s in shapes)
+    if not sinks.textured:
+        return [f"--texture: {sinks.video.target} is a vector output, whose frames stay silhouettes"]
+    return []
+
+
 def _run(paths, out, o):
     """The stages in order, for checked options ``o``: the result of :func:`morph_images`."""
     watch = Stopwatch()
@@ -116,6 +133,8 @@ def _run(paths, out, o):
                                            foreground=o.foreground, match=o.match, max_pixels=o.max_pixels,
                                            parts=o.parts, min_area=o.min_area, text=o.text, font=o.font, watch=watch)
             images = [s.image_shape for s in shapes]
+            if o.texture:
+                notes += _textures(sinks, shapes, o, watch)
             canvas, _ = choose_canvas(images, np.full(2, np.inf), np.full(2, -np.inf), size=o.size)  # the inputs' view
             panels = len(o.levels) if o.levels is not None else 1
             check_picture(canvas.width * panels, canvas.height, kind=output_kind(out), why="the inputs' size")

@@ -190,6 +190,7 @@ class MorphOptions:
     level: int = None
     levels: tuple = None
     outline: bool = False
+    texture: bool = False
     thickness: float = 2.0
     color: tuple = (255, 255, 255)
     background: tuple = (0, 0, 0)
@@ -228,6 +229,11 @@ class MorphOptions:
         if len(paths) < least:
             raise InputError(f"a morph needs at least {least} images, got {len(paths)}")
         checked = replace(o, **_contour_fields(o, paths), **_picture_fields(o, out))
+        if checked.texture:
+            drawn = next((p for p in paths if input_kind(p, text=checked.text) != "image"), None)
+            if drawn is not None:
+                raise InputError(f"{drawn}: --texture warps the pictures' own pixels, and a "
+                                 f"{'text' if checked.text else 'SVG'} has none: give raster images (PNG, JPEG, ...)")
         if out is not None:
             out = Path(out)
             _check_outputs(out, output_kind(out), checked, [] if checked.text else paths)  # a text is no file
@@ -366,8 +372,17 @@ def _picture_fields(o, out):
         "sheet_frames": None if o.sheet is None else whole("sheet frames", o.sheet_frames or 6, 1, 64),
         "curves": None if o.curves is None else _path("curves", o.curves),
         "sheet": None if o.sheet is None else _path("sheet", o.sheet),
-        "pingpong": bool(o.pingpong), "progress": bool(o.progress),
+        "pingpong": bool(o.pingpong), "progress": bool(o.progress), "texture": _texture(o, out),
     }
+
+
+def _texture(o, out):
+    """The checked ``texture``: True or False, with raster inputs and filled shapes."""
+    if not isinstance(o.texture, bool):
+        raise InputError(f"texture must be True or False, got {o.texture!r}")
+    if o.texture and o.outline:
+        raise InputError("--texture fills the shapes with the pictures, --outline draws their outlines: give one")
+    return o.texture
 
 
 def _check_vector(o, out, levels):

@@ -212,11 +212,11 @@ def _agg(width, height):
 
 
 def panels(images, *, gap=0):
-    """Coverage images of equal height side by side, ``gap`` background pixels apart."""
+    """Coverage images (or colour images) of equal height side by side, ``gap`` background pixels apart."""
     if len(images) == 1:
         return images[0]
     if gap:
-        spacer = np.zeros((images[0].shape[0], gap), dtype=np.uint8)
+        spacer = np.zeros((images[0].shape[0], gap) + images[0].shape[2:], dtype=np.uint8)
         images = [x for im in images for x in (im, spacer)][:-1]
     return np.concatenate(images, axis=1)
 
@@ -253,11 +253,13 @@ def level_labels(levels, canvas):
     return [label(f"level {lv}", min(canvas.width, 6 * height), height=height) for lv in levels]
 
 
-def contact_sheet(rows, *, gap=4, labels=None, title=None):
+def contact_sheet(rows, *, gap=4, labels=None, title=None, colours=None):
     """A grid of coverage images (a list of rows of equal-size images), ``gap`` pixels apart.
 
     ``labels``: the same rows of strings, each written under its image; ``title``: a line over
-    the whole sheet (:func:`label`).
+    the whole sheet (:func:`label`). ``colours``: the images are RGB (H, W, 3) already, and the
+    labels, the gaps and the margins are drawn in this palette (:func:`pipeline.writers.palette`):
+    the result is RGB.
 
     Two 20 x 30 cells: the title (18 rows), a gap (4), the cells (20) over their labels (18);
     two cells and a gap wide.
@@ -266,6 +268,8 @@ def contact_sheet(rows, *, gap=4, labels=None, title=None):
     >>> contact_sheet([[cell, cell]], labels=[["a", "b"]], title="pair").shape
     (60, 64)
     """
+    if colours is not None:
+        return _coloured_sheet(rows, gap, labels, title, np.asarray(colours, np.uint8))
     if labels is not None:
         rows = [[np.concatenate([im, label(text, im.shape[1])]) for im, text in zip(r, names)]
                 for r, names in zip(rows, labels)]
@@ -280,3 +284,17 @@ def contact_sheet(rows, *, gap=4, labels=None, title=None):
             line = np.pad(line, ((0, 0), (0, width - line.shape[1])))
         out += [line, spacer]
     return np.concatenate(out[:-1], axis=0)
+
+
+def _coloured_sheet(rows, gap, labels, title, colours):
+    """:func:`contact_sheet` of RGB images: laid out as coverage, then the images pasted into their places."""
+    cells = [[np.zeros(im.shape[:2], np.uint8) for im in r] for r in rows]
+    sheet = colours[contact_sheet(cells, gap=gap, labels=labels, title=title)]
+    top = LABEL_HEIGHT + gap if title is not None else 0
+    for r in rows:
+        left = 0
+        for im in r:
+            sheet[top : top + im.shape[0], left : left + im.shape[1]] = im[..., :3]
+            left += im.shape[1] + gap
+        top += r[0].shape[0] + (LABEL_HEIGHT if labels is not None else 0) + gap
+    return sheet

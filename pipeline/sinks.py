@@ -11,7 +11,7 @@ import json
 import numpy as np
 
 from .render import contact_sheet, rasterize
-from .writers import frame_writer, palette, stage_video
+from .writers import VECTOR_KINDS, frame_writer, over_background, palette, picture_palette, stage_video
 from .writers.npz import Streamed, write_npz
 from .writers.png import write_png_to
 
@@ -28,6 +28,7 @@ class Sinks:
         self.options = options
         self.colours = palette(options.color, options.background)
         self.kind, self.video = stage_video(outputs, out, options.frame_format)
+        self.pictures = None  # with --texture: each key shape's picture (set_pictures)
         self.sheet = None if options.sheet is None else outputs.stage(options.sheet)
         self.curves = None if options.curves is None else outputs.stage(options.curves)
         self.writer = self._writer()
@@ -35,7 +36,22 @@ class Sinks:
     def _writer(self):
         o = self.options
         mp4 = {k: v for k, v in (("crf", o.crf), ("preset", o.preset)) if v is not None}
-        return frame_writer(self.kind, self.video, self.colours, fps=o.fps, **mp4)
+        colours = self.colours
+        if self.textured and self.kind == "gif":
+            colours = picture_palette(self.pictures, o.background)
+        return frame_writer(self.kind, self.video, colours, fps=o.fps, textured=self.textured, **mp4)
+
+    @property
+    def textured(self):
+        """Whether the frames are textured (pictures given, and an output of pixels)."""
+        return self.pictures is not None and self.kind not in VECTOR_KINDS
+
+    def set_pictures(self, pictures):
+        """Texture the frames with these pictures, one a key shape (before :meth:`begin`)."""
+        self.pictures = list(pictures)
+        if self.textured:
+            self.writer.abort()
+            self.writer = self._writer()
 
     def begin(self, canvas):
         """Start the encoder for frames of this canvas (its levels side by side)."""
@@ -69,7 +85,8 @@ class Sinks:
             rings = plan.level_rings()[0]
             self.writer.begin(canvas, rings, None if rings is None else plan.layout.parent)
         images = ahead(draw(store, canvas, style=style, sheet=sheet, watch=watch, settler=settler, inside=inside,
-                            raster=not vector), nice=self.writer.drawing_nice)
+                            raster=not vector, pictures=self.pictures if self.textured else None),
+                       nice=self.writer.drawing_nice)
         with _progress(len(plan.t), o.progress) as bar:
             for image in images:
                 with watch("encode"):
@@ -119,11 +136,15 @@ class SheetSink:
         self.canvas = canvas.resized((max(8, int(canvas.width * min(1.0, 240 / canvas.height))), min(240, canvas.height)))
         self.picks = set(np.linspace(0, total - 1, min(count, total)).round().astype(int).tolist())
         self.cells = {}
+        self.texture = None  # a pipeline.texture.Texture: the cells textured too
 
     def add(self, index, per_level, style):
         if index in self.picks:
-            self.cells[index] = [rasterize(f, self.canvas, rings=r, **style)
-                                 for f, r in zip(per_level, self.plan.level_rings())]
+            cells = [rasterize(f, self.canvas, rings=r, **style) for f, r in zip(per_level, self.plan.level_rings())]
+            if self.texture is not None:
+                cells = [over_background(self.texture.draw(index, k, f, cov, self.canvas), self.colours[0])
+                         for k, (f, cov) in enumerate(zip(per_level, cells))]
+            self.cells[index] = cells
 
     def caption(self, index, level):
         """The label of frame ``index`` at ``level``: 'mr level 8 t=0.25', '2: ...' for the second transition."""
@@ -135,7 +156,10 @@ class SheetSink:
         picked = sorted(self.cells)
         rows = [[self.cells[k][r] for k in picked] for r in range(len(self.plan.drawn))]
         labels = [[self.caption(k, lv) for k in picked] for lv in self.plan.drawn]
-        write_png_to(self.staged, self.colours[contact_sheet(rows, labels=labels)])
+        if self.texture is not None:
+            write_png_to(self.staged, contact_sheet(rows, labels=labels, colours=self.colours))
+        else:
+            write_png_to(self.staged, self.colours[contact_sheet(rows, labels=labels)])
 
 
 def plan_points(plan):

@@ -214,20 +214,28 @@ def ahead(items, depth=4, *, nice=0):
         worker.join()
 
 
-def _picture(per_level, canvas, rings, names, style):
-    """One frame's coverage image: its levels drawn side by side, each labelled when there are several."""
+def _picture(per_level, canvas, rings, names, style, texture=None, index=None):
+    """One frame's coverage image: its levels drawn side by side, each labelled when there are several;
+    with a :class:`~pipeline.texture.Texture`, frame ``index``'s RGBA picture instead (labels in white)."""
     drawn = [rasterize(f, canvas, rings=r, **style) for f, r in zip(per_level, rings)]
+    if texture is not None:
+        drawn = [texture.draw(index, k, f, cov, canvas) for k, (f, cov) in enumerate(zip(per_level, drawn))]
     if names is not None:
         for panel, name in zip(drawn, names):
             corner = panel[-name.shape[0]:, : name.shape[1]]
-            np.maximum(corner, name, out=corner)
+            if corner.ndim == 3:
+                np.maximum(corner, name[..., None], out=corner)
+            else:
+                np.maximum(corner, name, out=corner)
     return panels(drawn)
 
 
-def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=True):
+def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=True, pictures=None):
     """Every output frame of the store's plan as one coverage image (its levels side by side); fills
     the contact sheet on the way. With ``raster`` False, each frame's points at the first drawn level
-    instead (for the vector writers), the sheet filled all the same.
+    instead (for the vector writers), the sheet filled all the same. With ``pictures`` (one RGBA
+    picture a key shape, ``--texture``), RGBA frames of the pictures warped into the shapes
+    (:mod:`pipeline.texture`).
 
     A morph that ``settler`` settled into another raises MorphChanged (the last frame is not handed
     over before the morphs have settled). With ``inside`` = (lower, upper), a chunk of frames that
@@ -236,6 +244,13 @@ def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=Tru
     plan = store.plan
     names = level_labels(plan.drawn, canvas) if len(plan.drawn) > 1 else None
     rings = plan.level_rings()
+    texture = None
+    if pictures is not None:
+        from .texture import Texture
+
+        texture = Texture(plan, pictures)
+        if sheet is not None:
+            sheet.texture = texture
     for start, frames in store:
         if settler.changed():
             raise MorphChanged()
@@ -247,7 +262,7 @@ def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=Tru
         for k in range(len(frames)):
             with watch("render"):
                 per_level = [v[k] for v in views]
-                image = _picture(per_level, canvas, rings, names, style) if raster else per_level[0]
+                image = _picture(per_level, canvas, rings, names, style, texture, start + k) if raster else per_level[0]
                 if sheet is not None:
                     sheet.add(start + k, per_level, style)
             if start + k == len(plan.t) - 1 and settler.changed(wait=True):

@@ -1,49 +1,80 @@
-"""The interior map of a textured morph: where each pixel of a frame's shape comes from in a picture (numpy, OpenCV).
+"""The interior map of a textured morph: where each pixel of a frame comes from in the two pictures (numpy, OpenCV).
 
-The boundary correspondence of the morph is dense (vertex k of every frame is vertex k of source and
-target), so the inside follows from it: a pixel x inside a frame's polygon F has mean value
-coordinates lambda_i(x) with respect to F (Floater 2003; Hormann and Floater 2006 for any simple
-polygon), and comes from the point ``sum_i lambda_i(x) S_i`` of the source picture, S the source
-polygon (the same for the target). The coordinates reproduce affine maps exactly (an F that is an
-affine image of S maps every pixel by that affine map), interpolate the polygon's vertices, and are
-smooth inside.
+The boundary correspondence of the morph is dense (vertex k of every frame is vertex k of source
+and target), so the inside follows from it. A point x of a frame F has mean value coordinates
+lambda(x) with respect to F's rings (Floater 2003; Hormann and Floater 2006, for any simple polygon
+and for polygons with holes), and ``lambda(x) @ G`` is the point of another polygon G that
+corresponds to it. These coordinates reproduce affine maps exactly (a frame that is an affine copy
+of the source maps every point by that affine map), interpolate the vertices, and are smooth
+inside; but between shapes far apart (a concave part under a large motion) the map folds.
 
-Cost: the coordinates are computed for a subsampled polygon (about :data:`MAP_VERTICES` vertices at
-fixed indices, the same in every frame) on a grid every :data:`GRID` pixels, and the map is
-interpolated between grid points (OpenCV's resize), then the pictures are resampled by it
-(``cv2.remap``). Colours are premultiplied by their alpha before the resampling, so that edges get
-no dark fringe.
+So the map of a frame at time t is composed through the morph itself (Schneider, Hormann and Floater
+2013, "Bijective composite mean value mappings"): :data:`KEYS` + 1 key frames at evenly spaced
+times, and each step from one key frame to the next is near the identity, where mean value maps do
+not fold. :class:`TransitionMaps` keeps, for each key frame j, the map from its plane to the source
+picture (through the key frames j - 1, ..., 0) and to the target picture (through j + 1, ..., the
+last), each sampled on a grid every :data:`GRID` pixels. A frame between key frames j and j + 1 then
+takes one more step, to key frame j for the source and to j + 1 for the target. At t = 0 the source
+map is the identity and at t = 1 the target map is (the ends are the pictures themselves, exactly).
+
+Cost: the coordinates are computed for the frame's rings subsampled to about :data:`MAP_VERTICES`
+vertices at fixed indices (the same in every frame), on a grid every :data:`GRID` output pixels, and
+interpolated between grid points (OpenCV's remap of the grid itself); then the two pictures are
+resampled (``cv2.remap``) and cross-dissolved, and the frame's own silhouette (the untextured one) is
+the alpha. The pictures' colours are first spread outside their masks (:func:`bleed`), so that an
+edge that samples just outside a shape finds the shape's colour (no dark fringe).
 
 Polygons follow the package's convention (``(n, 2)`` float64, closed, last vertex not repeated, in
-the picture's pixel coordinates with pixel (r, c) centred at (c, r)); the orientation does not
-matter.
+the pictures' pixel coordinates with pixel (r, c) centred at (c, r)); a shape of several rings has
+its parts counterclockwise and its holes clockwise (:mod:`pipeline`), and ``rings`` are the ring
+offsets (``[0, n]`` for one ring).
 """
 
 import numpy as np
 
-__all__ = ["mean_value_coordinates", "interior_map", "warp_picture", "bleed", "textured_frame", "MAP_VERTICES", "GRID"]
+__all__ = ["mean_value_coordinates", "TransitionMaps", "Texture", "bleed", "frame_maps", "fold_weights", "warp", "textured",
+           "MAP_VERTICES", "GRID", "KEYS"]
 
-#: Vertices of the subsampled polygons the map is computed for.
+#: Vertices of the subsampled rings the map is computed for (all rings together).
 MAP_VERTICES = 128
-#: Pixels between the grid points where the map is computed exactly.
+#: Output pixels between the grid points where the map is computed (a power of two, so that the
+#: interpolation's weights are exact).
 GRID = 8
-#: Grid points whose coordinates are computed at once.
-CHUNK = 1024
+#: Pixels of the pictures between the grid points of the key frames' maps, at most (a 32nd of the
+#: shapes' extent, at least 8: in scripts/texture_trial.py finer grids folded more, through more
+#: resamplings, and 16 took a quarter of the set-up of 8).
+KEY_GRID = 16
+#: Steps of the composition through the morph (key frames at t = 0, 1/KEYS, ..., 1).
+KEYS = 16
+#: Points whose coordinates are computed at once (they stay in the cache).
+CHUNK = 2048
 
 
-def mean_value_coordinates(points, polygon):
+def _ring_steps(n, rings):
+    """The next and previous vertex of each vertex within its ring."""
+    rings = np.array([0, n]) if rings is None else np.asarray(rings, np.int64)
+    idx = np.arange(n)
+    start = np.repeat(rings[:-1], np.diff(rings))
+    size = np.repeat(np.diff(rings), np.diff(rings))
+    return start + (idx - start + 1) % size, start + (idx - start - 1) % size
+
+
+def mean_value_coordinates(points, polygon, *, rings=None, dtype=np.float64):
     """The mean value coordinates of ``points`` (P, 2) with respect to ``polygon`` (n, 2): (P, n), rows summing to 1.
 
-    The weight of vertex i at x is ``(tan(a_{i-1} / 2) + tan(a_i / 2)) / |v_i - x|``, a_i the signed angle at
-    x from v_i to v_{i+1} (Hormann and Floater 2006: positive inside a convex polygon, and well defined
-    inside any simple one). ``tan(a / 2)`` is ``(|d_i| |d_{i+1}| - d_i . d_{i+1}) / (d_i x d_{i+1})``, with
-    no trigonometry. A point on a vertex gets that vertex's weight 1; a point on an edge, the edge's
-    linear weights.
+    The weight of vertex i at x is ``(tan(a_{i-1} / 2) + tan(a_i / 2)) / |v_i - x|``, a_i the signed
+    angle at x from v_i to the next vertex of its ring (Hormann and Floater 2006: well defined
+    everywhere off the polygon, for any simple polygon and for polygons with holes, the holes turning
+    the other way). ``tan(a / 2)`` is ``(d_i x d_{i+1}) / (|d_i| |d_{i+1}| + d_i . d_{i+1})``, with no
+    trigonometry and no cancellation far from the polygon. A point on a vertex gets that vertex's
+    weight 1; a point on an edge, the edge's linear weights. ``rings``: the ring offsets (one ring
+    when None). ``dtype``: float32 computes twice as fast, about 1e-6 of the polygon's size off
+    (the maps of :class:`TransitionMaps` use it).
 
     Examples
     --------
     The centre of a square weighs its four corners alike, and a point an affine map moves is moved by
-    the same map of the coordinates:
+    the same map of the coordinates (linear precision):
 
     >>> sq = np.array([[0., 0.], [2., 0.], [2., 2.], [0., 2.]])
     >>> mean_value_coordinates(np.array([[1., 1.]]), sq).round(3).tolist()
@@ -55,24 +86,38 @@ def mean_value_coordinates(points, polygon):
     """
     points = np.asarray(points, dtype=np.float64)
     polygon = np.asarray(polygon, dtype=np.float64)
-    d = polygon[None, :, :] - points[:, None, :]  # (P, n, 2)
-    r = np.hypot(d[..., 0], d[..., 1])
-    d_next, r_next = np.roll(d, -1, axis=1), np.roll(r, -1, axis=1)
-    cross = d[..., 0] * d_next[..., 1] - d[..., 1] * d_next[..., 0]
-    dot = (d * d_next).sum(axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        half = (r * r_next - dot) / cross  # tan(a_i / 2)
-        w = (np.roll(half, 1, axis=1) + half) / r
-        lam = w / w.sum(axis=1, keepdims=True)
-    bad = ~np.isfinite(lam).all(axis=1)
+    rings = np.array([0, len(polygon)]) if rings is None else np.asarray(rings, np.int64)
+    centre = polygon.mean(axis=0) if len(polygon) else np.zeros(2)
+    poly = (polygon - centre).astype(dtype)  # centred, so that single precision keeps its digits
+    out = np.empty((len(points), len(polygon)), dtype)
+    for i in range(0, len(points), CHUNK):
+        p = (points[i : i + CHUNK] - centre).astype(dtype)
+        for a, b in zip(rings[:-1], rings[1:]):  # slices, not gathers: each ring with its first vertex again
+            ext = np.r_[a:b, a]
+            dx, dy = poly[ext, 0] - p[:, :1], poly[ext, 1] - p[:, 1:]
+            r = np.sqrt(dx * dx + dy * dy)
+            cross = dx[:, :-1] * dy[:, 1:]
+            cross -= dy[:, :-1] * dx[:, 1:]
+            den = dx[:, :-1] * dx[:, 1:]
+            den += dy[:, :-1] * dy[:, 1:]
+            den += r[:, :-1] * r[:, 1:]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cross /= den  # tan(a_i / 2)
+                w = out[i : i + CHUNK, a:b]
+                np.add(cross[:, 1:], cross[:, :-1], out=w[:, 1:])
+                np.add(cross[:, 0], cross[:, -1], out=w[:, 0])
+                w /= r[:, :-1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[i : i + CHUNK] /= out[i : i + CHUNK].sum(axis=1, keepdims=True)
+    bad = ~np.isfinite(out).all(axis=1)
     if bad.any():  # on the boundary (or numerically so): the boundary's own linear weights
-        lam[bad] = _on_boundary(points[bad], polygon)
-    return lam
+        out[bad] = _on_boundary(points[bad], polygon, _ring_steps(len(polygon), rings)[0])
+    return out
 
 
-def _on_boundary(points, polygon):
+def _on_boundary(points, polygon, nxt):
     """Linear weights along the nearest edge (points on, or within rounding of, the polygon)."""
-    a, b = polygon, np.roll(polygon, -1, axis=0)
+    a, b = polygon, polygon[nxt]
     ab = b - a
     t = np.clip((((points[:, None, :] - a) * ab).sum(-1)) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
     near = points[:, None, :] - (a + t[..., None] * ab)
@@ -81,70 +126,212 @@ def _on_boundary(points, polygon):
     rows = np.arange(len(points))
     tk = t[rows, k]
     lam[rows, k] += 1.0 - tk
-    lam[rows, (k + 1) % len(polygon)] += tk
+    lam[rows, nxt[k]] += tk
     return lam
 
 
-def _subsampled(n):
-    """Indices of about MAP_VERTICES vertices of an n-gon, spread evenly, the same for every frame."""
-    return np.unique(np.linspace(0, n, min(n, MAP_VERTICES), endpoint=False).astype(np.int64))
+def _subsampled(rings):
+    """Indices of about MAP_VERTICES vertices spread evenly over the rings (at least 3 a ring), and their offsets."""
+    rings = np.asarray(rings, np.int64)
+    counts = np.diff(rings)
+    share = np.maximum(3, np.round(MAP_VERTICES * counts / counts.sum())).astype(np.int64)
+    share = np.minimum(share, counts)
+    keep = [a + np.unique(np.linspace(0, n, k, endpoint=False).astype(np.int64)) for a, n, k in zip(rings, counts, share)]
+    return np.concatenate(keep), np.concatenate([[0], np.cumsum([len(k) for k in keep])])
 
 
-def interior_map(frame, source, shape, *, grid=GRID):
-    """For every pixel of a picture of ``shape`` (H, W), where it comes from: (H, W, 2) float32 (x, y).
+def _live(polygon, rings):
+    """The rings of ``polygon`` that have an area (a part not there is a point): (vertex indices, offsets)."""
+    keep, offsets = [], [0]
+    for a, b in zip(rings[:-1], rings[1:]):
+        p = polygon[a:b]
+        area = 0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(p[:, 1], np.roll(p[:, 0], -1)))
+        if b - a >= 3 and area > 1e-6:
+            keep.append(np.arange(a, b))
+            offsets.append(offsets[-1] + b - a)
+    return (np.concatenate(keep) if keep else np.arange(0)), np.array(offsets)
 
-    ``frame`` and ``source`` are corresponding polygons (n, 2) (vertex k of one is vertex k of the
-    other): the frame's in the picture, the source's in its own picture. The map is the mean value
-    map of the subsampled frame polygon onto the subsampled source polygon, computed on a grid every
-    ``grid`` pixels and interpolated bilinearly between (OpenCV's remap of the grid itself). ``grid``
-    is a power of two up to 32: OpenCV interpolates in steps of 1/32, which then land on the pixels.
+
+#: Grid cells beside the outline where the map is extended from it (:func:`_extension`): the pixels
+#: inside interpolate between grid points at most one cell away.
+BAND = 2
+
+
+def _inside(shape, origin, step, polygon, rings):
+    """Which grid points (every ``step`` from ``origin``, ``shape`` (ny, nx), in scan order) lie inside the rings
+    (even-odd: holes are outside), by OpenCV filling the rings at the grid's resolution, and which lie outside
+    within :data:`BAND` cells of the outline: (inside, band), boolean (ny * nx,) each."""
+    import cv2
+
+    mask = np.zeros(shape, np.uint8)
+    fixed = np.round((polygon - origin) / step * 16).astype(np.int32)  # 4 fractional bits
+    cv2.fillPoly(mask, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:]) if b - a >= 3], 1, shift=4)
+    edge = np.zeros(shape, np.uint8)
+    cv2.polylines(edge, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:])], True, 1, thickness=1, shift=4)
+    near = cv2.dilate(edge | mask, np.ones((2 * BAND + 1, 2 * BAND + 1), np.uint8))
+    inside = mask.ravel().astype(bool)
+    return inside, near.ravel().astype(bool) & ~inside
+
+
+def _extension(points, frame, picture, rings, nearest):
+    """Where ``points`` (P, 2) near or outside ``frame`` come from in ``picture`` (both (n, 2), vertex k to vertex k):
+    the point of the picture's polygon that corresponds to the nearest point of the frame's boundary, plus the
+    offset from there turned and scaled as that edge is (so exact on the boundary, a similarity beside it).
+    ``nearest``: the index of each point's nearest vertex of ``frame``."""
+    nxt, prv = _ring_steps(len(frame), rings)
+    k = nearest
+    best, out = np.full(len(points), np.inf), np.empty_like(points)
+    f = frame[:, 0] + 1j * frame[:, 1]
+    g = picture[:, 0] + 1j * picture[:, 1]
+    z = points[:, 0] + 1j * points[:, 1]
+    for a, b in ((prv[k], k), (k, nxt[k])):  # the two edges at the nearest vertex
+        e = f[b] - f[a]
+        length2 = np.maximum(np.abs(e) ** 2, 1e-300)
+        u = np.clip(((z - f[a]) * np.conj(e)).real / length2, 0.0, 1.0)
+        foot = f[a] + u * e
+        dist = np.abs(z - foot)
+        ge = g[b] - g[a]
+        turn = np.where(np.abs(e) > 1e-12, ge / np.where(np.abs(e) > 1e-12, e, 1.0), 1.0)
+        value = g[a] + u * ge + turn * (z - foot)
+        closer = dist < best
+        best[closer] = dist[closer]
+        out[closer] = np.c_[value.real, value.imag][closer]
+    return out
+
+
+class _Grid:
+    """A map sampled every ``step`` units from ``origin``: values (ny, nx, 2), read bilinearly anywhere (clamped)."""
+
+    def __init__(self, origin, step, values):
+        self.origin, self.step, self.values = np.asarray(origin, float), float(step), values
+
+    @staticmethod
+    def points_over(lower, upper, step, margin=4):
+        """The grid points covering the box lower-upper with ``margin`` cells around it: (origin, (ny, nx), points)."""
+        origin = np.floor(np.asarray(lower) / step - margin) * step
+        nx, ny = (np.ceil((np.asarray(upper) - origin) / step).astype(int) + margin + 1)
+        gx, gy = np.meshgrid(origin[0] + step * np.arange(nx), origin[1] + step * np.arange(ny))
+        return origin, (ny, nx), np.c_[gx.ravel(), gy.ravel()]
+
+    def __call__(self, points):
+        u = (np.asarray(points) - self.origin) / self.step
+        ny, nx = self.values.shape[:2]
+        u[:, 0] = np.clip(u[:, 0], 0, nx - 1)
+        u[:, 1] = np.clip(u[:, 1], 0, ny - 1)
+        i0 = np.minimum(u.astype(np.int64), [nx - 2, ny - 2])
+        f = u - i0
+        v = self.values
+        a, b = v[i0[:, 1], i0[:, 0]], v[i0[:, 1], i0[:, 0] + 1]
+        c, d = v[i0[:, 1] + 1, i0[:, 0]], v[i0[:, 1] + 1, i0[:, 0] + 1]
+        fx, fy = f[:, :1], f[:, 1:]
+        return (a * (1 - fx) + b * fx) * (1 - fy) + (c * (1 - fx) + d * fx) * fy
+
+
+class TransitionMaps:
+    """The maps of one transition's frames (at one level) to its source and target pictures, composed through key frames.
+
+    Inside a frame, a point takes one mean value step to the nearest key frame on the picture's side
+    and is carried from there by that key frame's map (a grid). Outside it (and so on the grid
+    points beside the outline, which the pixels near the outline are interpolated from), a point
+    comes from beside the picture's own outline: :func:`_extension`. Each key frame's grid is made
+    alike, from the key frame before it.
+
+    Parameters
+    ----------
+    keys : ndarray of shape (K, n, 2)
+        The transition's frames at ``times``, in the pictures' coordinates: the first is the source's
+        curve, the last the target's.
+    times : ndarray of shape (K,)
+        From 0 to 1, increasing.
+    rings : ndarray, optional
+        The ring offsets of the frames (one ring when None).
+    step : float, optional, keyword-only
+        The spacing of the key frames' grids, in the pictures' pixels (by default a 32nd of the frames'
+        extent, from 8 to :data:`KEY_GRID`).
 
     Examples
     --------
-    A frame that is the source moved by (5, 3): every pixel comes from 5 to the left and 3 up.
+    A square that moves right by 10 pixels: a point of the frame at t = 0.5 comes from 5 pixels to
+    the left in the source picture and 5 to the right in the target's.
 
-    >>> src = np.array([[10., 10.], [40., 12.], [35., 40.], [12., 30.]])
-    >>> m = interior_map(src + [5., 3.], src, (48, 64))
-    >>> bool(np.allclose(m[20, 25], [20., 17.], atol=1e-4))
-    True
+    >>> sq = np.array([[0., 0.], [20., 0.], [20., 20.], [0., 20.]])
+    >>> times = np.linspace(0, 1, 5)
+    >>> maps = TransitionMaps(sq + 10 * times[:, None, None] * [1, 0], times)
+    >>> src, tgt = maps.at(sq + [5., 0.], 0.5, np.array([[12., 7.], [30., 7.]]))
+    >>> src.round(6).tolist(), tgt.round(6).tolist()
+    ([[7.0, 7.0], [25.0, 7.0]], [[17.0, 7.0], [35.0, 7.0]])
     """
-    import cv2
 
-    if grid not in (1, 2, 4, 8, 16, 32):
-        raise ValueError(f"grid must be a power of two up to 32, got {grid!r}")
-    keep = _subsampled(len(frame))
-    f, s = np.asarray(frame, np.float64)[keep], np.asarray(source, np.float64)[keep]
-    h, w = int(shape[0]), int(shape[1])
-    ny, nx = (h - 1) // grid + 2, (w - 1) // grid + 2  # grid points every `grid` pixels, one beyond the last
-    gx, gy = np.meshgrid(np.arange(nx) * float(grid), np.arange(ny) * float(grid))
-    points = np.c_[gx.ravel(), gy.ravel()]
-    lo, hi = f.min(axis=0) - grid, f.max(axis=0) + grid  # the cells the frame's pixels interpolate from
-    near = np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1))
-    coarse = np.zeros((ny * nx, 2), np.float32)  # far from the frame: never inside it
-    for i in range(0, len(near), CHUNK):  # chunks of coordinates that stay in the cache
-        at = near[i : i + CHUNK]
-        coarse[at] = mean_value_coordinates(points[at], f) @ s
-    coarse = coarse.reshape(ny, nx, 2)
-    if grid == 1:
-        return np.ascontiguousarray(coarse[:h, :w])
-    px = np.arange(w, dtype=np.float32) / grid
-    py = np.arange(h, dtype=np.float32) / grid
-    mx, my = np.meshgrid(px, py)
-    return cv2.remap(coarse, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    def __init__(self, keys, times, rings=None, *, step=None):
+        self.full = np.asarray(keys, np.float64)
+        if step is None:  # KEY_GRID for shapes 512 pixels across and more, down to 8 for small ones
+            extent = float(np.max(self.full.max(axis=(0, 1)) - self.full.min(axis=(0, 1))))
+            step = float(np.clip(extent / 32, 8, KEY_GRID))
+        self.rings = np.array([0, self.full.shape[1]]) if rings is None else np.asarray(rings, np.int64)
+        self.keep, self.sub_rings = _subsampled(self.rings)
+        self.keys, self.times, self.step = self.full[:, self.keep], np.asarray(times, np.float64), float(step)
+        last = len(self.times) - 1
+        from concurrent.futures import ThreadPoolExecutor
 
+        with ThreadPoolExecutor(1, thread_name_prefix="pipeline-texture") as pool:  # the two chains side by side
+            target = pool.submit(self._compose, range(last - 1, -1, -1), +1)  # key j's plane to the target picture
+            self.to_source = self._compose(range(1, last + 1), -1)  # and to the source's
+            self.to_target = target.result()
 
-def warp_picture(picture, mapping, *, premultiplied=True):
-    """``picture`` (H', W', C) uint8 with alpha last (RGBA), resampled at ``mapping`` (H, W, 2): (H, W, C) float32,
-    bilinear, zero outside the picture; ``premultiplied``: its colours times alpha / 255 first (no dark
-    fringe where alpha falls off), else as they are (a :func:`bleed` picture)."""
-    import cv2
+    def _coordinates(self, points, frame):
+        """The mean value coordinates of ``points`` in ``frame`` (full; its live subsampled rings), and those rings."""
+        sub = frame[self.keep]
+        live, offsets = _live(sub, self.sub_rings)
+        if len(points) == 0 or len(live) == 0:
+            return None, live
+        return mean_value_coordinates(points, sub[live], rings=offsets, dtype=np.float32), live
 
-    pic = np.asarray(picture, dtype=np.float32)
-    pre = pic.copy()
-    if premultiplied:
-        pre[..., :-1] *= pic[..., -1:] / 255.0
-    return cv2.remap(pre, mapping[..., 0], mapping[..., 1], interpolation=cv2.INTER_LINEAR,
-                     borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    def _carry(self, points, inside, band, frame, sides):
+        """Where ``points`` of a plane whose curve is ``frame`` (full) come from in the pictures of ``sides``,
+        each (key k, the grids toward that picture, the picture's end key): the inside ones through key k's grid,
+        those of the ``band`` beside the outline by :func:`_extension`, the rest (unused) where they are."""
+        from scipy.spatial import cKDTree
+
+        lam, live = self._coordinates(points[inside], frame)
+        near = points[band]
+        nearest = cKDTree(frame).query(near)[1] if len(near) else np.zeros(0, np.int64)
+        out = []
+        for k, grids, end in sides:
+            values = points.copy()
+            values[band] = _extension(near, frame, self.full[end], self.rings, nearest)
+            if lam is not None:
+                there = (lam @ self.keys[k][live].astype(np.float32)).astype(np.float64)
+                values[inside] = there if grids[k] is None else grids[k](there)
+            out.append(values)
+        return out
+
+    def _compose(self, order, toward):
+        """Grids of the maps from each key frame's plane to the picture at the end ``toward`` points away from."""
+        end = order[0] + toward
+        grids = {end: None}  # the end's own plane: the identity
+        for j in order:
+            frame = self.full[j]
+            origin, shape, points = _Grid.points_over(frame.min(axis=0), frame.max(axis=0), self.step)
+            inside, band = _inside(shape, origin, self.step, frame, self.rings)
+            (values,) = self._carry(points, inside, band, frame, [(j + toward, grids, end)])
+            grids[j] = _Grid(origin, self.step, values.reshape(shape + (2,)))
+        return [grids[j] for j in sorted(grids)]
+
+    def at(self, frame, t, points, inside=None, band=None):
+        """Where ``points`` (P, 2) of ``frame`` (n, 2), the frame at time ``t``, come from: (source, target), (P, 2) each.
+
+        ``inside`` and ``band``: which points are inside the frame and which beside its outline (as
+        :func:`_inside` finds them for grid points; by default all), the only ones computed: the others
+        stay where they are."""
+        frame = np.asarray(frame, np.float64)
+        if inside is None:
+            inside, band = np.ones(len(points), bool), np.zeros(len(points), bool)
+        j = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
+        last = len(self.times) - 1
+        # the points beside the outline take the mean value step as well, which is smooth across it (the
+        # outline's extension did a little worse there: more folds in scripts/texture_trial.py)
+        return self._carry(points, inside | band, np.zeros_like(band), frame,
+                           [(j, self.to_source, 0), (j + 1, self.to_target, last)])
 
 
 def bleed(picture):
@@ -165,30 +352,143 @@ def bleed(picture):
     return out.reshape(pic.shape)
 
 
-def textured_frame(frame, source, target, pictures, t, shape, *, coverage=None, grid=GRID):
-    """One textured frame: the source picture warped into ``frame``, cross-dissolved with the target's.
+def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
+    """For every output pixel of ``box``, where it comes from in the source and the target pictures.
+
+    The map is computed on grid points every ``grid`` pixels and interpolated bilinearly between
+    them by OpenCV's resize (grid point i at pixel ``(grid - 1) / 2 + grid * i`` of its row, where
+    resize puts the centre of input pixel i; a power of two keeps its weights exact).
 
     Parameters
     ----------
-    frame, source, target : ndarray of shape (n, 2)
-        Corresponding polygons: the frame's in this picture, the source's and the target's in their
-        pictures.
-    pictures : (ndarray, ndarray)
-        The source and target pictures, (H', W', 4) uint8 RGBA (:func:`pipeline.images.read_picture`),
-        best :func:`bleed` once beforehand.
+    maps : TransitionMaps
+    frame : ndarray of shape (n, 2)
+        The frame at time ``t``, in the pictures' coordinates.
+    box : (x0, y0, x1, y1)
+        The output pixels wanted (x1, y1 excluded).
+    to_pixels : ndarray of shape (2, 3)
+        The map from the pictures' coordinates to output pixels, a scale and a shift
+        (:attr:`pipeline.render.Canvas.affine`).
+
+    weights : bool, keyword-only
+        Also return the source's weight at every pixel (:func:`fold_weights`), or None where neither
+        map folds (the weight is then ``1 - t`` everywhere).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        (y1 - y0, x1 - x0, 2) float32 each: the source's and the target's picture coordinates.
+    """
+    import cv2
+
+    x0, y0, x1, y1 = box
+    w, h = x1 - x0, y1 - y0
+    nx, ny = -(-w // grid) + 2, -(-h // grid) + 2  # one grid point before the box and enough after it
+    first = np.array([x0, y0]) - grid + (grid - 1) / 2
+    gx, gy = np.meshgrid(first[0] + grid * np.arange(nx, dtype=np.float64), first[1] + grid * np.arange(ny, dtype=np.float64))
+    scale, shift = to_pixels[0, 0], to_pixels[:, 2]
+    points = (np.c_[gx.ravel(), gy.ravel()] - shift) / scale
+    frame = np.asarray(frame, np.float64)
+    inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
+    out, coarse = [], []
+    for there in maps.at(frame, t, points, inside, band):
+        coarse.append(there.reshape(ny, nx, 2).astype(np.float32))
+        fine = cv2.resize(coarse[-1], (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)
+        out.append(fine[grid : grid + h, grid : grid + w])
+    if not weights:
+        return out
+    a = fold_weights(*coarse, (inside | band).reshape(ny, nx), t)
+    if a is not None:
+        a = cv2.resize(a, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
+    return out + [a]
+
+
+def _folded(coarse, used):
+    """Which grid points of a map sampled on a grid (ny, nx, 2) touch a folded cell: one of whose four corner
+    triangles turns the other way (cells with a corner not ``used`` do not count)."""
+    a, b, c, d = coarse[:-1, :-1], coarse[:-1, 1:], coarse[1:, :-1], coarse[1:, 1:]  # corners: a b / c d
+
+    def turn(p, q, r):
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+
+    bad = (turn(a, b, c) <= 0) | (turn(b, d, a) <= 0) | (turn(d, c, b) <= 0) | (turn(c, a, d) <= 0)
+    bad &= used[:-1, :-1] & used[:-1, 1:] & used[1:, :-1] & used[1:, 1:]
+    out = np.zeros(used.shape, bool)
+    out[:-1, :-1] |= bad
+    out[:-1, 1:] |= bad
+    out[1:, :-1] |= bad
+    out[1:, 1:] |= bad
+    return out
+
+
+def fold_weights(source, target, used, t):
+    """The source picture's weight at each grid point of a frame whose maps fold somewhere, or None where neither does.
+
+    The cross-dissolve weighs the source ``1 - t`` and the target ``t``; where one map folds (a grid
+    cell turned over) and the other does not, the one that does not takes that place's whole weight,
+    so that what is seen there is never a folded picture while the other is whole. Where both fold,
+    the weights stay ``1 - t`` and ``t``. The change is spread over a cell on each side (a 3 x 3
+    mean), so that no seam shows.
+
+    Parameters
+    ----------
+    source, target : ndarray of shape (ny, nx, 2)
+        The maps on the grid.
+    used : ndarray of shape (ny, nx), bool
+        The grid points inside the frame or beside its outline (the others are not drawn).
+    t : float
+
+    Returns
+    -------
+    ndarray of shape (ny, nx), float32, or None
+    """
+    import cv2
+
+    folded = [_folded(m, used) for m in (source, target)]
+    if not (folded[0].any() or folded[1].any()):
+        return None
+    a = np.full(used.shape, 1.0 - t, np.float32)
+    a[folded[1] & ~folded[0]] = 1.0  # only the target's map folds there: the source alone
+    a[folded[0] & ~folded[1]] = 0.0
+    if 0.0 < t < 1.0:
+        a = cv2.blur(a, (3, 3), borderType=cv2.BORDER_REPLICATE)
+    return a
+
+
+def warp(picture, mapping):
+    """The colours of ``picture`` (H', W', 3) uint8 at ``mapping`` (h, w, 2) float32: (h, w, 3) uint8, bilinear
+    (OpenCV's remap, in steps of 1/32 of a pixel), the edge colours beyond the picture."""
+    import cv2
+
+    return cv2.remap(picture, np.ascontiguousarray(mapping), None, interpolation=cv2.INTER_LINEAR,
+                     borderMode=cv2.BORDER_REPLICATE)
+
+
+def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=GRID):
+    """One textured frame: the source picture warped into ``frame``, cross-dissolved with the target's (where a
+    map folds, the other picture takes its place: :func:`fold_weights`).
+
+    Parameters
+    ----------
+    maps : TransitionMaps
+        The transition's maps.
+    frame : ndarray of shape (n, 2)
+        The frame at time ``t`` in the pictures' coordinates.
     t : float
         The time: the source's weight is ``1 - t``, the target's ``t``.
-    shape : tuple
-        The frame's (H, W).
-    coverage : ndarray of shape (H, W), optional
-        The frame's silhouette (0..255, as :func:`pipeline.render.rasterize` draws it): the result's
-        alpha, so that a textured frame has the very silhouette of the untextured one. When None, the
-        warped pictures' own alpha.
+    pictures : (ndarray, ndarray)
+        The source and target pictures' colours, (H', W', 3) uint8 (RGB, contiguous), best :func:`bleed`
+        beforehand.
+    coverage : ndarray of shape (H, W), uint8
+        The frame's silhouette as :func:`pipeline.render.rasterize` draws it: the result's alpha, so
+        that a textured frame has the very silhouette of the untextured one.
+    to_pixels : ndarray of shape (2, 3)
+        The map from the pictures' coordinates to the output's pixels (:attr:`pipeline.render.Canvas.affine`).
 
     Returns
     -------
     ndarray of shape (H, W, 4), uint8
-        Straight (not premultiplied) RGBA.
+        Straight (not premultiplied) RGBA; the colour is 0 where the alpha is.
 
     Examples
     --------
@@ -196,21 +496,67 @@ def textured_frame(frame, source, target, pictures, t, shape, *, coverage=None, 
 
     >>> pic = np.zeros((32, 32, 4), np.uint8); pic[4:28, 4:28] = [200, 50, 10, 255]
     >>> sq = np.array([[3.5, 3.5], [27.5, 3.5], [27.5, 27.5], [3.5, 27.5]])
-    >>> out = textured_frame(sq, sq, sq, (pic, pic), 0.0, (32, 32))
+    >>> cov = np.zeros((32, 32), np.uint8); cov[4:28, 4:28] = 255
+    >>> maps = TransitionMaps(np.stack([sq, sq]), np.array([0.0, 1.0]))
+    >>> rgb = np.ascontiguousarray(pic[..., :3])
+    >>> out = textured(maps, sq, 0.0, (rgb, rgb), cov, np.array([[1., 0., 0.], [0., 1., 0.]]))
     >>> out[10, 10].tolist(), out[1, 1].tolist()
     ([200, 50, 10, 255], [0, 0, 0, 0])
     """
-    mix = np.zeros(tuple(shape) + (4,), np.float32)
-    straight = coverage is not None  # the silhouette given: the (bled) colours as they are, its alpha the coverage
-    for weight, poly, picture in ((1.0 - t, source, pictures[0]), (t, target, pictures[1])):
-        if weight > 0:
-            warped = warp_picture(picture, interior_map(frame, poly, shape, grid=grid), premultiplied=not straight)
-            mix += np.float32(weight) * warped
-    if straight:
-        rgb, a = mix[..., :3], np.asarray(coverage, np.float32)
+    import cv2
+
+    coverage = np.asarray(coverage, np.uint8)
+    h, w = coverage.shape
+    out = np.zeros((h, w, 4), np.uint8)
+    x, y, bw, bh = cv2.boundingRect(coverage)
+    if bw == 0:
+        return out
+    box = (x, y, x + bw, y + bh)
+    if t <= 0 or t >= 1:  # one picture, its own map the identity
+        src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
+        rgb = warp(pictures[0], src) if t <= 0 else warp(pictures[1], tgt)
     else:
-        alpha = mix[..., 3:]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rgb = np.where(alpha > 0, mix[..., :3] * (255.0 / alpha), 0.0)  # un-premultiplied
-        a = alpha[..., 0]
-    return np.clip(np.round(np.concatenate([rgb, a[..., None]], axis=-1)), 0, 255).astype(np.uint8)
+        src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True)
+        first, second = warp(pictures[0], src), warp(pictures[1], tgt)
+        if a is None:
+            rgb = cv2.addWeighted(first, 1.0 - t, second, t, 0.0)
+        else:  # where one map folds, the other picture alone (fold_weights)
+            rgb = cv2.blendLinear(first, second, a, 1.0 - a)
+    alpha = coverage[y : y + bh, x : x + bw]
+    rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn
+    out[y : y + bh, x : x + bw] = cv2.merge([rgb, alpha])
+    return out
+
+
+class Texture:
+    """The textured drawing of a plan's frames: each key's picture, and the maps of each transition at each drawn level.
+
+    The maps are made on first use from the plan's frames at the key times (:data:`KEYS` + 1 a
+    transition), so a plan whose morphs settled into others needs a Texture of its own.
+
+    Parameters
+    ----------
+    plan : pipeline.plan.Plan
+    pictures : list of ndarray
+        Each key shape's picture, (H, W, 4) uint8 RGBA (:func:`pipeline.images.read_picture`).
+    """
+
+    def __init__(self, plan, pictures):
+        self.plan = plan
+        self.pictures = [np.ascontiguousarray(bleed(p)[..., :3]) for p in pictures]  # the colours, spread beyond the masks
+        self._maps = {}
+
+    def maps(self, transition, k):
+        """The :class:`TransitionMaps` of ``transition`` at the plan's k-th drawn level."""
+        if (transition, k) not in self._maps:
+            times = np.linspace(0.0, 1.0, KEYS + 1)
+            keys = self.plan.level_views(self.plan.frames(transition, times))[k]
+            self._maps[(transition, k)] = TransitionMaps(keys, times, self.plan.level_rings()[k])
+        return self._maps[(transition, k)]
+
+    def draw(self, index, k, frame, coverage, canvas):
+        """Output frame ``index`` at the k-th drawn level, ``frame`` its points there and ``coverage`` its silhouette
+        on ``canvas``: (H, W, 4) uint8 straight RGBA."""
+        i = int(self.plan.transition[index])
+        return textured(self.maps(i, k), frame, float(self.plan.t[index]), self.pictures[i : i + 2], coverage,
+                        canvas.affine)

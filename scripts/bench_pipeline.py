@@ -2,6 +2,7 @@
 
     python scripts/bench_pipeline.py [--frames 120] [--memory-frames 2000] [--repeat 3]
     python scripts/bench_pipeline.py --presets      # x264 presets and crf on the same frames: time, size, PSNR
+    python scripts/bench_pipeline.py --texture      # textured morphs (--texture): the warp per frame, the command
 
 France to Germany at 8192 points with 4 coarse vertices (``--points 8192 --coarse 4``), 120
 frames at 1024 x 1024, to MP4 (x264 at the default preset and crf) and to GIF. Each measurement
@@ -160,6 +161,104 @@ def presets(frames, settings=(("ultrafast", 18), ("superfast", 18), ("superfast"
                   f"| {np.percentile(error, 99.99):.0f} |")
 
 
+def _pictures(folder):
+    """France and Germany filled with two public-domain photographs of scikit-image's data (the Hubble Deep Field,
+    NASA; the astronaut Eileen Collins, NASA), RGBA, alpha the masks: the textured pair."""
+    import cv2
+    import numpy as np
+    import skimage.data
+
+    from pipeline.images import read_mask
+
+    out = []
+    for path, photo in zip(PAIR, (skimage.data.hubble_deep_field(), skimage.data.astronaut())):
+        mask = read_mask(path)
+        rgb = cv2.resize(photo[..., :3], mask.shape[::-1], interpolation=cv2.INTER_AREA)
+        target = Path(folder) / (Path(path).stem + "_picture.png")
+        cv2.imwrite(str(target), cv2.cvtColor(np.dstack([rgb, mask.astype(np.uint8) * 255]), cv2.COLOR_RGBA2BGRA))
+        out.append(str(target))
+    return out
+
+
+def texture_child(pictures, frames):
+    """The warp alone, in this process: every frame's textured picture (pipeline.texture.Texture, its maps' set-up
+    included) from the frames and silhouettes the command draws; and the floor a user has without us on the very same
+    frames: OpenCV warping both pictures by maps given in full (cv2.remap) and cross-dissolving (cv2.addWeighted)."""
+    import cv2
+    import numpy as np
+
+    from pipeline.images import read_picture
+    from pipeline.options import MorphOptions
+    from pipeline.plan import plan_morph
+    from pipeline.render import choose_canvas, rasterize
+    from pipeline.shapes import prepare_shapes
+    from pipeline.stopwatch import Stopwatch
+    from pipeline.texture import Texture, frame_maps
+
+    o = MorphOptions.check(pictures, None, points=8192, coarse=4, frames=frames - 1)
+    watch = Stopwatch()
+    shapes, _ = prepare_shapes(pictures, points=o.points, coarse=o.coarse, watch=watch)
+    plan = plan_morph(shapes, o, watch=watch)
+    canvas, _ = choose_canvas([s.image_shape for s in shapes], np.full(2, np.inf), np.full(2, -np.inf))
+    pics = [read_picture(p) for p in pictures]
+    frames_ = plan.frames(0, plan.t)
+    covers = [rasterize(f, canvas) for f in frames_]
+    start = time.perf_counter()
+    tex = Texture(plan, pics)
+    for k, (f, cov) in enumerate(zip(frames_, covers)):
+        tex.draw(k, 0, f, cov, canvas)
+    ours = time.perf_counter() - start
+    maps = [frame_maps(tex.maps(0, 0), f, t, (0, 0, canvas.width, canvas.height), canvas.affine)
+            for f, t in zip(frames_[:: max(1, len(frames_) // 8)], plan.t[:: max(1, len(frames_) // 8)])]
+    rgb = tex.pictures
+    start = time.perf_counter()
+    for k in range(len(frames_)):
+        s, g = maps[k % len(maps)]
+        t = float(plan.t[k])
+        a = cv2.remap(rgb[0], s, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        b = cv2.remap(rgb[1], g, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        cv2.merge([cv2.addWeighted(a, 1 - t, b, t, 0.0), covers[k]])
+    floor = time.perf_counter() - start
+    print(json.dumps({"ours": ours, "floor": floor, "frames": len(frames_)}))
+
+
+def texture(frames, memory_frames, repeat):
+    """The tables of textured morphs: the warp per frame, the command against the untextured one, memory."""
+    print(f"France -> Germany filled with two photographs, 8192 points, coarse 4, {frames} frames at 1024x1024; best "
+          f"of {repeat} fresh processes\n")
+    with tempfile.TemporaryDirectory() as folder:
+        pictures = _pictures(folder)
+        runs = []
+        for _ in range(repeat):
+            p = subprocess.run([sys.executable, __file__, "--texture-child", *pictures, str(frames)], capture_output=True,
+                               text=True, check=True)
+            runs.append(json.loads(p.stdout.strip().splitlines()[-1]))
+        r = min(runs, key=lambda x: x["ours"])
+        n = r["frames"]
+        print("| the warp of every frame | ms a frame (set-up included) | OpenCV alone, maps given (ms a frame) | ratio |")
+        print("|---|---:|---:|---:|")
+        print(f"| pipeline.texture.Texture | {1000 * r['ours'] / n:.1f} | {1000 * r['floor'] / n:.1f} "
+              f"| {r['ours'] / r['floor']:.1f} |")
+        print("\n| output | untextured command (s) | textured command (s) | ratio |")
+        print("|---|---:|---:|---:|")
+        for fmt in ("mp4", "gif"):
+            args = ["--frames", str(frames - 1), *ARGS]
+            plain = min(command([*pictures, "-o", f"p.{fmt}", *args], folder) for _ in range(repeat))
+            tex = min(command([*pictures, "-o", f"t.{fmt}", "--texture", *args], folder) for _ in range(repeat))
+            print(f"| {fmt} | {plain:.2f} | {tex:.2f} | {tex / plain:.2f} |")
+        if memory_frames:
+            print("\n| output | frames | textured command (s) | peak RSS (MB) |")
+            print("|---|---:|---:|---:|")
+            for fmt in ("mp4", "gif"):
+                for count in (frames, memory_frames):
+                    start = time.perf_counter()
+                    out = str(Path(folder) / f"m.{fmt}")
+                    p = subprocess.run(["/usr/bin/time", "-f", "%M", *MRMORPH, "-q", *pictures, "-o", out, "--texture",
+                                        "--frames", str(count - 1), *ARGS], capture_output=True, text=True, check=True)
+                    wall = time.perf_counter() - start
+                    print(f"| {fmt} | {count} | {wall:.1f} | {int(p.stderr.strip().splitlines()[-1]) / 1024:.0f} |")
+
+
 def command(args, folder):
     """Seconds of the whole command, with the bytecode caches an installed package has (written to
     ``folder`` by the first run, whatever ``PYTHONDONTWRITEBYTECODE`` says: an editable install
@@ -183,13 +282,20 @@ def main():
     ap.add_argument("--memory-frames", type=int, default=2000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--presets", action="store_true", help="only the table of x264 presets and crf")
+    ap.add_argument("--texture", action="store_true", help="only the tables of textured morphs")
     ap.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    ap.add_argument("--texture-child", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.texture_child:
+        a, b, frames = args.texture_child
+        return texture_child([a, b], int(frames))
     if args.child:
         kind, fmt, frames, out = args.child
         return child(kind, fmt, int(frames), out)
     if args.presets:
         return presets(args.frames)
+    if args.texture:
+        return texture(args.frames, args.memory_frames, args.repeat)
     from pipeline.options import MP4_CRF, MP4_PRESET
 
     stages = ("read", "contour", "resample", "morph", "render", "encode")

@@ -1,22 +1,27 @@
-"""The interior map of a textured morph (pipeline.texture): mean value coordinates and the pictures warped by them."""
+"""Textured morphs (pipeline.texture, --texture): mean value coordinates, the composed maps, and the frames written."""
 
+import cv2
 import numpy as np
 import pytest
-from shapes import star
+from PIL import Image
+from shapes import DATA, star
 
-from pipeline.texture import interior_map, mean_value_coordinates, warp_picture
+import pipeline
+from pipeline.images import read_mask
+from pipeline.render import Canvas, rasterize
+from pipeline.texture import KEYS, TransitionMaps, frame_maps, mean_value_coordinates
 
 
-def _inside(polygon, count, rng):
-    """``count`` random points strictly inside ``polygon`` (rejection sampling, OpenCV's test)."""
-    import cv2
-
+def _inside(polygon, count, rng, rings=None):
+    """``count`` random points strictly inside ``polygon`` (its rings by the even-odd rule; OpenCV's test)."""
+    rings = [0, len(polygon)] if rings is None else rings
     lo, hi = polygon.min(axis=0), polygon.max(axis=0)
-    contour = polygon.astype(np.float32).reshape(-1, 1, 2)
+    contours = [polygon[a:b].astype(np.float32).reshape(-1, 1, 2) for a, b in zip(rings[:-1], rings[1:])]
     out = []
     while len(out) < count:
         p = rng.uniform(lo, hi)
-        if cv2.pointPolygonTest(contour, (float(p[0]), float(p[1])), True) > 1e-3:
+        d = [cv2.pointPolygonTest(c, (float(p[0]), float(p[1])), True) for c in contours]
+        if sum(x > 0 for x in d) % 2 == 1 and min(abs(x) for x in d) > 1e-3:
             out.append(p)
     return np.array(out)
 
@@ -30,6 +35,18 @@ def test_coordinates_sum_to_one_and_reproduce_affine_maps_inside_a_concave_polyg
     assert np.allclose(lam.sum(axis=1), 1.0)
     a, b = rng.normal(size=(2, 2)) + 2 * np.eye(2), rng.normal(size=2) * 10
     assert np.allclose(lam @ (poly @ a.T + b), pts @ a.T + b, atol=1e-8)  # linear precision
+
+
+def test_coordinates_of_a_polygon_with_a_hole_reproduce_affine_maps():
+    rng = np.random.default_rng(7)
+    outer = star(48, arms=4, depth=0.2, scale=60.0) + 80.0
+    hole = (star(24, arms=3, depth=0.1, scale=20.0) + 80.0)[::-1]  # the other way round
+    poly, rings = np.concatenate([outer, hole]), [0, 48, 72]
+    pts = _inside(poly, 150, rng, rings)
+    lam = mean_value_coordinates(pts, poly, rings=np.array(rings))
+    a, b = np.array([[1.2, 0.3], [-0.4, 0.9]]), np.array([5.0, -3.0])
+    assert np.allclose(lam @ (poly @ a.T + b), pts @ a.T + b, atol=1e-8)
+    assert np.abs(lam[:, 48:]).sum(axis=1).min() > 0  # the hole's vertices count
 
 
 def test_a_vertex_and_a_point_on_an_edge_get_the_boundary_s_weights():
@@ -46,118 +63,255 @@ def test_weights_are_positive_inside_a_convex_polygon():
     assert (mean_value_coordinates(_inside(poly, 300, rng), poly) > 0).all()
 
 
-def test_the_map_of_an_affine_copy_is_that_affine_map_at_every_pixel():
-    """Bilinear interpolation between grid points is exact for an affine map, so the whole map is."""
-    src = star(256, arms=6, depth=0.3, scale=30.0) + [40.0, 36.0]
-    a, b = np.array([[0.9, -0.35], [0.3, 1.1]]), np.array([14.0, 5.0])
-    frame = src @ a.T + b
-    m = interior_map(frame, src, (96, 112))
-    ys, xs = np.mgrid[0:96, 0:112]
-    pix = np.stack([xs, ys], axis=-1).astype(np.float64)
-    want = (pix - b) @ np.linalg.inv(a).T  # where each pixel of the frame comes from
-    import cv2
-
-    inside = np.array([[cv2.pointPolygonTest(frame.astype(np.float32).reshape(-1, 1, 2), (float(x), float(y)), True) > 1
-                        for x in range(112)] for y in range(96)])
-    assert inside.sum() > 1000
-    assert np.abs(m[inside] - want[inside]).max() < 2e-3
+def _similar_keys(src, times, turn=1.0, grow=0.5, shift=(30.0, -12.0), centre=(100.0, 100.0)):
+    """Frames that turn, grow and move ``src`` (about ``centre``) steadily: a similarity at every time."""
+    c = centre
+    out = []
+    for t in times:
+        a = (1 + grow * t) * np.exp(1j * turn * t)
+        z = (src[:, 0] - c[0]) + 1j * (src[:, 1] - c[1])
+        w = a * z + (c[0] + t * shift[0]) + 1j * (c[1] + t * shift[1])
+        out.append(np.c_[w.real, w.imag])
+    return np.array(out)
 
 
-def test_the_jacobian_is_positive_for_a_turned_and_stretched_star():
-    src = star(256, arms=5, depth=0.35, scale=40.0) + 64.0
-    turn = np.array([[np.cos(0.8), -np.sin(0.8)], [np.sin(0.8), np.cos(0.8)]])
-    frame = ((src - 64.0) @ turn.T) * [1.2, 0.8] + 64.0
-    m = interior_map(frame, src, (128, 128), grid=4).astype(np.float64)
-    jx, jy = np.gradient(m[..., 0], axis=1), np.gradient(m[..., 1], axis=0)
-    kx, ky = np.gradient(m[..., 0], axis=0), np.gradient(m[..., 1], axis=1)
-    det = jx * jy - kx * ky
-    import cv2
-
-    mask = np.zeros((128, 128), np.uint8)
-    cv2.fillPoly(mask, [np.round(frame).astype(np.int32)], 1)
-    mask = cv2.erode(mask, np.ones((5, 5), np.uint8)).astype(bool)
-    assert mask.sum() > 2000 and (det[mask] > 0).all()
+def _pixels(h, w):
+    ys, xs = np.mgrid[0:h, 0:w]
+    return np.stack([xs, ys], axis=-1).astype(np.float64)
 
 
-def test_warped_pictures_are_premultiplied_so_edges_get_no_dark_fringe():
-    """A red square on transparent white, sampled half a pixel off its edge: half alpha, and the colour
-    over alpha stays red (a straight average would bring in the transparent pixels' white)."""
-    pic = np.full((8, 8, 4), [255, 255, 255, 0], np.uint8)
-    pic[:, :4] = [255, 0, 0, 255]
-    at = np.zeros((1, 1, 2), np.float32)
-    at[0, 0] = [3.5, 4.0]
-    out = warp_picture(pic, at)[0, 0]
-    assert out[3] == pytest.approx(127.5, abs=1) and out[0] == pytest.approx(out[3], abs=1) and out[1] == 0
+def test_the_maps_of_similar_copies_are_those_similarities_at_every_pixel():
+    """Mean value maps reproduce affine maps and the outline's extension is each edge's similarity, so the
+    composed maps of a turning, growing star are exact, at the outline too."""
+    src = star(384, arms=6, depth=0.3, scale=40.0) + [100.0, 100.0]
+    times = np.linspace(0, 1, KEYS + 1)
+    maps = TransitionMaps(_similar_keys(src, times), times)
+    t = 0.6
+    frame = _similar_keys(src, [t])[0]
+    s, tg = frame_maps(maps, frame, t, (0, 0, 200, 200), np.array([[1.0, 0, 0], [0, 1.0, 0]]))
+    pix = _pixels(200, 200)
+    c = (100.0, 100.0)
+
+    def back(p, time):  # the inverse of the similarity at ``time``
+        a = (1 + 0.5 * time) * np.exp(1j * time)
+        w = (p[..., 0] - c[0] - 30 * time) + 1j * (p[..., 1] - c[1] + 12 * time)
+        z = w / a
+        return np.stack([z.real + c[0], z.imag + c[1]], axis=-1)
+
+    cov = rasterize(frame, Canvas(200, 200))
+    near = cv2.dilate((cov > 0).astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)  # the outline and beside it
+    to_source = back(pix, t)
+    to_target = _similar_keys(to_source.reshape(-1, 2), [1.0])[0].reshape(to_source.shape)
+    assert np.abs(s[near] - to_source[near]).max() < 0.05
+    assert np.abs(tg[near] - to_target[near]).max() < 0.05
 
 
-def _checkered(mask, cell=14):
-    """A picture of ``mask``: a checkerboard of ``cell``-pixel cells, one colour per cell, alpha the mask."""
+def _jacobian(m):
+    m = m.astype(np.float64)
+    return (np.gradient(m[..., 0], axis=1) * np.gradient(m[..., 1], axis=0)
+            - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
+
+
+def _eroded(mask, px=2):
+    return cv2.erode(mask.astype(np.uint8), np.ones((2 * px + 1, 2 * px + 1), np.uint8)).astype(bool)
+
+
+def _star_mask(side=320):
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    r = side * 0.28 * (1 + 0.45 * np.cos(5 * t))
+    mask = np.zeros((side, side), np.uint8)
+    cv2.fillPoly(mask, [np.round(np.c_[side / 2 + r * np.cos(t), side / 2 + r * np.sin(t)] * 16).astype(np.int32)], 1,
+                 shift=4)
+    return mask.astype(bool)
+
+
+def _c_mask(side=320):
+    mask = np.zeros((side, side), np.uint8)
+    cv2.ellipse(mask, (side // 2, side // 2), (side // 3, side // 3), 0, 40, 320, 1, thickness=side // 8)
+    return mask.astype(bool)
+
+
+def _circle_mask(side=320):
+    mask = np.zeros((side, side), np.uint8)
+    cv2.circle(mask, (side // 2, side // 2), int(side * 0.3), 1, -1)
+    return mask.astype(bool)
+
+
+@pytest.mark.parametrize("shape", [_star_mask, _c_mask])
+def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle(shape):
+    """The Jacobian of both maps is positive inside every frame eroded by 2 px (where the source, or the target, is
+    seen at all); scripts/texture_trial.py measures where it does fold."""
+    from pipeline.contour import largest_contour
+
+    src = pipeline.resample(largest_contour(shape()), 768)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(_circle_mask()), 768))
+    times = np.linspace(0, 1, KEYS + 1)
+    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
+    canvas = Canvas(320, 320)
+    ts = np.linspace(0, 1, 9)
+    for t, f in zip(ts, pipeline.morph(src, tgt, ts)):
+        inside = _eroded(rasterize(f, canvas) > 127)
+        for m, weight in zip(frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine), (1 - t, t)):
+            if weight > 0:
+                assert (_jacobian(m)[inside] > 0).all(), t
+
+
+# ---- the command: --texture --------------------------------------------------------------------------------------
+def _checkered(mask, cell=14, seed=1):
+    """A picture of ``mask``: a checkerboard of ``cell``-pixel cells, one colour per cell (30 to 225), alpha the mask."""
     h, w = mask.shape
     ys, xs = np.mgrid[0:h, 0:w]
-    cy, cx = ys // cell, xs // cell
-    rng = np.random.default_rng(1)
-    colours = rng.integers(30, 226, size=(cy.max() + 1, cx.max() + 1, 3))
+    rng = np.random.default_rng(seed)
+    colours = rng.integers(30, 226, size=(h // cell + 1, w // cell + 1, 3))
     pic = np.zeros((h, w, 4), np.uint8)
-    pic[..., :3] = colours[cy, cx]
+    pic[..., :3] = colours[ys // cell, xs // cell]
     pic[..., 3] = mask * 255
     return pic
 
 
-def _eroded(mask, px=2):
-    import cv2
-
-    return cv2.erode(mask.astype(np.uint8), np.ones((2 * px + 1, 2 * px + 1), np.uint8)).astype(bool)
-
-
-def test_the_first_and_last_frames_are_the_pictures_themselves():
-    from shapes import DATA
-
-    import pipeline
-    from pipeline.images import read_mask
-    from pipeline.render import Canvas, rasterize
-    from pipeline.texture import bleed, textured_frame
-
-    masks = [read_mask(DATA / "mpeg7" / f) for f in ("camel-1.png", "horse-1.png")]
-    pics = [bleed(_checkered(m)) for m in masks]
-    src = pipeline.load_contour(DATA / "mpeg7" / "camel-1.png", points=768)
-    tgt = pipeline.load_contour(DATA / "mpeg7" / "horse-1.png", points=768)
-    frames = pipeline.morph(src, tgt, np.array([0.0, 1.0]))
-    for k, (frame, mask, pic) in enumerate(zip(frames, masks, pics)):
-        shape = mask.shape
-        cov = rasterize(frame, Canvas(shape[1], shape[0]))
-        out = textured_frame(frame, src, tgt, pics, float(k), shape, coverage=cov)
-        inside = _eroded(mask)
-        assert np.abs(out[inside][:, :3].astype(float) - pic[inside][:, :3]).mean() <= 2.0
-        assert np.array_equal(out[..., 3], cov)  # the untextured silhouette
+def _save(path, rgba):
+    Image.fromarray(rgba, "RGBA").save(path)
+    return path
 
 
-def test_a_picture_and_its_turned_copy_morph_rigidly():
-    """Frame t = 0.5 of a shape and its copy turned by 60 degrees (--match shift) is the source picture
-    moved by the similarity that takes the source curve onto that frame's curve."""
-    import cv2
-    from shapes import DATA
+@pytest.fixture(scope="module")
+def camel_horse(tmp_path_factory):
+    """Checkered camel and horse pictures (RGBA), padded so that every frame of their morph stays in view."""
+    folder = tmp_path_factory.mktemp("textured")
+    masks = [read_mask(DATA / "mpeg7" / name) for name in ("camel-1.png", "horse-1.png")]
+    h, w = max(m.shape[0] for m in masks) + 160, max(m.shape[1] for m in masks) + 160
+    pics = []
+    for k, mask in enumerate(masks):
+        big = np.zeros((h, w), bool)
+        big[80 : 80 + mask.shape[0], 80 : 80 + mask.shape[1]] = mask
+        pics.append(_checkered(big, seed=k))
+    return [_save(folder / f"{k}.png", p) for k, p in enumerate(pics)], pics
 
-    import pipeline
-    from pipeline.contour import largest_contour
-    from pipeline.images import read_mask
-    from pipeline.render import Canvas, rasterize
-    from pipeline.texture import bleed, textured_frame
+
+def _frames(folder):
+    return [np.asarray(Image.open(p)) for p in sorted(folder.glob("frame_*.png"))]
+
+
+@pytest.fixture(scope="module")
+def camel_horse_run(camel_horse, tmp_path_factory):
+    paths, pics = camel_horse
+    out = tmp_path_factory.mktemp("run")
+    textured = pipeline.morph_images(paths, out / "textured", texture=True, frames=8, points=768)
+    plain = pipeline.morph_images(paths, out / "plain", frames=8, points=768)
+    return textured, plain, _frames(out / "textured"), _frames(out / "plain")
+
+
+def test_the_first_and_last_frames_are_the_pictures_themselves(camel_horse, camel_horse_run):
+    _, pics = camel_horse
+    summary, _, frames, _ = camel_horse_run
+    assert summary["size"] == (pics[0].shape[1], pics[0].shape[0])  # the inputs' own view
+    for frame, pic in ((frames[0], pics[0]), (frames[-1], pics[1])):
+        inside = _eroded(pic[..., 3] > 0)
+        assert np.abs(frame[inside][:, :3].astype(float) - pic[inside][:, :3]).mean() <= 2.0
+
+
+def test_every_frame_has_the_untextured_silhouette_and_no_hole(camel_horse_run):
+    _, _, textured, plain = camel_horse_run
+    assert len(textured) == len(plain) == 9
+    for tex, flat in zip(textured, plain):
+        assert tex.shape[2] == 4 and flat.ndim == 3  # RGBA frames, transparent outside the shape
+        assert np.array_equal(tex[..., 3], flat[..., 0])  # white on black: the coverage itself
+        full = tex[..., 3] == 255
+        assert not (tex[full][:, :3] == 0).all(axis=1).any()  # the pictures have no black: nothing left unpainted
+        assert (tex[tex[..., 3] == 0][:, :3] == 0).all()
+
+
+def test_a_picture_and_its_turned_copy_morph_rigidly(tmp_path):
+    """Frame t = 0.5 of a picture and its copy turned by 60 degrees (--match shift) is the source picture moved
+    by the similarity that takes the source curve onto that frame's curve."""
     from pipeline.tracks import apply, as_complex, similarity
 
     mask = np.pad(read_mask(DATA / "mpeg7" / "horse-1.png"), 120)
     h, w = mask.shape
-    turn = cv2.getRotationMatrix2D((w / 2, h / 2), 60, 1.0)
     pic = _checkered(mask)
-    turned = cv2.warpAffine(pic, turn, (w, h), flags=cv2.INTER_NEAREST)
-    src = pipeline.resample(largest_contour(mask), 1536)
-    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(turned[..., 3] > 127), 1536), match="shift")
-    frame = pipeline.morph(src, tgt, np.array([0.5]))[0]
+    turned = cv2.warpAffine(pic, cv2.getRotationMatrix2D((w / 2, h / 2), 60, 1.0), (w, h), flags=cv2.INTER_NEAREST)
+    paths = [_save(tmp_path / "a.png", pic), _save(tmp_path / "b.png", turned)]
+    pipeline.morph_images(paths, tmp_path / "out", texture=True, frames=2, match="shift", points=1536,
+                          curves=tmp_path / "c.npz")
+    with np.load(tmp_path / "c.npz") as c:
+        src, frame, to_pixels = c["points"][0], c["points"][1], c["to_pixels"]
+    assert np.allclose(to_pixels, [[1, 0, 0], [0, 1, 0]])
     a, b = similarity(as_complex(src), as_complex(frame))
     assert np.hypot(*(apply(a, b, src) - frame).T).mean() < 2.0  # nearly a similar copy (the turned raster differs)
-    cov = rasterize(frame, Canvas(w, h))
-    out = textured_frame(frame, src, tgt, (bleed(pic), bleed(turned)), 0.5, (h, w), coverage=cov)
+    out = _frames(tmp_path / "out")[1]
     m = np.array([[a.real, -a.imag, b.real], [a.imag, a.real, b.imag]])  # z -> a z + b as a 2x3 matrix
     want = cv2.warpAffine(pic, m, (w, h), flags=cv2.INTER_LINEAR)
-    inside = _eroded(cov > 127) & _eroded(want[..., 3] > 127)
+    inside = _eroded(out[..., 3] > 127) & _eroded(want[..., 3] > 127)
     assert inside.sum() > 5000
     assert np.abs(out[inside][:, :3].astype(float) - want[inside][:, :3]).mean() <= 6.0
+
+
+def test_gif_and_mp4_draw_the_pictures_over_the_background(camel_horse, tmp_path):
+    import imageio.v3 as iio
+
+    paths, pics = camel_horse
+    for name in ("m.gif", "m.mp4"):
+        pipeline.morph_images(paths, tmp_path / name, texture=True, frames=4, points=384, background="0,0,128")
+        first = np.asarray(iio.imread(tmp_path / name, index=0))[..., :3].astype(float)[: pics[0].shape[0], : pics[0].shape[1]]
+        inside, outside = _eroded(pics[0][..., 3] > 0, 3), _eroded(pics[0][..., 3] == 0, 3)
+        assert np.abs(first[inside] - pics[0][inside][:, :3]).mean() < 8.0, name  # the GIF's 255 colours, MP4's x264
+        assert np.abs(first[outside] - [0, 0, 128]).mean() < 4.0, name
+
+
+def test_levels_pingpong_and_hold_are_textured_too(camel_horse, tmp_path):
+    paths, pics = camel_horse
+    pipeline.morph_images(paths, tmp_path / "out", texture=True, frames=3, points=768, levels=(3, 8), pingpong=True,
+                          hold=1)
+    frames = _frames(tmp_path / "out")
+    h, w = pics[0].shape[:2]
+    assert len(frames) == 2 * (1 + 3 + 2) - 2 and frames[0].shape == (h, 2 * w, 4)
+    fine = frames[0][:, w:]
+    inside = _eroded(pics[0][..., 3] > 0) & _eroded(fine[..., 3] > 127)
+    inside[-20:] = False  # the level's label
+    assert np.abs(fine[inside][:, :3].astype(float) - pics[0][inside][:, :3]).mean() <= 2.0
+    coarse = frames[0][:, :w]
+    assert 0 < (coarse[..., 3] > 127).sum() and np.array_equal(frames[1], frames[0])  # held
+    assert np.array_equal(frames[-1], frames[1 + 0])  # back where it began (the first frame is not repeated)
+
+
+def test_parts_carry_their_own_pixels(tmp_path):
+    """Two discs with a hole each to two squares: the ends are the pictures, with their holes."""
+    a, b = np.zeros((240, 320), np.uint8), np.zeros((240, 320), np.uint8)
+    for cx in (80, 230):
+        cv2.circle(a, (cx, 120), 60, 1, -1)
+        cv2.circle(a, (cx, 120), 20, 0, -1)
+        cv2.rectangle(b, (cx - 55, 65), (cx + 55, 175), 1, -1)
+        cv2.rectangle(b, (cx - 15, 105), (cx + 15, 135), 0, -1)
+    pics = [_checkered(a.astype(bool), seed=3), _checkered(b.astype(bool), seed=4)]
+    paths = [_save(tmp_path / "a.png", pics[0]), _save(tmp_path / "b.png", pics[1])]
+    pipeline.morph_images(paths, tmp_path / "out", texture=True, frames=4, parts="all")
+    frames = _frames(tmp_path / "out")
+    for frame, pic in ((frames[0], pics[0]), (frames[-1], pics[1])):
+        inside = _eroded(pic[..., 3] > 0)
+        assert np.abs(frame[inside][:, :3].astype(float) - pic[inside][:, :3]).mean() <= 2.0
+        assert (frame[_eroded(pic[..., 3] == 0)][:, 3] == 0).all()  # the holes stay empty
+
+
+def test_a_contact_sheet_is_textured(camel_horse, tmp_path):
+    paths, pics = camel_horse
+    pipeline.morph_images(paths, tmp_path / "m.gif", texture=True, frames=4, points=384, sheet=tmp_path / "s.png",
+                          sheet_frames=2)
+    sheet = np.asarray(Image.open(tmp_path / "s.png"))[..., :3]
+    cell = cv2.resize(pics[0][..., :3], (sheet.shape[1] // 2, 240), interpolation=cv2.INTER_AREA)[:200]
+    left = sheet[:200, : cell.shape[1]]
+    colourful = np.abs(left.astype(int) - left.mean(axis=-1, keepdims=True)).max(axis=-1) > 30
+    assert colourful.mean() > 0.05  # the pictures' colours, not a white silhouette
+
+
+def test_texture_refuses_svgs_and_outlines_and_says_vector_outputs_stay_silhouettes(camel_horse, tmp_path):
+    paths, _ = camel_horse
+    svg = DATA / "svg" / "star.svg"
+    with pytest.raises(pipeline.InputError, match=r"star\.svg: --texture warps the pictures' own pixels"):
+        pipeline.morph_images([paths[0], svg], tmp_path / "m.gif", texture=True)
+    with pytest.raises(pipeline.InputError, match="--outline"):
+        pipeline.morph_images(paths, tmp_path / "m.gif", texture=True, outline=True)
+    with pytest.raises(pipeline.InputError, match="texture must be True or False"):
+        pipeline.morph_images(paths, tmp_path / "m.gif", texture="yes")
+    summary = pipeline.morph_images(paths, tmp_path / "m.svg", texture=True, frames=3, points=384)
+    assert any("stay silhouettes" in n for n in summary["notes"]) and (tmp_path / "m.svg").exists()
+    assert not (tmp_path / "m.gif").exists()

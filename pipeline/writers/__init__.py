@@ -3,7 +3,9 @@ and the vector writers (animated SVG, SVG frames, Lottie), which take the frames
 
 Frames are *coverage* images (uint8, 0 = background, 255 = foreground, anti-aliased values between)
 that a writer colours with a :func:`palette` from background to foreground colour (GIF keeps them
-as palette indices, so the colours are exact). Every writer takes one frame at a time, so memory
+as palette indices, so the colours are exact); or, for textured morphs (``--texture``), straight
+RGBA pictures (H, W, 4), which PNG frames keep (transparent outside the shape) and GIF and MP4 draw
+over the background (GIF in the colours of :func:`picture_palette`). Every writer takes one frame at a time, so memory
 does not grow with the number of frames, and writes to the temporary path of a
 :class:`pipeline.atomic.Staged` output, which is renamed over its target only when everything is
 written and synced: a failed run leaves an existing output as it was.
@@ -25,7 +27,8 @@ from ..atomic import Transaction, describe
 from ..errors import InputError
 from ..options import check_fps, check_frames_folder, output_kind
 
-__all__ = ["FrameWriter", "palette", "frame_writer", "stage_video", "open_writer", "widen_pipe", "VECTOR_KINDS"]
+__all__ = ["FrameWriter", "palette", "picture_palette", "over_background", "frame_writer", "stage_video", "open_writer",
+           "widen_pipe", "VECTOR_KINDS"]
 
 
 def palette(foreground=(255, 255, 255), background=(0, 0, 0)):
@@ -44,6 +47,51 @@ def palette(foreground=(255, 255, 255), background=(0, 0, 0)):
     bg = np.asarray(background, dtype=np.float64)
     levels = np.arange(256)[:, None] / 255.0
     return np.round(bg + (fg - bg) * levels).astype(np.uint8)
+
+
+def picture_palette(pictures, background=(0, 0, 0)):
+    """256 colours for GIF frames of textured morphs: the background first, then 255 chosen by Pillow's
+    median cut from the pictures' pixels inside their masks (alpha > 0).
+
+    Returns
+    -------
+    ndarray of shape (256, 3), uint8
+
+    Examples
+    --------
+    >>> pic = np.zeros((4, 4, 4), np.uint8); pic[:2] = [200, 10, 10, 255]; pic[2:] = [10, 10, 200, 255]
+    >>> p = picture_palette([pic], (0, 0, 0))
+    >>> p[0].tolist(), sorted({tuple(c) for c in p[1:].tolist()} & {(200, 10, 10), (10, 10, 200)})
+    ([0, 0, 0], [(10, 10, 200), (200, 10, 10)])
+    """
+    from PIL import Image
+
+    seen = np.concatenate([p[..., :3][p[..., 3] > 0] for p in pictures] + [np.zeros((0, 3), np.uint8)])
+    seen = seen[:: max(1, len(seen) // 262_144)]  # a quarter million pixels are plenty to choose from
+    out = np.zeros((256, 3), np.uint8)
+    out[:] = background
+    if len(seen):
+        strip = Image.fromarray(np.ascontiguousarray(seen.reshape(1, -1, 3)), "RGB")
+        chosen = np.asarray(strip.quantize(colors=255, method=Image.Quantize.MEDIANCUT).getpalette()[: 3 * 255], np.uint8)
+        chosen = chosen.reshape(-1, 3)
+        out[1 : 1 + len(chosen)] = chosen
+    return out
+
+
+def over_background(rgba, background):
+    """A straight RGBA frame (H, W, 4) drawn over the colour ``background``: (H, W, 3) uint8.
+
+    >>> px = np.array([[[255, 0, 0, 255], [255, 0, 0, 0], [255, 0, 0, 128]]], np.uint8)
+    >>> over_background(px, (0, 0, 255)).tolist()
+    [[[255, 0, 0], [0, 0, 255], [128, 0, 127]]]
+    """
+    import cv2
+
+    rgba = np.asarray(rgba, np.uint8)
+    a = rgba[..., 3:].astype(np.float32) * np.float32(1 / 255)
+    back = np.asarray(background, np.float32).reshape(1, 1, 3)
+    out = rgba[..., :3].astype(np.float32) * a + back * (1 - a)
+    return cv2.convertScaleAbs(out)  # rounded and saturated to uint8
 
 
 def widen_pipe(stream, size=1 << 20):
@@ -74,10 +122,11 @@ class FrameWriter:
     #: encoder goes first.
     drawing_nice = 10
 
-    def __init__(self, path, colours, *, name=None):
+    def __init__(self, path, colours, *, name=None, textured=False):
         self.path = Path(path)
         self.name = Path(name) if name is not None else self.path
         self.colours = np.asarray(colours, dtype=np.uint8)
+        self.textured = bool(textured)  # frames are RGBA pictures, not coverage
         self.count = 0
         self.size = None
 
@@ -98,12 +147,16 @@ class FrameWriter:
         pass
 
     def append(self, coverage):
-        """Write one frame: a coverage image (H, W) uint8, every frame the same size."""
+        """Write one frame: a coverage image (H, W) uint8, or (textured) a straight RGBA picture (H, W, 4);
+        every frame the same size."""
         coverage = np.asarray(coverage, dtype=np.uint8)
+        shape = coverage.shape[:2]
         if self.size is None:
-            self.begin(coverage.shape)
-        elif coverage.shape != self.size:
-            raise ValueError(f"frame {self.count} has shape {coverage.shape}, the first had {self.size}")
+            self.begin(shape)
+        elif shape != self.size:
+            raise ValueError(f"frame {self.count} has shape {shape}, the first had {self.size}")
+        if coverage.ndim == 3:
+            coverage = self._colour(coverage)
         try:
             self._append(coverage)
         except OSError as exc:
@@ -112,6 +165,10 @@ class FrameWriter:
 
     def _append(self, coverage):
         raise NotImplementedError
+
+    def _colour(self, rgba):
+        """What an RGBA frame is written as: here, drawn over the background (the first colour)."""
+        return over_background(rgba, self.colours[0])
 
     def close(self):
         """Finish the file (raises InputError when that fails)."""
@@ -145,8 +202,9 @@ def stage_video(outputs, path, frame_format="png"):
 VECTOR_KINDS = ("svg", "lottie", "svg-folder")
 
 
-def frame_writer(kind, staged, colours, *, fps, **mp4):
-    """The writer of ``kind`` for a staged output (``mp4``: ``crf`` and ``preset`` for x264)."""
+def frame_writer(kind, staged, colours, *, fps, textured=False, **mp4):
+    """The writer of ``kind`` for a staged output (``mp4``: ``crf`` and ``preset`` for x264); ``textured``:
+    the frames are RGBA pictures (vector writers draw silhouettes all the same)."""
     if kind in VECTOR_KINDS:
         from .lottie import LottieWriter
         from .svg import SvgAnimationWriter, SvgFramesWriter
@@ -159,14 +217,14 @@ def frame_writer(kind, staged, colours, *, fps, **mp4):
         if fps > 1000 / GIF_SHORTEST_DELAY:
             warnings.warn(f"{staged.target}: {fps:g} fps asks for GIF frames shorter than {GIF_SHORTEST_DELAY} ms, which "
                           "browsers slow down (often to 10 fps); use --fps 50 or less, or an MP4", stacklevel=2)
-        return GifWriter(staged.path, colours, fps=fps, name=staged.target)
+        return GifWriter(staged.path, colours, fps=fps, name=staged.target, textured=textured)
     if kind == "mp4":
         from .mp4 import Mp4Writer
 
-        return Mp4Writer(staged.path, colours, fps=fps, name=staged.target, **mp4)
+        return Mp4Writer(staged.path, colours, fps=fps, name=staged.target, textured=textured, **mp4)
     from .png import PngFolderWriter
 
-    return PngFolderWriter(staged.path, colours, name=staged.target)
+    return PngFolderWriter(staged.path, colours, name=staged.target, textured=textured)
 
 
 class _OneOutput:

@@ -69,10 +69,11 @@ class GifWriter(FrameWriter):
     #: median of 10: 0.95 s at 0, 0.99 s at 10).
     drawing_nice = 0
 
-    def __init__(self, path, colours, *, fps, name=None, workers=None):
+    def __init__(self, path, colours, *, fps, name=None, workers=None, textured=False):
         import os
 
-        super().__init__(path, colours, name=name)
+        super().__init__(path, colours, name=name, textured=textured)
+        self._lut = _nearest_colours(self.colours) if self.textured else None
         self.fps = fps
         self._ends = 0  # the running sum of delays, so that any number of frames keeps fps
         self._previous = None
@@ -116,6 +117,15 @@ class GifWriter(FrameWriter):
     def _lag(self):
         """How many frames are sent and not yet answered, at most."""
         return DEPTH * len(self._children)
+
+    def _colour(self, rgba):
+        """A textured frame over the background, as indices of the nearest of the palette's colours (by a
+        table of 32 x 32 x 32 boxes of RGB)."""
+        from . import over_background
+
+        rgb = over_background(rgba, self.colours[0])
+        box = (rgb[..., 0] >> 3).astype(np.intp) << 10 | (rgb[..., 1] >> 3).astype(np.intp) << 5 | (rgb[..., 2] >> 3)
+        return self._lut[box]
 
     def _append(self, coverage):
         import struct
@@ -178,6 +188,16 @@ class GifWriter(FrameWriter):
         for child in self._children:
             child.kill()
         super().abort()
+
+
+def _nearest_colours(colours):
+    """For each of the 32 x 32 x 32 boxes of RGB (5 bits a channel), the index of the colour of
+    ``colours`` (256, 3) nearest its centre: (32768,) uint8."""
+    centres = (np.stack(np.meshgrid(np.arange(32), np.arange(32), np.arange(32), indexing="ij"), -1).reshape(-1, 3) * 8
+               + 4).astype(np.float32)
+    pal = np.asarray(colours, np.float32)
+    d = (centres * centres).sum(1)[:, None] - 2 * centres @ pal.T + (pal * pal).sum(1)[None, :]
+    return np.argmin(d, axis=1).astype(np.uint8)
 
 
 def _collect(stream, answers):

@@ -21,10 +21,10 @@ class Mp4Writer(FrameWriter):
     close, so a full disk is an error, not a broken video.
     """
 
-    def __init__(self, path, colours, *, fps, name=None, crf=MP4_CRF, preset=MP4_PRESET):
-        super().__init__(path, colours, name=name)
+    def __init__(self, path, colours, *, fps, name=None, crf=MP4_CRF, preset=MP4_PRESET, textured=False):
+        super().__init__(path, colours, name=name, textured=textured)
         self.fps, self.crf, self.preset = fps, crf, preset
-        self.gray = bool(np.all(self.colours == self.colours[:, :1]))
+        self.gray = not self.textured and bool(np.all(self.colours == self.colours[:, :1]))
         if self.gray:  # full-range gray to studio-range luma, as ffmpeg's swscale does it
             self._lut = np.round(16 + self.colours[:, 0] * (219 / 255)).astype(np.uint8)
         else:
@@ -55,11 +55,14 @@ class Mp4Writer(FrameWriter):
     def _append(self, coverage):
         import cv2
 
-        h, w = coverage.shape
+        h, w = coverage.shape[:2]
         ph, pw = h + h % 2, w + w % 2
         if (ph, pw) != (h, w):
-            coverage = cv2.copyMakeBorder(coverage, 0, ph - h, 0, pw - w, cv2.BORDER_CONSTANT, value=0)
-        if self.gray:
+            fill = tuple(int(c) for c in self.colours[0]) if coverage.ndim == 3 else 0
+            coverage = cv2.copyMakeBorder(coverage, 0, ph - h, 0, pw - w, cv2.BORDER_CONSTANT, value=fill)
+        if coverage.ndim == 3:  # a textured frame, drawn over the background already
+            frame = coverage
+        elif self.gray:
             frame = cv2.LUT(coverage, self._lut)
         else:
             frame = cv2.LUT(cv2.merge([coverage] * 3), self._lut)

@@ -11,14 +11,21 @@ __all__ = ["PngFolderWriter", "write_png", "write_png_to"]
 
 
 class PngFolderWriter(FrameWriter):
-    """A folder of ``frame_00000.png``, ``frame_00001.png``, ... (RGB).
+    """A folder of ``frame_00000.png``, ``frame_00001.png``, ... (RGB; RGBA for textured frames, transparent
+    outside the shape).
 
     An existing folder is replaced only if it holds nothing but such frames (see
     :func:`pipeline.options.check_frames_folder`).
     """
 
+    def _colour(self, rgba):
+        return rgba  # kept as it is: transparent outside the shape
+
     def _append(self, coverage):
-        Image.fromarray(self.colours[coverage]).save(self.path / f"frame_{self.count:05d}.png", format="PNG")
+        if coverage.ndim == 3:  # a picture: zlib's fastest level (photo-like frames take 5 times longer at 6)
+            Image.fromarray(coverage).save(self.path / f"frame_{self.count:05d}.png", format="PNG", compress_level=1)
+        else:
+            Image.fromarray(self.colours[coverage]).save(self.path / f"frame_{self.count:05d}.png", format="PNG")
 
 
 def write_png(path, image):

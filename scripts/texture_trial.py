@@ -1,0 +1,198 @@
+"""Where the interior map of textured morphs folds: the Jacobian's sign and a checkerboard's cells, frame by frame.
+
+For each pair (a star, a C and a hand-drawn spiral each to a circle, a thin limb turning by 90
+degrees, a spring to a frog, camel to horse, France to Germany), the morph's frames and their maps
+(:class:`pipeline.texture.TransitionMaps`) to both pictures; in each frame, inside the frame's
+silhouette eroded by 2 px:
+
+* source (target) map folded: the share of pixels where that map's Jacobian is not positive, in
+  the worst frame where that picture's weight is above 0 (the source's is 1 - t, the target's t);
+* folded and seen: the share of pixels where a folded map still has a weight above 0.02 once
+  :func:`pipeline.texture.fold_weights` gave the other picture the places where one map folds;
+* torn cells: checkerboard cells (14 px, one colour each) of the picture seen most at each pixel
+  that show in more pieces (8-connected, of 4 px and up) than in their own picture, where the
+  outline may cut a cell already -- a folded map shows a cell twice. All figures are the worst
+  frame's.
+
+Run: ``python scripts/texture_trial.py [--frames 21]``.
+"""
+
+import argparse
+import io
+import sys
+import tarfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import cv2  # noqa: E402
+
+import pipeline  # noqa: E402
+from pipeline.contour import largest_contour  # noqa: E402
+from pipeline.images import mask_from_pixels, read_mask  # noqa: E402
+from pipeline.render import Canvas, rasterize  # noqa: E402
+from pipeline.texture import KEYS, TransitionMaps, frame_maps  # noqa: E402
+
+SIDE = 512
+
+
+def _polygon_mask(points):
+    mask = np.zeros((SIDE, SIDE), np.uint8)
+    cv2.fillPoly(mask, [np.round(np.asarray(points) * 16).astype(np.int32)], 1, shift=4)
+    return mask.astype(bool)
+
+
+def star_mask():
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    r = 150 * (1 + 0.45 * np.cos(5 * t))
+    return _polygon_mask(np.c_[256 + r * np.cos(t), 256 + r * np.sin(t)])
+
+
+def c_mask():
+    mask = np.zeros((SIDE, SIDE), np.uint8)
+    cv2.ellipse(mask, (256, 256), (170, 170), 0, 40, 320, 1, thickness=60)
+    return mask.astype(bool)
+
+
+def circle_mask():
+    mask = np.zeros((SIDE, SIDE), np.uint8)
+    cv2.circle(mask, (256, 256), 150, 1, -1)
+    return mask.astype(bool)
+
+
+def limb_mask(angle):
+    """A disc with a limb 10 px wide and 150 px long, at ``angle`` degrees."""
+    mask = np.zeros((SIDE, SIDE), np.uint8)
+    cv2.circle(mask, (200, 300), 90, 1, -1)
+    a = np.radians(angle)
+    tip = (int(200 + 230 * np.cos(a)), int(300 - 230 * np.sin(a)))
+    cv2.line(mask, (200, 300), tip, 1, thickness=10)
+    return mask.astype(bool)
+
+
+def archive_mask(stem):
+    import imageio.v3 as iio
+
+    with tarfile.open(ROOT / "data" / "mpeg7" / "full.tar.gz") as tar:
+        data = tar.extractfile(f"MPEG7_CE-Shape-1/{stem}.gif").read()
+    return mask_from_pixels(iio.imread(io.BytesIO(data), index=0))
+
+
+def pairs():
+    data = ROOT / "data"
+    return {
+        "star to circle": (star_mask(), circle_mask()),
+        "C to circle": (c_mask(), circle_mask()),
+        "spiral to circle": (read_mask(data / "drawn" / "spiral.png"), read_mask(data / "drawn" / "circle.png")),
+        "thin limb turning 90 degrees": (limb_mask(0), limb_mask(90)),
+        "spring to frog": (archive_mask("spring-1"), archive_mask("frog-1")),
+        "camel to horse": (read_mask(data / "mpeg7" / "camel-1.png"), read_mask(data / "mpeg7" / "horse-1.png")),
+        "France to Germany": (read_mask(data / "maps" / "france.png"), read_mask(data / "maps" / "germany.png")),
+    }
+
+
+def _common(a, b):
+    """Both masks on one canvas (the larger of each side), top left."""
+    h, w = max(a.shape[0], b.shape[0]), max(a.shape[1], b.shape[1])
+    out = []
+    for m in (a, b):
+        big = np.zeros((h, w), bool)
+        big[: m.shape[0], : m.shape[1]] = m
+        out.append(big)
+    return out
+
+
+def jacobian(m):
+    m = m.astype(np.float64)
+    return (np.gradient(m[..., 0], axis=1) * np.gradient(m[..., 1], axis=0)
+            - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
+
+
+def cell_pieces(mapping, inside, cell=14):
+    """For each cell of a checkerboard warped by ``mapping``, the pieces of 4 px or more it is seen in within ``inside``
+    (pieces: pixels of one cell joined through their 8 neighbours, by scipy's connected components): a dict."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    ids = (np.floor(mapping[..., 1] / cell).astype(np.int64) * 100_003 + np.floor(mapping[..., 0] / cell).astype(np.int64))
+    h, w = inside.shape
+    index = np.full((h, w), -1)
+    index[inside] = np.arange(inside.sum())
+    rows, cols = [], []
+    for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):
+        a = index[max(0, -dy) : h - max(0, dy), max(0, -dx) : w - max(0, dx)]
+        b = index[max(0, dy) :, max(0, dx) :][: a.shape[0], : a.shape[1]] if dx >= 0 else index[dy:, : w + dx][: a.shape[0]]
+        ia = ids[max(0, -dy) : h - max(0, dy), max(0, -dx) : w - max(0, dx)]
+        ib = ids[max(0, dy) :, max(0, dx) :][: a.shape[0], : a.shape[1]] if dx >= 0 else ids[dy:, : w + dx][: a.shape[0]]
+        join = (a >= 0) & (b >= 0) & (ia == ib)
+        rows.append(a[join])
+        cols.append(b[join])
+    n = int(inside.sum())
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    _, piece = connected_components(graph, directed=False)
+    size = np.bincount(piece)
+    cell_of = ids[inside]
+    big = np.flatnonzero(size >= 4)
+    first = np.zeros(len(size), np.int64)
+    first[piece] = cell_of  # the cell of each piece (all its pixels share it)
+    cells, counts = np.unique(first[big], return_counts=True)
+    return dict(zip(cells.tolist(), counts.tolist()))
+
+
+def torn_cells(mapping, inside, baseline):
+    """How many cells are seen in more pieces than in their own picture (``baseline``, :func:`cell_pieces`)."""
+    return sum(count > baseline.get(c, 1) for c, count in cell_pieces(mapping, inside).items())
+
+
+def trial(name, a, b, frames, *, match="minx", points=1536):
+    a, b = _common(a, b)
+    src = pipeline.resample(largest_contour(a), points)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(b), points), match=match)
+    times = np.linspace(0, 1, KEYS + 1)
+    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
+    h, w = a.shape
+    canvas = Canvas(w, h)
+    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0}
+    identity = np.stack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)), axis=-1)
+    erode = np.ones((5, 5), np.uint8)
+    baseline = cell_pieces(identity, cv2.erode(a.astype(np.uint8), erode).astype(bool))  # cells cut by the outline
+    baseline.update(cell_pieces(identity + 1e5, cv2.erode(b.astype(np.uint8), erode).astype(bool)))
+    for t, f in zip(np.linspace(0, 1, frames), pipeline.morph(src, tgt, np.linspace(0, 1, frames))):
+        cov = rasterize(f, canvas)
+        inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True)
+        weight = np.full((h, w), 1 - t, np.float32) if weight is None else weight
+        seen = np.zeros((h, w), bool)
+        for side, (m, wt) in enumerate(((s, weight), (g, 1 - weight))):
+            bad = inside & (jacobian(m) <= 0)
+            if (1 - t if side == 0 else t) > 0:
+                worst["map"][side] = max(worst["map"][side], 100 * float(bad[inside].mean()))
+            seen |= bad & (wt > 0.02)
+        worst["seen"] = max(worst["seen"], 100 * float(seen[inside].mean()))
+        dominant = np.where((weight >= 0.5)[..., None], s, g + 1e5)  # the target's cells apart from the source's
+        worst["torn"] = max(worst["torn"], torn_cells(dominant, inside, baseline))
+    m = worst["map"]
+    print(f"| {name} | {match} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} |", flush=True)
+
+
+MATCH = {"thin limb turning 90 degrees": "shift"}  # minx slides the limb's root along the disc instead of turning it
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=21)
+    ap.add_argument("--only", help="run the pairs whose name holds this")
+    args = ap.parse_args()
+    print("| pair | --match | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells |")
+    print("|---|---|---:|---:|---:|---:|")
+    for name, (a, b) in pairs().items():
+        if args.only is None or args.only.lower() in name.lower():
+            trial(name, a, b, args.frames, match=MATCH.get(name, "minx"))
+
+
+if __name__ == "__main__":
+    main()
