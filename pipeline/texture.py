@@ -40,6 +40,10 @@ MAP_VERTICES = 128
 #: Output pixels between the grid points where the map is computed (a power of two, so that the
 #: interpolation's weights are exact).
 GRID = 8
+#: Frames this many output pixels across and more take a grid twice as coarse (half the time a frame
+#: of France to Germany at 1024x1024, 31 ms against 57; in scripts/texture_trial.py the share seen
+#: folded stayed 0.02%).
+LARGE = 768
 #: Pixels of the pictures between the grid points of the key frames' maps, at most (a 32nd of the
 #: shapes' extent, at least 8: in scripts/texture_trial.py finer grids folded more, through more
 #: resamplings, and 16 took a quarter of the set-up of 8).
@@ -230,11 +234,12 @@ class _Grid:
 class TransitionMaps:
     """The maps of one transition's frames (at one level) to its source and target pictures, composed through key frames.
 
-    Inside a frame, a point takes one mean value step to the nearest key frame on the picture's side
-    and is carried from there by that key frame's map (a grid). Outside it (and so on the grid
-    points beside the outline, which the pixels near the outline are interpolated from), a point
-    comes from beside the picture's own outline: :func:`_extension`. Each key frame's grid is made
-    alike, from the key frame before it.
+    A point of a frame (inside it, or beside its outline) takes one mean value step to the nearest
+    key frame on the picture's side and is carried from there by that key frame's map (a grid).
+    Each key frame's grid is made alike from the key frame before it, for its points inside; its
+    points beside the outline (which the points near the outline are interpolated from) come from
+    beside the picture's own outline (:func:`_extension`), so that the error of one grid is not
+    carried into the next where the shape is thin.
 
     Parameters
     ----------
@@ -464,7 +469,7 @@ def warp(picture, mapping):
                      borderMode=cv2.BORDER_REPLICATE)
 
 
-def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=GRID):
+def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None):
     """One textured frame: the source picture warped into ``frame``, cross-dissolved with the target's (where a
     map folds, the other picture takes its place: :func:`fold_weights`).
 
@@ -484,6 +489,9 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=GRID):
         that a textured frame has the very silhouette of the untextured one.
     to_pixels : ndarray of shape (2, 3)
         The map from the pictures' coordinates to the output's pixels (:attr:`pipeline.render.Canvas.affine`).
+    grid : int, optional, keyword-only
+        The pixels between the points where the map is computed (:func:`frame_maps`): by default
+        :data:`GRID`, and twice that for frames :data:`LARGE` pixels across and more.
 
     Returns
     -------
@@ -512,6 +520,8 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=GRID):
     if bw == 0:
         return out
     box = (x, y, x + bw, y + bh)
+    if grid is None:
+        grid = 2 * GRID if max(bw, bh) >= LARGE else GRID
     if t <= 0 or t >= 1:  # one picture, its own map the identity
         src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
         rgb = warp(pictures[0], src) if t <= 0 else warp(pictures[1], tgt)

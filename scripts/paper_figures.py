@@ -16,6 +16,8 @@
   (data/parts), one row each.
 * SVG in, SVG out: data/svg/ring.svg to star.svg (``--match elastic``, level 6, 40 frames) as an animated SVG
   (data/figures/vector.svg) with its contact sheet (vector.png).
+* Textured: data/pictures/camel_chelsea.png to horse_coffee.png with ``--texture`` (61 frames, its
+  contact sheet of six: data/figures/texture.png; the pictures are scripts/texture_pictures.py's).
 * The table: ``mrmorph sweep`` over the 45 consecutive pairs of the 46 images of data/ by every
   method, written to data/figures/sweep/ (results.csv, summary.json) and printed.
 """
@@ -159,6 +161,18 @@ def figure_vector():
     return "vector.svg, vector.png"
 
 
+def figure_texture():
+    """Textured: the camel cut out of a photograph of a cat into the horse cut out of a cup of coffee."""
+
+    from pipeline import morph_images
+
+    a, b = DATA / "pictures" / "camel_chelsea.png", DATA / "pictures" / "horse_coffee.png"
+    with tempfile.TemporaryDirectory() as folder:
+        morph_images([a, b], Path(folder) / "texture.mp4", texture=True, frames=60, sheet=OUT / "texture.png",
+                     sheet_frames=6)
+    return "texture.png"
+
+
 def sweep_table():
     images = sorted((DATA / "maps").glob("*.png")) + sorted((DATA / "mpeg7").glob("*.png"))
     for old in ("results.csv", "summary.json"):  # a fresh sweep, not a resumed one
@@ -177,6 +191,7 @@ def main():
     print("wrote", figure_matching())
     print("wrote", figure_parts())
     print("wrote", figure_vector())
+    print("wrote", figure_texture())
     for pair, name in (((DATA / "maps" / "france.png", DATA / "maps" / "germany.png"), "figure6_9_france_germany.png"),
                        ((DATA / "mpeg7" / "horse-1.png", DATA / "mpeg7" / "horse-2.png"), "figure6_9_methods.png")):
         name, counts = figure6_9(pair, name)

@@ -34,7 +34,7 @@ import pipeline  # noqa: E402
 from pipeline.contour import largest_contour  # noqa: E402
 from pipeline.images import mask_from_pixels, read_mask  # noqa: E402
 from pipeline.render import Canvas, rasterize  # noqa: E402
-from pipeline.texture import KEYS, TransitionMaps, frame_maps  # noqa: E402
+from pipeline.texture import GRID, KEYS, LARGE, TransitionMaps, frame_maps  # noqa: E402
 
 SIDE = 512
 
@@ -164,7 +164,9 @@ def trial(name, a, b, frames, *, match="minx", points=1536):
     for t, f in zip(np.linspace(0, 1, frames), pipeline.morph(src, tgt, np.linspace(0, 1, frames))):
         cov = rasterize(f, canvas)
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
-        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True)
+        box = cv2.boundingRect(cov)
+        grid = 2 * GRID if max(box[2], box[3]) >= LARGE else GRID  # as pipeline.texture.textured chooses it
+        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True, grid=grid)
         weight = np.full((h, w), 1 - t, np.float32) if weight is None else weight
         seen = np.zeros((h, w), bool)
         for side, (m, wt) in enumerate(((s, weight), (g, 1 - weight))):
