@@ -64,7 +64,7 @@ def morph_images(paths, out, **options):
         The largest part's outline, or every ring (:class:`pipeline.PartsMorph`, the default for two
         SVGs or texts), leaving out parts and holes below ``min_area`` square pixels.
     text, font : bool and str or Path, optional, keyword-only
-        The inputs are lines of text in ``font`` (:func:`pipeline.text.text_rings`); a font implies text.
+        The inputs are texts in ``font`` (:func:`pipeline.text.text_rings`); a font implies text.
     match : {'minx', 'shift', 'elastic'}, keyword-only
         How each contour is matched to the one before it (:func:`pipeline.correspond`): from the
         vertices of minimal x (the default), by the best cyclic shift under a similarity, or elastically.
@@ -74,27 +74,22 @@ def morph_images(paths, out, **options):
     level, levels : int, or sequence of int, optional, keyword-only
         Draw the morph at this level of detail (finest when None), or these levels side by side
         (the paper's Figure 5); one or the other.
-    outline : bool, keyword-only
-        Draw outlines ``thickness`` pixels wide instead of filled shapes (open chains stay open).
-    texture : bool, keyword-only
-        Fill each frame with the pictures' own colours instead of one colour: the source picture
-        warped into the frame's shape, cross-dissolved with the target's warped likewise
-        (:mod:`pipeline.texture`); outside the shape the background, or transparency in PNG frames.
-        Raster inputs only; vector outputs stay silhouettes.
+    outline, texture : bool, keyword-only
+        Draw outlines ``thickness`` pixels wide instead of filled shapes (open chains stay open), or
+        fill the shapes with the pictures' own colours, warped into them (:mod:`pipeline.texture`).
     color, background : str or tuple, keyword-only
         Colours (names, ``#rrggbb``, ``r,g,b`` or a tuple).
     size : str or tuple, optional, keyword-only
         ``'WxH'``: the picture's size; by default the inputs' (at most :data:`pipeline.options.MAX_SIDE`
         on a side), the view zooming out only where a frame would leave it, so no frame is clipped.
-    curves : str or Path, optional, keyword-only
-        Also write the curves to this ``.npz`` (see :func:`pipeline.sinks.write_curves`).
-    sheet : str or Path, optional, keyword-only
-        Also write a contact sheet of ``sheet_frames`` (default 6) evenly spaced frames, one row per level.
+    curves, sheet : str or Path, optional, keyword-only
+        Also write the curves to this ``.npz`` (:func:`pipeline.sinks.write_curves`), a contact sheet of
+        ``sheet_frames`` (default 6) evenly spaced frames to this PNG, one row per level.
     crf, preset : float and str, optional, keyword-only
         x264's constant rate factor (0 lossless to 51) and preset for an MP4 (default
         :data:`pipeline.options.MP4_CRF`, :data:`~pipeline.options.MP4_PRESET`).
     progress : bool, keyword-only
-        Show a progress bar on stderr.
+        A progress bar on stderr.
 
     Returns
     -------

@@ -32,7 +32,9 @@ offsets (``[0, n]`` for one ring).
 
 import numpy as np
 
-__all__ = ["mean_value_coordinates", "TransitionMaps", "Texture", "bleed", "frame_maps", "fold_weights", "warp", "textured",
+from .mvc import mean_value_coordinates, ring_steps
+
+__all__ = ["TransitionMaps", "Texture", "bleed", "frame_maps", "fold_weights", "warp", "textured",
            "MAP_VERTICES", "GRID", "KEYS"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
@@ -50,88 +52,6 @@ LARGE = 768
 KEY_GRID = 16
 #: Steps of the composition through the morph (key frames at t = 0, 1/KEYS, ..., 1).
 KEYS = 16
-#: Points whose coordinates are computed at once (they stay in the cache).
-CHUNK = 2048
-
-
-def _ring_steps(n, rings):
-    """The next and previous vertex of each vertex within its ring."""
-    rings = np.array([0, n]) if rings is None else np.asarray(rings, np.int64)
-    idx = np.arange(n)
-    start = np.repeat(rings[:-1], np.diff(rings))
-    size = np.repeat(np.diff(rings), np.diff(rings))
-    return start + (idx - start + 1) % size, start + (idx - start - 1) % size
-
-
-def mean_value_coordinates(points, polygon, *, rings=None, dtype=np.float64):
-    """The mean value coordinates of ``points`` (P, 2) with respect to ``polygon`` (n, 2): (P, n), rows summing to 1.
-
-    The weight of vertex i at x is ``(tan(a_{i-1} / 2) + tan(a_i / 2)) / |v_i - x|``, a_i the signed
-    angle at x from v_i to the next vertex of its ring (Hormann and Floater 2006: well defined
-    everywhere off the polygon, for any simple polygon and for polygons with holes, the holes turning
-    the other way). ``tan(a / 2)`` is ``(d_i x d_{i+1}) / (|d_i| |d_{i+1}| + d_i . d_{i+1})``, with no
-    trigonometry and no cancellation far from the polygon. A point on a vertex gets that vertex's
-    weight 1; a point on an edge, the edge's linear weights. ``rings``: the ring offsets (one ring
-    when None). ``dtype``: float32 computes twice as fast, about 1e-6 of the polygon's size off
-    (the maps of :class:`TransitionMaps` use it).
-
-    Examples
-    --------
-    The centre of a square weighs its four corners alike, and a point an affine map moves is moved by
-    the same map of the coordinates (linear precision):
-
-    >>> sq = np.array([[0., 0.], [2., 0.], [2., 2.], [0., 2.]])
-    >>> mean_value_coordinates(np.array([[1., 1.]]), sq).round(3).tolist()
-    [[0.25, 0.25, 0.25, 0.25]]
-    >>> lam = mean_value_coordinates(np.array([[0.3, 1.7]]), sq)
-    >>> a = np.array([[1., 0.5], [-0.2, 2.]])
-    >>> bool(np.allclose(lam @ (sq @ a.T), np.array([[0.3, 1.7]]) @ a.T))
-    True
-    """
-    points = np.asarray(points, dtype=np.float64)
-    polygon = np.asarray(polygon, dtype=np.float64)
-    rings = np.array([0, len(polygon)]) if rings is None else np.asarray(rings, np.int64)
-    centre = polygon.mean(axis=0) if len(polygon) else np.zeros(2)
-    poly = (polygon - centre).astype(dtype)  # centred, so that single precision keeps its digits
-    out = np.empty((len(points), len(polygon)), dtype)
-    for i in range(0, len(points), CHUNK):
-        p = (points[i : i + CHUNK] - centre).astype(dtype)
-        for a, b in zip(rings[:-1], rings[1:]):  # slices, not gathers: each ring with its first vertex again
-            ext = np.r_[a:b, a]
-            dx, dy = poly[ext, 0] - p[:, :1], poly[ext, 1] - p[:, 1:]
-            r = np.sqrt(dx * dx + dy * dy)
-            cross = dx[:, :-1] * dy[:, 1:]
-            cross -= dy[:, :-1] * dx[:, 1:]
-            den = dx[:, :-1] * dx[:, 1:]
-            den += dy[:, :-1] * dy[:, 1:]
-            den += r[:, :-1] * r[:, 1:]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                cross /= den  # tan(a_i / 2)
-                w = out[i : i + CHUNK, a:b]
-                np.add(cross[:, 1:], cross[:, :-1], out=w[:, 1:])
-                np.add(cross[:, 0], cross[:, -1], out=w[:, 0])
-                w /= r[:, :-1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out[i : i + CHUNK] /= out[i : i + CHUNK].sum(axis=1, keepdims=True)
-    bad = ~np.isfinite(out).all(axis=1)
-    if bad.any():  # on the boundary (or numerically so): the boundary's own linear weights
-        out[bad] = _on_boundary(points[bad], polygon, _ring_steps(len(polygon), rings)[0])
-    return out
-
-
-def _on_boundary(points, polygon, nxt):
-    """Linear weights along the nearest edge (points on, or within rounding of, the polygon)."""
-    a, b = polygon, polygon[nxt]
-    ab = b - a
-    t = np.clip((((points[:, None, :] - a) * ab).sum(-1)) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
-    near = points[:, None, :] - (a + t[..., None] * ab)
-    k = np.argmin((near * near).sum(-1), axis=1)
-    lam = np.zeros((len(points), len(polygon)))
-    rows = np.arange(len(points))
-    tk = t[rows, k]
-    lam[rows, k] += 1.0 - tk
-    lam[rows, nxt[k]] += tk
-    return lam
 
 
 def _subsampled(rings):
@@ -182,7 +102,7 @@ def _extension(points, frame, picture, rings, nearest):
     the point of the picture's polygon that corresponds to the nearest point of the frame's boundary, plus the
     offset from there turned and scaled as that edge is (so exact on the boundary, a similarity beside it).
     ``nearest``: the index of each point's nearest vertex of ``frame``."""
-    nxt, prv = _ring_steps(len(frame), rings)
+    nxt, prv = ring_steps(len(frame), rings)
     k = nearest
     best, out = np.full(len(points), np.inf), np.empty_like(points)
     f = frame[:, 0] + 1j * frame[:, 1]
@@ -469,6 +389,20 @@ def warp(picture, mapping):
                      borderMode=cv2.BORDER_REPLICATE)
 
 
+def _mix(maps, frame, t, pictures, box, to_pixels, grid):
+    """The colours of ``box``: both pictures warped and cross-dissolved, by :func:`fold_weights` where a map folds."""
+    import cv2
+
+    if t <= 0 or t >= 1:  # one picture, its own map the identity
+        src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
+        return warp(pictures[0], src) if t <= 0 else warp(pictures[1], tgt)
+    src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True)
+    first, second = warp(pictures[0], src), warp(pictures[1], tgt)
+    if a is None:
+        return cv2.addWeighted(first, 1.0 - t, second, t, 0.0)
+    return cv2.blendLinear(first, second, a, 1.0 - a)
+
+
 def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None):
     """One textured frame: the source picture warped into ``frame``, cross-dissolved with the target's (where a
     map folds, the other picture takes its place: :func:`fold_weights`).
@@ -519,19 +453,9 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None):
     x, y, bw, bh = cv2.boundingRect(coverage)
     if bw == 0:
         return out
-    box = (x, y, x + bw, y + bh)
     if grid is None:
         grid = 2 * GRID if max(bw, bh) >= LARGE else GRID
-    if t <= 0 or t >= 1:  # one picture, its own map the identity
-        src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
-        rgb = warp(pictures[0], src) if t <= 0 else warp(pictures[1], tgt)
-    else:
-        src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True)
-        first, second = warp(pictures[0], src), warp(pictures[1], tgt)
-        if a is None:
-            rgb = cv2.addWeighted(first, 1.0 - t, second, t, 0.0)
-        else:  # where one map folds, the other picture alone (fold_weights)
-            rgb = cv2.blendLinear(first, second, a, 1.0 - a)
+    rgb = _mix(maps, frame, t, pictures, (x, y, x + bw, y + bh), to_pixels, grid)
     alpha = coverage[y : y + bh, x : x + bw]
     rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn
     out[y : y + bh, x : x + bw] = cv2.merge([rgb, alpha])
