@@ -85,7 +85,8 @@ class Sinks:
             rings = plan.level_rings()[0]
             self.writer.begin(canvas, rings, None if rings is None else plan.layout.parent)
         images = ahead(draw(store, canvas, style=style, sheet=sheet, watch=watch, settler=settler, inside=inside,
-                            raster=not vector, pictures=self.pictures if self.textured else None),
+                            raster=not vector, pictures=self.pictures if self.textured else None,
+                            background=None if self.kind == "folder" else o.background),
                        nice=self.writer.drawing_nice)
         with _progress(len(plan.t), o.progress) as bar:
             for image in images:

@@ -214,12 +214,14 @@ def ahead(items, depth=4, *, nice=0):
         worker.join()
 
 
-def _picture(per_level, canvas, rings, names, style, texture=None, index=None):
+def _picture(per_level, canvas, rings, names, style, texture=None, index=None, background=None):
     """One frame's coverage image: its levels drawn side by side, each labelled when there are several;
-    with a :class:`~pipeline.texture.Texture`, frame ``index``'s RGBA picture instead (labels in white)."""
+    with a :class:`~pipeline.texture.Texture`, frame ``index``'s RGBA picture instead (RGB over ``background``
+    when given; labels in white)."""
     drawn = [rasterize(f, canvas, rings=r, **style) for f, r in zip(per_level, rings)]
     if texture is not None:
-        drawn = [texture.draw(index, k, f, cov, canvas) for k, (f, cov) in enumerate(zip(per_level, drawn))]
+        drawn = [texture.draw(index, k, f, cov, canvas, background=background)
+                 for k, (f, cov) in enumerate(zip(per_level, drawn))]
     if names is not None:
         for panel, name in zip(drawn, names):
             corner = panel[-name.shape[0]:, : name.shape[1]]
@@ -230,12 +232,12 @@ def _picture(per_level, canvas, rings, names, style, texture=None, index=None):
     return panels(drawn)
 
 
-def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=True, pictures=None):
+def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=True, pictures=None, background=None):
     """Every output frame of the store's plan as one coverage image (its levels side by side); fills
     the contact sheet on the way. With ``raster`` False, each frame's points at the first drawn level
     instead (for the vector writers), the sheet filled all the same. With ``pictures`` (one RGBA
     picture a key shape, ``--texture``), RGBA frames of the pictures warped into the shapes
-    (:mod:`pipeline.texture`).
+    (:mod:`pipeline.texture`), or RGB frames over ``background``.
 
     A morph that ``settler`` settled into another raises MorphChanged (the last frame is not handed
     over before the morphs have settled). With ``inside`` = (lower, upper), a chunk of frames that
@@ -262,7 +264,8 @@ def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=Tru
         for k in range(len(frames)):
             with watch("render"):
                 per_level = [v[k] for v in views]
-                image = _picture(per_level, canvas, rings, names, style, texture, start + k) if raster else per_level[0]
+                image = (_picture(per_level, canvas, rings, names, style, texture, start + k, background) if raster
+                         else per_level[0])
                 if sheet is not None:
                     sheet.add(start + k, per_level, style)
             if start + k == len(plan.t) - 1 and settler.changed(wait=True):

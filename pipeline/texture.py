@@ -1,33 +1,21 @@
 """The interior map of a textured morph: where each pixel of a frame comes from in the two pictures (numpy, OpenCV).
 
-The boundary correspondence of the morph is dense (vertex k of every frame is vertex k of source
-and target), so the inside follows from it. A point x of a frame F has mean value coordinates
-lambda(x) with respect to F's rings (Floater 2003; Hormann and Floater 2006, for any simple polygon
-and for polygons with holes), and ``lambda(x) @ G`` is the point of another polygon G that
-corresponds to it. These coordinates reproduce affine maps exactly (a frame that is an affine copy
-of the source maps every point by that affine map), interpolate the vertices, and are smooth
-inside; but between shapes far apart (a concave part under a large motion) the map folds.
-
-So the map of a frame at time t is composed through the morph itself (Schneider, Hormann and Floater
-2013, "Bijective composite mean value mappings"): :data:`KEYS` + 1 key frames at evenly spaced
-times, and each step from one key frame to the next is near the identity, where mean value maps do
-not fold. :class:`TransitionMaps` keeps, for each key frame j, the map from its plane to the source
-picture (through the key frames j - 1, ..., 0) and to the target picture (through j + 1, ..., the
-last), each sampled on a grid every :data:`GRID` pixels. A frame between key frames j and j + 1 then
-takes one more step, to key frame j for the source and to j + 1 for the target. At t = 0 the source
-map is the identity and at t = 1 the target map is (the ends are the pictures themselves, exactly).
-
-Cost: the coordinates are computed for the frame's rings subsampled to about :data:`MAP_VERTICES`
-vertices at fixed indices (the same in every frame), on a grid every :data:`GRID` output pixels, and
-interpolated between grid points (OpenCV's remap of the grid itself); then the two pictures are
-resampled (``cv2.remap``) and cross-dissolved, and the frame's own silhouette (the untextured one) is
-the alpha. The pictures' colours are first spread outside their masks (:func:`bleed`), so that an
-edge that samples just outside a shape finds the shape's colour (no dark fringe).
+The morph's correspondence is dense (vertex k of every frame is vertex k of source and target), so
+the inside follows from the outline by mean value coordinates (:mod:`pipeline.mvc`), which
+reproduce affine maps exactly but fold between shapes far apart. So the map is composed through the
+morph itself (Schneider, Hormann and Floater 2013, "Bijective composite mean value mappings"):
+:class:`TransitionMaps` keeps, for :data:`KEYS` + 1 key frames, grids of the maps from each key
+frame to the source picture (through the key frames before it) and to the target picture (through
+those after it); a frame takes one more mean value step to its neighbouring key frames
+(:func:`frame_maps`, on a grid every :data:`GRID` output pixels). At t = 0 the source's map is the
+identity, at t = 1 the target's. Where one map still folds, the other picture takes the place
+(:func:`fold_weights`). :func:`textured` warps both pictures (``cv2.remap``, their colours spread
+beyond their masks first by :func:`bleed`, so no dark fringe) and cross-dissolves them, the frame's
+own (untextured) silhouette its alpha; :class:`Texture` draws a plan's frames so.
 
 Polygons follow the package's convention (``(n, 2)`` float64, closed, last vertex not repeated, in
-the pictures' pixel coordinates with pixel (r, c) centred at (c, r)); a shape of several rings has
-its parts counterclockwise and its holes clockwise (:mod:`pipeline`), and ``rings`` are the ring
-offsets (``[0, n]`` for one ring).
+the pictures' pixel coordinates, pixel (r, c) centred at (c, r)); a shape of several rings has its
+parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the ring offsets.
 """
 
 import numpy as np
@@ -403,34 +391,32 @@ def _mix(maps, frame, t, pictures, box, to_pixels, grid):
     return cv2.blendLinear(first, second, a, 1.0 - a)
 
 
-def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None):
+def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, background=None):
     """One textured frame: the source picture warped into ``frame``, cross-dissolved with the target's (where a
     map folds, the other picture takes its place: :func:`fold_weights`).
 
     Parameters
     ----------
     maps : TransitionMaps
-        The transition's maps.
     frame : ndarray of shape (n, 2)
-        The frame at time ``t`` in the pictures' coordinates.
+        The frame at time ``t`` (the source's weight ``1 - t``, the target's ``t``), in the pictures' coordinates.
     t : float
-        The time: the source's weight is ``1 - t``, the target's ``t``.
     pictures : (ndarray, ndarray)
-        The source and target pictures' colours, (H', W', 3) uint8 (RGB, contiguous), best :func:`bleed`
-        beforehand.
+        The source and target pictures' colours, (H', W', 3) uint8 (RGB, contiguous), best :func:`bleed` first.
     coverage : ndarray of shape (H, W), uint8
-        The frame's silhouette as :func:`pipeline.render.rasterize` draws it: the result's alpha, so
-        that a textured frame has the very silhouette of the untextured one.
+        The frame's silhouette (:func:`pipeline.render.rasterize`): the result's alpha, the untextured one's.
     to_pixels : ndarray of shape (2, 3)
         The map from the pictures' coordinates to the output's pixels (:attr:`pipeline.render.Canvas.affine`).
     grid : int, optional, keyword-only
         The pixels between the points where the map is computed (:func:`frame_maps`): by default
         :data:`GRID`, and twice that for frames :data:`LARGE` pixels across and more.
+    background : tuple, optional, keyword-only
+        An RGB colour to draw the frame over (GIF, MP4: only the shape's box is blended).
 
     Returns
     -------
     ndarray of shape (H, W, 4), uint8
-        Straight (not premultiplied) RGBA; the colour is 0 where the alpha is.
+        Straight RGBA, the colour 0 where the alpha is; with ``background``, (H, W, 3) RGB.
 
     Examples
     --------
@@ -448,17 +434,22 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None):
     import cv2
 
     coverage = np.asarray(coverage, np.uint8)
-    h, w = coverage.shape
-    out = np.zeros((h, w, 4), np.uint8)
+    out = np.zeros(coverage.shape + (4,), np.uint8) if background is None else np.empty(coverage.shape + (3,), np.uint8)
+    out[:] = 0 if background is None else background
     x, y, bw, bh = cv2.boundingRect(coverage)
     if bw == 0:
         return out
     if grid is None:
         grid = 2 * GRID if max(bw, bh) >= LARGE else GRID
     rgb = _mix(maps, frame, t, pictures, (x, y, x + bw, y + bh), to_pixels, grid)
-    alpha = coverage[y : y + bh, x : x + bw]
-    rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn
-    out[y : y + bh, x : x + bw] = cv2.merge([rgb, alpha])
+    alpha = np.ascontiguousarray(coverage[y : y + bh, x : x + bw])
+    if background is None:
+        rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn
+        out[y : y + bh, x : x + bw] = cv2.merge([rgb, alpha])
+    else:
+        from .writers import colour_over
+
+        out[y : y + bh, x : x + bw] = colour_over(rgb, alpha, background)
     return out
 
 
@@ -488,9 +479,9 @@ class Texture:
             self._maps[(transition, k)] = TransitionMaps(keys, times, self.plan.level_rings()[k])
         return self._maps[(transition, k)]
 
-    def draw(self, index, k, frame, coverage, canvas):
+    def draw(self, index, k, frame, coverage, canvas, *, background=None):
         """Output frame ``index`` at the k-th drawn level, ``frame`` its points there and ``coverage`` its silhouette
-        on ``canvas``: (H, W, 4) uint8 straight RGBA."""
+        on ``canvas``: (H, W, 4) uint8 straight RGBA, or (H, W, 3) RGB over ``background`` (:func:`textured`)."""
         i = int(self.plan.transition[index])
         return textured(self.maps(i, k), frame, float(self.plan.t[index]), self.pictures[i : i + 2], coverage,
-                        canvas.affine)
+                        canvas.affine, background=background)

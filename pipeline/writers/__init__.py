@@ -27,8 +27,8 @@ from ..atomic import Transaction, describe
 from ..errors import InputError
 from ..options import check_fps, check_frames_folder, output_kind
 
-__all__ = ["FrameWriter", "palette", "picture_palette", "over_background", "frame_writer", "stage_video", "open_writer",
-           "widen_pipe", "VECTOR_KINDS"]
+__all__ = ["FrameWriter", "palette", "picture_palette", "over_background", "colour_over", "frame_writer", "stage_video",
+           "open_writer", "widen_pipe", "VECTOR_KINDS"]
 
 
 def palette(foreground=(255, 255, 255), background=(0, 0, 0)):
@@ -87,15 +87,19 @@ def over_background(rgba, background):
     >>> over_background(px, (0, 0, 255)).tolist()
     [[[255, 0, 0], [0, 0, 255], [128, 0, 127]]]
     """
+    rgba = np.asarray(rgba, np.uint8)
+    return colour_over(np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3]), background)
+
+
+def colour_over(rgb, alpha, background):
+    """:func:`over_background` of colours (H, W, 3) and their alpha (H, W), both uint8, apart."""
     import cv2
 
-    rgba = np.asarray(rgba, np.uint8)
-    a = rgba[..., 3]
-    front = cv2.multiply(np.ascontiguousarray(rgba[..., :3]), cv2.merge([a, a, a]), scale=1 / 255)
+    front = cv2.multiply(rgb, cv2.merge([alpha, alpha, alpha]), scale=1 / 255)
     if not any(background):
         return front
-    inverse = cv2.bitwise_not(a)
-    back = cv2.multiply(np.full(rgba.shape[:2] + (3,), background, np.uint8), cv2.merge([inverse] * 3), scale=1 / 255)
+    inverse = cv2.bitwise_not(alpha)
+    back = cv2.multiply(np.full(rgb.shape, background, np.uint8), cv2.merge([inverse] * 3), scale=1 / 255)
     return cv2.add(front, back)
 
 
@@ -152,8 +156,8 @@ class FrameWriter:
         pass
 
     def append(self, coverage):
-        """Write one frame: a coverage image (H, W) uint8, or (textured) a straight RGBA picture (H, W, 4);
-        every frame the same size."""
+        """Write one frame: a coverage image (H, W) uint8, or (textured) a straight RGBA picture (H, W, 4) or
+        an RGB one drawn over the background already (H, W, 3); every frame the same size."""
         coverage = np.asarray(coverage, dtype=np.uint8)
         shape = coverage.shape[:2]
         if self.size is None:
@@ -172,8 +176,8 @@ class FrameWriter:
         raise NotImplementedError
 
     def _colour(self, rgba):
-        """What an RGBA frame is written as: here, drawn over the background (the first colour)."""
-        return over_background(rgba, self.colours[0])
+        """What a picture (RGBA or RGB) is written as: here, RGB over the background (the first colour)."""
+        return rgba if rgba.shape[2] == 3 else over_background(rgba, self.colours[0])
 
     def close(self):
         """Finish the file (raises InputError when that fails)."""

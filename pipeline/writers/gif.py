@@ -121,9 +121,7 @@ class GifWriter(FrameWriter):
     def _colour(self, rgba):
         """A textured frame over the background, as indices of the nearest of the palette's colours (by a
         table of 32 x 32 x 32 boxes of RGB)."""
-        from . import over_background
-
-        rgb = over_background(rgba, self.colours[0])
+        rgb = super()._colour(rgba)
         box = (rgb[..., 0] >> 3).astype(np.intp) << 10 | (rgb[..., 1] >> 3).astype(np.intp) << 5 | (rgb[..., 2] >> 3)
         return self._lut[box]
 
