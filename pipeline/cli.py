@@ -52,6 +52,7 @@ examples:
   mrmorph morph A.png B.png --parts all        every part and hole: letters, islands, lakes
   mrmorph morph logo1.svg logo2.svg -o m.svg   vector in, an animated SVG out (or .json: Lottie)
   mrmorph morph HELLO WORLD --text -o hw.gif   words set in a font (--font F.ttf; default DejaVu Sans Bold)
+  mrmorph morph cat.png cup.png --texture -o frames/   the pictures' own colours (RGBA PNG frames)
   mrmorph morph a.png b.png --anchors "10,40 200,35 120,300" --anchors "5,60 180,20 90,250"
   mrmorph sweep data/mpeg7 -o results --pairs random:40 --methods mr,linear
   mrmorph report results                      rebuild results/report.html (open it in a browser)
