@@ -11,7 +11,7 @@ import json
 import numpy as np
 
 from .render import contact_sheet, rasterize
-from .writers import VECTOR_KINDS, frame_writer, over_background, palette, picture_palette, stage_video
+from .writers import VECTOR_KINDS, frame_writer, palette, picture_palette, stage_video
 from .writers.npz import Streamed, write_npz
 from .writers.png import write_png_to
 
@@ -143,7 +143,7 @@ class SheetSink:
         if index in self.picks:
             cells = [rasterize(f, self.canvas, rings=r, **style) for f, r in zip(per_level, self.plan.level_rings())]
             if self.texture is not None:
-                cells = [over_background(self.texture.draw(index, k, f, cov, self.canvas), self.colours[0])
+                cells = [self.texture.draw(index, k, f, cov, self.canvas, background=tuple(self.colours[0].tolist()))
                          for k, (f, cov) in enumerate(zip(per_level, cells))]
             self.cells[index] = cells
 

@@ -282,3 +282,18 @@ def test_where_one_map_folds_the_other_picture_takes_the_place():
     both = fold_weights(folded, folded, used, 0.3)
     assert both[5, 5] == pytest.approx(0.7)  # both fold: the weights as they were
     assert fold_weights(identity, folded, np.zeros((12, 12), bool), 0.3) is None  # not drawn: no matter
+
+
+def test_a_scaled_picture_is_the_input_moved_by_the_curves_to_pixels(camel_horse, tmp_path):
+    """--size scales the view: the first frame is the source picture moved by the map the curves file records."""
+    paths, pics = camel_horse
+    pipeline.morph_images(paths, tmp_path / "out", texture=True, frames=2, points=384, size="300x240",
+                          curves=tmp_path / "c.npz")
+    first = _frames(tmp_path / "out")[0]
+    with np.load(tmp_path / "c.npz") as c:
+        to_pixels = c["to_pixels"]
+    assert to_pixels[0, 0] < 0.6  # scaled down
+    want = cv2.warpAffine(pics[0], to_pixels, (300, 240), flags=cv2.INTER_LINEAR)
+    inside = _eroded((first[..., 3] > 250) & (want[..., 3] > 250))
+    assert inside.sum() > 2000
+    assert np.abs(first[inside][:, :3].astype(float) - want[inside][:, :3]).mean() <= 2.0
