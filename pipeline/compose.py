@@ -112,7 +112,8 @@ def _textures(sinks, shapes, o, watch):
     from .images import read_picture
 
     with watch("read"):
-        sinks.set_pictures(read_picture(s.path, foreground=o.foreground, max_pixels=o.max_pixels) for s in shapes)
+        sinks.set_pictures(read_picture(s.path, foreground=o.foreground, max_pixels=o.max_pixels, warn=False)
+                           for s in shapes)  # the shapes warned already where a mask was thresholded
     if not sinks.textured:
         return [f"--texture: {sinks.video.target} is a vector output, whose frames stay silhouettes"]
     return []

@@ -293,12 +293,13 @@ def read_mask(path, *, foreground="auto", max_pixels=MAX_PIXELS):
     return mask_from_pixels(_read_pixels(path, max_pixels=max_pixels), foreground=foreground, name=path)
 
 
-def read_picture(path, *, foreground="auto", max_pixels=MAX_PIXELS):
+def read_picture(path, *, foreground="auto", max_pixels=MAX_PIXELS, warn=True):
     """Read an image file as a picture: (H, W, 4) uint8 RGBA, its alpha the foreground mask (255 inside).
 
     The colours are the image's own (gray repeated into RGB; 16-bit and floating-point values scaled
     to 0..255); the mask is :func:`read_mask`'s, so that the picture's alpha and the morph's outline
-    agree. For textured morphs (:mod:`pipeline.texture`).
+    agree (``warn``: :class:`NotBinaryWarning` as :func:`read_mask` gives it). For textured morphs
+    (:mod:`pipeline.texture`).
 
     Examples
     --------
@@ -310,7 +311,7 @@ def read_picture(path, *, foreground="auto", max_pixels=MAX_PIXELS):
     check_choice("foreground", foreground)
     path = Path(path)
     img = _read_pixels(path, max_pixels=max_pixels)
-    mask = mask_from_pixels(img, foreground=foreground, name=path)
+    mask = mask_from_pixels(img, foreground=foreground, name=path, warn=warn)
     colour, _ = _colours_and_alpha(img if img.dtype != bool else img.astype(np.uint8))
     c = colour.astype(np.float64)
     if colour.dtype.kind == "f":

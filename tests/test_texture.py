@@ -297,3 +297,22 @@ def test_a_scaled_picture_is_the_input_moved_by_the_curves_to_pixels(camel_horse
     inside = _eroded((first[..., 3] > 250) & (want[..., 3] > 250))
     assert inside.sum() > 2000
     assert np.abs(first[inside][:, :3].astype(float) - want[inside][:, :3]).mean() <= 2.0
+
+
+def test_a_thresholded_picture_is_said_once(tmp_path):
+    import warnings
+
+    from pipeline.images import NotBinaryWarning
+
+    grey = np.zeros((120, 160), np.uint8)
+    cv2.circle(grey, (80, 60), 40, 200, -1)
+    grey[::7] //= 2  # more than two values: Otsu's threshold, with a warning
+    Image.fromarray(grey).save(tmp_path / "grey.png")
+    square = np.zeros((120, 160), np.uint8)
+    square[30:90, 50:110] = 255
+    Image.fromarray(square).save(tmp_path / "square.png")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        pipeline.morph_images([tmp_path / "grey.png", tmp_path / "square.png"], tmp_path / "m.gif", texture=True,
+                              frames=2)
+    assert sum(issubclass(w.category, NotBinaryWarning) for w in seen) == 1
