@@ -472,8 +472,12 @@ class Texture:
         self._maps = {}
 
     def maps(self, transition, k):
-        """The :class:`TransitionMaps` of ``transition`` at the plan's k-th drawn level."""
+        """The :class:`TransitionMaps` of ``transition`` at the plan's k-th drawn level (those of the last two
+        transitions drawn are kept: frames come transition by transition, so memory does not grow with the keys)."""
         if (transition, k) not in self._maps:
+            if len({i for i, _ in self._maps} - {transition}) >= 2:
+                oldest = next(iter(self._maps))[0]
+                self._maps = {key: m for key, m in self._maps.items() if key[0] != oldest}
             times = np.linspace(0.0, 1.0, KEYS + 1)
             keys = self.plan.level_views(self.plan.frames(transition, times))[k]
             self._maps[(transition, k)] = TransitionMaps(keys, times, self.plan.level_rings()[k])

@@ -316,3 +316,18 @@ def test_a_thresholded_picture_is_said_once(tmp_path):
         pipeline.morph_images([tmp_path / "grey.png", tmp_path / "square.png"], tmp_path / "m.gif", texture=True,
                               frames=2)
     assert sum(issubclass(w.category, NotBinaryWarning) for w in seen) == 1
+
+
+def test_a_long_sequence_keeps_the_maps_of_two_transitions_at_most():
+    from types import SimpleNamespace
+
+    from pipeline.texture import Texture
+
+    sq = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0]])
+    plan = SimpleNamespace(frames=lambda i, t: sq[None] + 5 * (i + np.asarray(t))[:, None, None],
+                           level_views=lambda f: [f], level_rings=lambda: [None])
+    tex = Texture(plan, [np.zeros((4, 4, 4), np.uint8)] * 6)
+    for i in range(5):
+        tex.maps(i, 0)
+        assert len(tex._maps) <= 2 and (i, 0) in tex._maps
+    assert tex.maps(4, 0) is tex.maps(4, 0)  # kept while in use
