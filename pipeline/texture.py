@@ -20,6 +20,7 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 
 import numpy as np
 
+from .geometry import signed_area
 from .mvc import mean_value_coordinates, ring_steps
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "frame_maps", "fold_weights", "warp", "textured",
@@ -56,9 +57,7 @@ def _live(polygon, rings):
     """The rings of ``polygon`` that have an area (a part not there is a point): (vertex indices, offsets)."""
     keep, offsets = [], [0]
     for a, b in zip(rings[:-1], rings[1:]):
-        p = polygon[a:b]
-        area = 0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(p[:, 1], np.roll(p[:, 0], -1)))
-        if b - a >= 3 and area > 1e-6:
+        if b - a >= 3 and abs(float(signed_area(polygon[a:b]))) > 1e-6:
             keep.append(np.arange(a, b))
             offsets.append(offsets[-1] + b - a)
     return (np.concatenate(keep) if keep else np.arange(0)), np.array(offsets)
