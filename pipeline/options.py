@@ -232,8 +232,8 @@ class MorphOptions:
         if checked.texture:
             drawn = next((p for p in paths if input_kind(p, text=checked.text) != "image"), None)
             if drawn is not None:
-                raise InputError(f"{drawn}: --texture warps the pictures' own pixels, and a "
-                                 f"{'text' if checked.text else 'SVG'} has none: give raster images (PNG, JPEG, ...)")
+                raise InputError(f"{drawn}: --texture warps the pictures' own pixels, and "
+                                 f"{'a text' if checked.text else 'an SVG'} has none: give raster images (PNG, JPEG, ...)")
         if out is not None:
             out = Path(out)
             _check_outputs(out, output_kind(out), checked, [] if checked.text else paths)  # a text is no file
