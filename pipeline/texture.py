@@ -372,8 +372,7 @@ def warp(picture, mapping):
     (OpenCV's remap, in steps of 1/32 of a pixel), the edge colours beyond the picture."""
     import cv2
 
-    return cv2.remap(picture, np.ascontiguousarray(mapping), None, interpolation=cv2.INTER_LINEAR,
-                     borderMode=cv2.BORDER_REPLICATE)
+    return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
 def _mix(maps, frame, t, pictures, box, to_pixels, grid):
