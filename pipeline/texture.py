@@ -20,8 +20,8 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 
 import numpy as np
 
-from .geometry import signed_area
 from .mvc import mean_value_coordinates, ring_steps
+from .validity import ring_areas
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "frame_maps", "fold_weights", "warp", "textured",
            "MAP_VERTICES", "GRID", "KEYS"]
@@ -55,12 +55,10 @@ def _subsampled(rings):
 
 def _live(polygon, rings):
     """The rings of ``polygon`` that have an area (a part not there is a point): (vertex indices, offsets)."""
-    keep, offsets = [], [0]
-    for a, b in zip(rings[:-1], rings[1:]):
-        if b - a >= 3 and abs(float(signed_area(polygon[a:b]))) > 1e-6:
-            keep.append(np.arange(a, b))
-            offsets.append(offsets[-1] + b - a)
-    return (np.concatenate(keep) if keep else np.arange(0)), np.array(offsets)
+    counts = np.diff(rings)
+    live = (counts >= 3) & (np.abs(ring_areas(polygon[None], rings)[0]) > 1e-6)
+    keep = [np.arange(a, b) for a, b, alive in zip(rings[:-1], rings[1:], live) if alive]
+    return (np.concatenate(keep) if keep else np.arange(0)), np.concatenate([[0], np.cumsum(counts[live])])
 
 
 #: Grid cells beside the outline where the map is extended from it (:func:`_extension`): the pixels
@@ -229,20 +227,18 @@ class TransitionMaps:
             grids[j] = _Grid(origin, self.step, values.reshape(shape + (2,)))
         return [grids[j] for j in sorted(grids)]
 
-    def at(self, frame, t, points, inside=None, band=None):
+    def at(self, frame, t, points, used=None):
         """Where ``points`` (P, 2) of ``frame`` (n, 2), the frame at time ``t``, come from: (source, target), (P, 2) each.
 
-        ``inside`` and ``band``: which points are inside the frame and which beside its outline (as
-        :func:`_inside` finds them for grid points; by default all), the only ones computed: the others
-        stay where they are."""
+        ``used``: the points computed (inside the frame or beside its outline, as :func:`_inside` finds
+        them for grid points; by default all); the others stay where they are. Those beside the outline
+        take the mean value step as well, which is smooth across it (the outline's extension, as the
+        key frames have it, did a little worse there: more folds in scripts/texture_trial.py)."""
         frame = np.asarray(frame, np.float64)
-        if inside is None:
-            inside, band = np.ones(len(points), bool), np.zeros(len(points), bool)
+        used = np.ones(len(points), bool) if used is None else used
         j = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
         last = len(self.times) - 1
-        # the points beside the outline take the mean value step as well, which is smooth across it (the
-        # outline's extension did a little worse there: more folds in scripts/texture_trial.py)
-        return self._carry(points, inside | band, np.zeros_like(band), frame,
+        return self._carry(points, used, np.zeros_like(used), frame,
                            [(j, self.to_source, 0), (j + 1, self.to_target, last)])
 
 
@@ -302,14 +298,15 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     points = (np.c_[gx.ravel(), gy.ravel()] - shift) / scale
     frame = np.asarray(frame, np.float64)
     inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
+    used = inside | band
     out, coarse = [], []
-    for there in maps.at(frame, t, points, inside, band):
+    for there in maps.at(frame, t, points, used):
         coarse.append(there.reshape(ny, nx, 2).astype(np.float32))
         fine = cv2.resize(coarse[-1], (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)
         out.append(fine[grid : grid + h, grid : grid + w])
     if not weights:
         return out
-    a = fold_weights(*coarse, (inside | band).reshape(ny, nx), t)
+    a = fold_weights(*coarse, used.reshape(ny, nx), t)
     if a is not None:
         a = cv2.resize(a, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
     return out + [a]
@@ -432,8 +429,8 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
     import cv2
 
     coverage = np.asarray(coverage, np.uint8)
-    out = np.zeros(coverage.shape + (4,), np.uint8) if background is None else np.empty(coverage.shape + (3,), np.uint8)
-    out[:] = 0 if background is None else background
+    h, w = coverage.shape
+    out = np.zeros((h, w, 4), np.uint8) if background is None else np.full((h, w, 3), background, np.uint8)
     x, y, bw, bh = cv2.boundingRect(coverage)
     if bw == 0:
         return out
