@@ -162,20 +162,18 @@ def presets(frames, settings=(("ultrafast", 18), ("superfast", 18), ("superfast"
 
 
 def _pictures(folder):
-    """France and Germany filled with two public-domain photographs of scikit-image's data (the Hubble Deep Field,
-    NASA; the astronaut Eileen Collins, NASA), RGBA, alpha the masks: the textured pair."""
-    import cv2
-    import numpy as np
+    """France and Germany cut out of two public-domain photographs of scikit-image's data (the Hubble Deep Field,
+    NASA; the astronaut Eileen Collins, NASA) as scripts/texture_pictures.py cuts its pictures: the textured pair."""
     import skimage.data
+    from PIL import Image
+    from texture_pictures import cut_out  # beside this script
 
     from pipeline.images import read_mask
 
     out = []
     for path, photo in zip(PAIR, (skimage.data.hubble_deep_field(), skimage.data.astronaut())):
-        mask = read_mask(path)
-        rgb = cv2.resize(photo[..., :3], mask.shape[::-1], interpolation=cv2.INTER_AREA)
         target = Path(folder) / (Path(path).stem + "_picture.png")
-        cv2.imwrite(str(target), cv2.cvtColor(np.dstack([rgb, mask.astype(np.uint8) * 255]), cv2.COLOR_RGBA2BGRA))
+        Image.fromarray(cut_out(read_mask(path), photo[..., :3]), "RGBA").save(target)
         out.append(str(target))
     return out
 
