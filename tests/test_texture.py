@@ -241,6 +241,35 @@ def test_parts_carry_their_own_pixels(tmp_path):
         assert (frame[_eroded(pic[..., 3] == 0)][:, 3] == 0).all()  # the holes stay empty
 
 
+def test_parts_that_move_apart_keep_their_own_pixels(tmp_path):
+    """The left part goes down and the right one up. Each picture's green rises with the height within its own
+    part, so half way a pixel y rows below a part's centre is green 128 + 2 y, in both parts: each part is
+    warped by its own motion, as a map of one part carried over the other would not do."""
+    pics = []
+    for left_y, right_y in ((60, 180), (180, 60)):
+        mask = np.zeros((240, 320), np.uint8)
+        pic = np.zeros((240, 320, 4), np.uint8)
+        rows = np.arange(240)[:, None]
+        for cx, cy in ((80, left_y), (240, right_y)):
+            cv2.circle(mask, (cx, cy), 45, 1, -1)
+            half = slice(0, 160) if cx < 160 else slice(160, 320)
+            pic[:, half, 1] = np.clip(128 + 2 * (rows - cy), 0, 255)
+        pic[..., 0], pic[..., 3] = 60, mask * 255
+        pics.append(pic)
+    paths = [_save(tmp_path / "a.png", pics[0]), _save(tmp_path / "b.png", pics[1])]
+    pipeline.morph_images(paths, tmp_path / "out", texture=True, frames=2, parts="all", points=768)
+    middle = _frames(tmp_path / "out")[1]
+    full = _eroded(middle[..., 3] == 255)
+    ys = np.broadcast_to(np.arange(240)[:, None], full.shape)
+    for half in (slice(0, 160), slice(160, 320)):
+        part = np.zeros_like(full)
+        part[:, half] = full[:, half]
+        assert part.sum() > 1000
+        centre = ys[part].mean()  # half way, both parts are at the same height
+        want = np.clip(128 + 2 * (ys[part] - centre), 0, 255)
+        assert np.abs(middle[part][:, 1].astype(float) - want).mean() < 6.0
+
+
 def test_a_contact_sheet_is_textured(camel_horse, tmp_path):
     paths, pics = camel_horse
     pipeline.morph_images(paths, tmp_path / "m.gif", texture=True, frames=4, points=384, sheet=tmp_path / "s.png",
