@@ -8,7 +8,9 @@ morph itself (Schneider, Hormann and Floater 2013, "Bijective composite mean val
 frame to the source picture (through the key frames before it) and to the target picture (through
 those after it); a frame takes one more mean value step to its neighbouring key frames
 (:func:`frame_maps`, on a grid every :data:`GRID` output pixels). At t = 0 the source's map is the
-identity, at t = 1 the target's. Where one map still folds, the other picture takes the place
+identity, at t = 1 the target's. A transition of one ring whose composed maps fold much
+(:data:`FOLDS`) is mapped through the disk instead (:mod:`pipeline.harmonic`: one to one, slower;
+:func:`choose_maps`). Where one map still folds, the other picture takes the place
 (:func:`fold_weights`). :func:`textured` warps both pictures (``cv2.remap``, their colours spread
 beyond their masks first by :func:`bleed`, so no dark fringe) and cross-dissolves them, the frame's
 own (untextured) silhouette its alpha; :class:`Texture` draws a plan's frames so.
@@ -20,11 +22,13 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 
 import numpy as np
 
+from .harmonic import DiskMaps
+from .harmonic import inside_points as _inside
 from .mvc import mean_value_coordinates, ring_steps
 from .validity import ring_areas
 
-__all__ = ["TransitionMaps", "Texture", "bleed", "frame_maps", "fold_weights", "warp", "textured",
-           "MAP_VERTICES", "GRID", "KEYS"]
+__all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "warp", "textured",
+           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
 MAP_VERTICES = 128
@@ -41,6 +45,8 @@ LARGE = 768
 KEY_GRID = 16
 #: Steps of the composition through the morph (key frames at t = 0, 1/KEYS, ..., 1).
 KEYS = 16
+#: The key frames' times.
+TIMES = np.linspace(0.0, 1.0, KEYS + 1)
 
 
 def _subsampled(rings):
@@ -59,27 +65,6 @@ def _live(polygon, rings):
     live = (counts >= 3) & (np.abs(ring_areas(polygon[None], rings)[0]) > 1e-6)
     keep = [np.arange(a, b) for a, b, alive in zip(rings[:-1], rings[1:], live) if alive]
     return (np.concatenate(keep) if keep else np.arange(0)), np.concatenate([[0], np.cumsum(counts[live])])
-
-
-#: Grid cells beside the outline where the map is extended from it (:func:`_extension`): the pixels
-#: inside interpolate between grid points at most one cell away.
-BAND = 2
-
-
-def _inside(shape, origin, step, polygon, rings):
-    """Which grid points (every ``step`` from ``origin``, ``shape`` (ny, nx), in scan order) lie inside the rings
-    (even-odd: holes are outside), by OpenCV filling the rings at the grid's resolution, and which lie outside
-    within :data:`BAND` cells of the outline: (inside, band), boolean (ny * nx,) each."""
-    import cv2
-
-    mask = np.zeros(shape, np.uint8)
-    fixed = np.round((polygon - origin) / step * 16).astype(np.int32)  # 4 fractional bits
-    cv2.fillPoly(mask, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:]) if b - a >= 3], 1, shift=4)
-    edge = np.zeros(shape, np.uint8)
-    cv2.polylines(edge, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:])], True, 1, thickness=1, shift=4)
-    near = cv2.dilate(edge | mask, np.ones((2 * BAND + 1, 2 * BAND + 1), np.uint8))
-    inside = mask.ravel().astype(bool)
-    return inside, near.ravel().astype(bool) & ~inside
 
 
 def _extension(points, frame, picture, rings, nearest):
@@ -181,6 +166,7 @@ class TransitionMaps:
         self.keep, self.sub_rings = _subsampled(self.rings)
         self.keys, self.times, self.step = self.full[:, self.keep], np.asarray(times, np.float64), float(step)
         last = len(self.times) - 1
+        self.folds = 0.0  # the largest share of a key frame's grid points inside it that touch a folded cell
         from concurrent.futures import ThreadPoolExecutor
 
         with ThreadPoolExecutor(1, thread_name_prefix="pipeline-texture") as pool:  # the two chains side by side
@@ -225,6 +211,9 @@ class TransitionMaps:
             inside, band = _inside(shape, origin, self.step, frame, self.rings)
             (values,) = self._carry(points, inside, band, frame, [(j + toward, grids, end)])
             grids[j] = _Grid(origin, self.step, values.reshape(shape + (2,)))
+            if inside.any():
+                folded = _folded(grids[j].values, inside.reshape(shape))
+                self.folds = max(self.folds, float(folded.sum() / inside.sum()))
         return [grids[j] for j in sorted(grids)]
 
     def at(self, frame, t, points, used=None):
@@ -297,13 +286,22 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     scale, shift = to_pixels[0, 0], to_pixels[:, 2]
     points = (np.c_[gx.ravel(), gy.ravel()] - shift) / scale
     frame = np.asarray(frame, np.float64)
-    inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
+    disk = isinstance(maps, DiskMaps)
+    inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings, exact=disk)
     used = inside | band
-    out, coarse = [], []
-    for there in maps.at(frame, t, points, used):
-        coarse.append(there.reshape(ny, nx, 2).astype(np.float32))
-        fine = cv2.resize(coarse[-1], (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)
-        out.append(fine[grid : grid + h, grid : grid + w])
+
+    def fine(coarse):
+        return cv2.resize(coarse, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
+
+    if disk:  # the disk points upsampled, then each picture's table read at every pixel
+        uv = maps.to_disk(frame, points, inside, band).reshape(ny, nx, 2).astype(np.float32)
+        fine_uv = fine(uv)
+        identity = points.reshape(ny, nx, 2).astype(np.float32)  # a picture's own map at its end
+        coarse = [identity if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, uv) for side in (0, 1)]
+        out = [fine(c) if c is identity else maps.lookup(side, fine_uv) for side, c in enumerate(coarse)]
+    else:
+        coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
+        out = [fine(c) for c in coarse]
     if not weights:
         return out
     a = fold_weights(*coarse, used.reshape(ny, nx), t)
@@ -448,6 +446,22 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
     return out
 
 
+#: A transition of one ring whose composed maps fold in more than this share of a key frame's grid goes through the
+#: disk. In scripts/texture_trial.py: spiral to circle 85% and spring to frog 27%, where the disk does far better;
+#: camel to horse 15%, France to Germany 3%, star to circle 2%, where the composed maps do as well or better, faster.
+FOLDS = 0.2
+
+
+def choose_maps(keys, rings=None):
+    """The maps of a transition whose frames at :data:`TIMES` are ``keys`` (K, n, 2): its composed mean value maps
+    (:class:`TransitionMaps`), or, for one ring where those fold much (:data:`FOLDS`), its maps through the disk
+    (:class:`pipeline.harmonic.DiskMaps`, one to one but slower)."""
+    maps = TransitionMaps(keys, TIMES, rings)
+    if maps.folds > FOLDS and len(maps.rings) == 2:
+        return DiskMaps(keys[[0, -1]], TIMES[[0, -1]], maps.rings)
+    return maps
+
+
 class Texture:
     """The textured drawing of a plan's frames: each key's picture, and the maps of each transition at each drawn level.
 
@@ -473,9 +487,8 @@ class Texture:
             if len({i for i, _ in self._maps} - {transition}) >= 2:
                 oldest = next(iter(self._maps))[0]
                 self._maps = {key: m for key, m in self._maps.items() if key[0] != oldest}
-            times = np.linspace(0.0, 1.0, KEYS + 1)
-            keys = self.plan.level_views(self.plan.frames(transition, times))[k]
-            self._maps[(transition, k)] = TransitionMaps(keys, times, self.plan.level_rings()[k])
+            self._maps[(transition, k)] = choose_maps(self.plan.level_views(self.plan.frames(transition, TIMES))[k],
+                                                      self.plan.level_rings()[k])
         return self._maps[(transition, k)]
 
     def draw(self, index, k, frame, coverage, canvas, *, background=None):

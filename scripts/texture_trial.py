@@ -32,9 +32,10 @@ import cv2  # noqa: E402
 
 import pipeline  # noqa: E402
 from pipeline.contour import largest_contour  # noqa: E402
+from pipeline.harmonic import DiskMaps  # noqa: E402
 from pipeline.images import mask_from_pixels, read_mask  # noqa: E402
 from pipeline.render import Canvas, rasterize  # noqa: E402
-from pipeline.texture import GRID, KEYS, LARGE, TransitionMaps, frame_maps  # noqa: E402
+from pipeline.texture import GRID, LARGE, TIMES, TransitionMaps, choose_maps, frame_maps  # noqa: E402
 
 SIDE = 512
 
@@ -148,12 +149,11 @@ def torn_cells(mapping, inside, baseline):
     return sum(count > baseline.get(c, 1) for c, count in cell_pieces(mapping, inside).items())
 
 
-def trial(name, a, b, frames, *, match="minx", points=1536):
+def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     a, b = _common(a, b)
     src = pipeline.resample(largest_contour(a), points)
     tgt = pipeline.correspond(src, pipeline.resample(largest_contour(b), points), match=match)
-    times = np.linspace(0, 1, KEYS + 1)
-    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
+    maps = kind(pipeline.morph(src, tgt, TIMES))
     h, w = a.shape
     canvas = Canvas(w, h)
     worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0}
@@ -178,9 +178,12 @@ def trial(name, a, b, frames, *, match="minx", points=1536):
         dominant = np.where((weight >= 0.5)[..., None], s, g + 1e5)  # the target's cells apart from the source's
         worst["torn"] = max(worst["torn"], torn_cells(dominant, inside, baseline))
     m = worst["map"]
-    print(f"| {name} | {match} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} |", flush=True)
+    kind_name = "disk" if isinstance(maps, DiskMaps) else "mvc"
+    print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} |", flush=True)
 
 
+KINDS = {"auto": choose_maps, "disk": lambda keys: DiskMaps(keys[[0, -1]], TIMES[[0, -1]]),
+         "mvc": lambda keys: TransitionMaps(keys, TIMES)}
 MATCH = {"thin limb turning 90 degrees": "shift"}  # minx slides the limb's root along the disc instead of turning it
 
 
@@ -188,12 +191,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=21)
     ap.add_argument("--only", help="run the pairs whose name holds this")
+    ap.add_argument("--map", choices=("auto", "disk", "mvc"), default="auto",
+                    help="the interior map: as the command chooses it (pipeline.texture.choose_maps, the default), "
+                         "through the disk (pipeline.harmonic) or the composed mean value maps")
     args = ap.parse_args()
-    print("| pair | --match | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells |")
-    print("|---|---|---:|---:|---:|---:|")
+    print("| pair | --match | map | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells |")
+    print("|---|---|---|---:|---:|---:|---:|")
     for name, (a, b) in pairs().items():
         if args.only is None or args.only.lower() in name.lower():
-            trial(name, a, b, args.frames, match=MATCH.get(name, "minx"))
+            trial(name, a, b, args.frames, match=MATCH.get(name, "minx"),
+                  kind=KINDS[args.map])
 
 
 if __name__ == "__main__":

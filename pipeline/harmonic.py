@@ -1,0 +1,359 @@
+"""Bijective interior maps of one-ring shapes through the disk: Floater's convex combination maps (numpy, scipy, OpenCV).
+
+A textured morph needs, for every frame, a map from the frame's inside to each picture's inside
+that follows the morph's boundary correspondence and never folds. Mean value maps composed through
+the morph (:mod:`pipeline.texture`) fold where the morph shears or unrolls a shape (a spiral, a
+spring). Here each shape is mapped onto the unit disk instead, boundary vertex k to the angle
+``2 pi k / n`` the same in every frame, by a convex combination map on a triangulation of its
+inside (Floater 2003, "Mean value coordinates": every inside node the mean value weighted mean of
+its neighbours). With the boundary on a convex polygon such a map is one to one (Tutte; Floater
+2003, "One-to-one piecewise linear mappings over triangulations"), so a frame's map to a picture,
+the frame's map to the disk followed by the inverse of the picture's, is one to one as well.
+
+The pictures' inverse maps are drawn once a transition into tables over the disk
+(:data:`TABLE` pixels square, each triangle's affine map where it lies). A frame's map to the disk
+is solved at grid points (the inside nodes of a triangulation of the frame's ring, subsampled to
+:data:`RING` vertices) and upsampled: only that smooth part of the map is interpolated, and the part
+that varies fast (the disk's thin slivers where a shape is thin and long) is read from the tables
+pixel by pixel. Beyond the outline, in the frames and in the tables, each map is reflected through
+the outline (``2 uv(foot) - uv(mirror image)``), so that the pixels beside it interpolate a map that
+does not fold there (nearest values and mean value coordinates beyond the outline folded 1 to 5% in
+a band along it, in scripts/texture_trial.py).
+
+Polygons follow the package's convention (``(n, 2)`` float64, closed, last vertex not repeated, in
+the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
+"""
+
+import numpy as np
+
+__all__ = ["DiskMaps", "inside_points", "disk_map", "TABLE", "END_STEP", "RING", "BAND"]
+
+#: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
+#: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
+TABLE = 2048
+#: Pixels of the pictures between the inside nodes of their own triangulations.
+END_STEP = 4.0
+#: Grid cells beside the outline where a map is extended beyond it.
+BAND = 2
+#: Vertices of a frame's ring its triangulation keeps, at most (at 8192 points, 179 ms a frame against 299 with all,
+#: the folds the same in scripts/texture_trial.py).
+RING = 1024
+#: Half the side of the square the tables cover (the disk is radius 1).
+REACH = 1.05
+
+
+def inside_points(shape, origin, step, polygon, rings, *, exact=False):
+    """Which grid points (every ``step`` from ``origin``, ``shape`` (ny, nx), in scan order) lie inside the rings
+    (even-odd: holes are outside), by OpenCV filling the rings at the grid's resolution, and which lie outside
+    within :data:`BAND` cells of the outline: (inside, band), boolean (ny * nx,) each.
+
+    The filling also takes the grid points its edges touch, some just outside the outline; ``exact``
+    tests those again exactly (a triangulation of the inside needs it). The key grids of
+    :class:`pipeline.texture.TransitionMaps` do not: their extension beside the outline folded more
+    from the exact points in scripts/texture_trial.py."""
+    import cv2
+
+    mask = np.zeros(shape, np.uint8)
+    fixed = np.round((polygon - origin) / step * 16).astype(np.int32)  # 4 fractional bits
+    cv2.fillPoly(mask, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:]) if b - a >= 3], 1, shift=4)
+    edge = np.zeros(shape, np.uint8)
+    cv2.polylines(edge, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:])], True, 1, thickness=1, shift=4)
+    near = cv2.dilate(edge | mask, np.ones((2 * BAND + 1, 2 * BAND + 1), np.uint8))
+    inside = mask.ravel().astype(bool)
+    band = near.ravel().astype(bool) & ~inside
+    if not exact:
+        return inside, band
+    from matplotlib.path import Path
+
+    ny, nx = shape
+    points = np.c_[np.tile(np.arange(nx), ny), np.repeat(np.arange(ny), nx)] * step + origin
+    edge = cv2.dilate(edge, np.ones((3, 3), np.uint8)).ravel().astype(bool) & inside
+    close = np.flatnonzero(edge)
+    if len(close):
+        odd = np.zeros(len(close), bool)  # even-odd over the rings
+        for a, b in zip(rings[:-1], rings[1:]):
+            if b - a >= 3:
+                odd ^= Path(polygon[a:b]).contains_points(points[close])
+        inside[close[~odd]] = False
+        band[close[~odd]] = True
+    return inside, band
+
+
+def _feet(points, polygon, nearest):
+    """For each point, the nearest point of the two edges at its ``nearest`` vertex: (edge start index, parameter u
+    in [0, 1] along the edge, the foot (P, 2))."""
+    n = len(polygon)
+    best = np.full(len(points), np.inf)
+    start, along, foot = np.zeros(len(points), np.int64), np.zeros(len(points)), np.zeros_like(points)
+    for a in ((nearest - 1) % n, nearest):
+        p, q = polygon[a], polygon[(a + 1) % n]
+        e = q - p
+        u = np.clip(((points - p) * e).sum(1) / np.maximum((e * e).sum(1), 1e-300), 0.0, 1.0)
+        f = p + u[:, None] * e
+        d = ((points - f) ** 2).sum(1)
+        closer = d < best
+        best[closer], start[closer], along[closer], foot[closer] = d[closer], a[closer], u[closer], f[closer]
+    return start, along, foot
+
+
+def _triangles(nodes, n, sign):
+    """The Delaunay triangulation of ``nodes`` (the ring's n vertices first, then inside points) and which of its
+    triangles lie inside the ring: (scipy Delaunay, kept (S,) bool, the kept triangles (T, 3) turning as the ring
+    does (``sign`` of its area))."""
+    from scipy.spatial import Delaunay
+
+    delaunay = Delaunay(nodes)
+    tri = delaunay.simplices.copy()
+    # a triangle with an inside node lies inside; one of three ring vertices lies inside when, its vertices in the
+    # ring's order, it turns as the ring does (the triangulation keeps the ring's short edges: nodes stay away)
+    p = nodes[np.sort(tri, axis=1)]
+    turn = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
+    scale = np.max(nodes.max(axis=0) - nodes.min(axis=0))
+    keep = ((tri >= n).any(axis=1) | (turn * sign > 0)) & (np.abs(turn) > 1e-12 * scale * scale)  # none flat
+    p = nodes[tri]
+    turn = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
+    tri[turn * sign < 0] = tri[turn * sign < 0][:, [0, 2, 1]]
+    return delaunay, keep, tri[keep]
+
+
+def disk_map(nodes, tri, boundary):
+    """Floater's mean value convex combination map: the first ``len(boundary)`` nodes go to ``boundary`` (a convex
+    polygon's vertices, (n, 2)), each other node to the mean of its neighbours weighted by mean value weights
+    (``(tan(a / 2) + tan(b / 2)) / |edge|``, a and b the angles beside the edge at the node): (N, 2).
+
+    Examples
+    --------
+    A square's centre goes to the centre of the disk:
+
+    >>> nodes = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.], [0.5, 0.5]])
+    >>> tri = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    >>> ring = np.array([[1., 0.], [0., 1.], [-1., 0.], [0., -1.]])
+    >>> disk_map(nodes, tri, ring)[4].round(12).tolist()
+    [0.0, 0.0]
+    """
+    from scipy.sparse import coo_matrix, diags
+    from scipy.sparse.linalg import spsolve
+
+    n, total = len(boundary), len(nodes)
+    if total == n:
+        return np.asarray(boundary, np.float64)
+    rows, cols, vals = [], [], []
+    for a in range(3):
+        i, j, k = tri[:, a], tri[:, (a + 1) % 3], tri[:, (a + 2) % 3]
+        u, v = nodes[j] - nodes[i], nodes[k] - nodes[i]
+        lu, lv = np.hypot(u[:, 0], u[:, 1]), np.hypot(v[:, 0], v[:, 1])
+        half = np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / (lu * lv + (u * v).sum(axis=1))  # tan(angle / 2)
+        rows += [i, i]
+        cols += [j, k]
+        vals += [half / lu, half / lv]
+    rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    inner = rows >= n
+    weights = coo_matrix((vals[inner], (rows[inner] - n, cols[inner])), shape=(total - n, total)).tocsr()
+    free = weights[:, n:]
+    system = (diags(np.asarray(weights.sum(axis=1)).ravel()) - free).tocsc()
+    inside = spsolve(system, weights[:, :n] @ boundary)
+    return np.r_[boundary, np.asarray(inside).reshape(-1, 2)]
+
+
+def _spacing(polygon):
+    """The longest edge of a ring."""
+    return float(np.max(np.hypot(*(np.roll(polygon, -1, axis=0) - polygon).T)))
+
+
+class _Shape:
+    """One ring's triangulation (its vertices and inside points away from it) and that triangulation's map to the disk."""
+
+    def __init__(self, polygon, points, disk, sign):
+        from scipy.spatial import cKDTree
+
+        self.polygon, self.disk = polygon, disk
+        self.tree = cKDTree(polygon)
+        self.far = self.tree.query(points)[0] > max(_spacing(polygon), 1e-9)  # so the Delaunay keeps the ring's edges
+        self.nodes = np.r_[polygon, points[self.far]]
+        self.delaunay, self.kept, self.tri = _triangles(self.nodes, len(polygon), sign)
+        self.uv = disk_map(self.nodes, self.tri, disk)
+
+    def linear(self, points):
+        """The map to the disk at ``points``, linear in each triangle, and which points lie inside the ring."""
+        d = self.delaunay
+        simplex = d.find_simplex(points)
+        ok = simplex >= 0
+        ok[ok] = self.kept[simplex[ok]]
+        out = np.zeros_like(points)
+        if ok.any():
+            s = simplex[ok]
+            lam = np.einsum("pij,pj->pi", d.transform[s, :2], points[ok] - d.transform[s, 2])
+            lam = np.c_[lam, 1 - lam.sum(axis=1)]
+            out[ok] = np.einsum("pi,pij->pj", lam, self.uv[d.simplices[s]])
+        return out, ok
+
+    def beyond(self, points):
+        """The map to the disk at ``points`` beside the ring outside it, reflected through the ring: twice the disk
+        point of the nearest point of the ring (the foot) less the map at the point's mirror image, ``2 foot - p``
+        (the foot's disk point where the mirror image is not inside)."""
+        start, u, foot = _feet(points, self.polygon, self.tree.query(points)[1])
+        nxt = (start + 1) % len(self.polygon)
+        ring = (1 - u[:, None]) * self.disk[start] + u[:, None] * self.disk[nxt]
+        mirror, ok = self.linear(2 * foot - points)
+        return np.where(ok[:, None], 2 * ring - mirror, ring)
+
+
+class DiskMaps:
+    """The maps of one transition's frames (one ring) to its source and target pictures, through the disk.
+
+    Parameters
+    ----------
+    keys : ndarray of shape (K, n, 2)
+        The transition's frames (only the first, the source's curve, and the last, the target's, are used).
+    times : ndarray of shape (K,)
+        Their times (unused: the map of a frame does not depend on the others).
+    rings : ndarray, optional
+        Must be one ring (``[0, n]`` or None).
+    step : float, optional, keyword-only
+        The pictures' pixels between the inside nodes of the ends' triangulations (:data:`END_STEP`).
+
+    Examples
+    --------
+    A square that moves right by 10 pixels: a point of the frame at t = 0.5 comes from 5 pixels to
+    the left in the source picture and 5 to the right in the target's.
+
+    >>> sq = np.array([[0., 0.], [20., 0.], [20., 20.], [0., 20.]])
+    >>> sq = np.concatenate([sq[i] + (sq[(i + 1) % 4] - sq[i]) * np.linspace(0, 1, 8, endpoint=False)[:, None]
+    ...                      for i in range(4)])
+    >>> maps = DiskMaps(np.stack([sq, sq + [10., 0.]]), np.array([0.0, 1.0]))
+    >>> src, tgt = maps.at(sq + [5., 0.], np.array([[15., 10.]]))
+    >>> src.round(1).tolist(), tgt.round(1).tolist()
+    ([[10.0, 10.0]], [[20.0, 10.0]])
+    """
+
+    def __init__(self, keys, times, rings=None, *, step=None):
+        keys = np.asarray(keys, np.float64)
+        n = keys.shape[1]
+        self.rings = np.array([0, n]) if rings is None else np.asarray(rings, np.int64)
+        if len(self.rings) != 2:
+            raise ValueError("DiskMaps maps one ring; shapes of several take pipeline.texture.TransitionMaps")
+        area = np.sum(keys[0, :, 0] * np.roll(keys[0, :, 1], -1) - np.roll(keys[0, :, 0], -1) * keys[0, :, 1])
+        self.sign = 1.0 if area > 0 else -1.0
+        angle = self.sign * 2 * np.pi * np.arange(n) / n
+        self.disk = np.c_[np.cos(angle), np.sin(angle)]
+        self.ends = (keys[0], keys[-1])
+        self.step = END_STEP if step is None else float(step)
+        self.tables = [self._table(end) for end in self.ends]
+
+    def _table(self, polygon):
+        """Where each pixel of a :data:`TABLE`-square image of the disk comes from in the picture of ``polygon``:
+        (TABLE, TABLE, 2) float32; beyond the disk, reflected through its ring."""
+        shape = self._shape(polygon, self.step)
+        table = _rasterised(shape.nodes, shape.tri, (shape.uv + REACH) * (TABLE / (2 * REACH)) - 0.5)
+        self._reflect(table, polygon)
+        return table
+
+    def _shape(self, polygon, step):
+        """The triangulation of ``polygon`` (all its vertices) and of grid points every ``step`` inside it, mapped to
+        the disk."""
+        lower, upper = polygon.min(axis=0) - step, polygon.max(axis=0) + step
+        gx, gy = np.meshgrid(np.arange(lower[0], upper[0], step), np.arange(lower[1], upper[1], step))
+        inside, _ = inside_points(gx.shape, lower, step, polygon, np.array([0, len(polygon)]), exact=True)
+        return _Shape(polygon, np.c_[gx.ravel(), gy.ravel()][inside], self.disk, self.sign)
+
+    def _reflect(self, table, polygon):
+        """Set the pixels of ``table`` beyond the disk to the map reflected through the ring: twice the ring's point
+        at that angle less the table at the mirror image."""
+        scale, centre = TABLE / (2 * REACH), (TABLE - 1) / 2
+        xs = np.arange(TABLE, dtype=np.float64)
+        uv = (np.c_[np.tile(xs, TABLE), np.repeat(xs, TABLE)] - centre) / scale
+        beyond = np.flatnonzero(np.hypot(uv[:, 0], uv[:, 1]) > 1.0)
+        n = len(polygon)
+        k = (self.sign * np.arctan2(uv[beyond, 1], uv[beyond, 0]) / (2 * np.pi) % 1.0) * n
+        k0 = np.floor(k).astype(np.int64) % n
+        f = (k - np.floor(k))[:, None]
+        k1 = (k0 + 1) % n
+        foot = (1 - f) * self.disk[k0] + f * self.disk[k1]
+        ring = (1 - f) * polygon[k0] + f * polygon[k1]
+        mirror = (2 * foot - uv[beyond]) * scale + centre
+        table.reshape(-1, 2)[beyond] = 2 * ring - _bilinear(table, mirror)
+
+    def to_disk(self, frame, points, inside, band):
+        """The disk points of ``points`` (P, 2) of ``frame``: those ``inside`` by the frame's convex combination map
+        (a triangulation of the ring and the inside points away from it), those of the ``band`` beside the
+        outline by reflecting it through the outline (:meth:`_Shape.beyond`), the others the disk's centre."""
+        frame = np.asarray(frame, np.float64)
+        keep = np.unique(np.linspace(0, len(frame), min(len(frame), RING), endpoint=False).astype(np.int64))
+        uv = np.zeros(points.shape)
+        shape = _Shape(frame[keep], points[inside], self.disk[keep], self.sign)
+        at = np.flatnonzero(inside)
+        uv[at[shape.far]] = shape.uv[len(keep):]
+        near = at[~shape.far]
+        if len(near):
+            uv[near], ok = shape.linear(points[near])
+            band = band.copy()
+            band[near[~ok]] = True  # inside the frame, outside its subsampled ring
+        out = np.flatnonzero(band)
+        if len(out):
+            uv[out] = shape.beyond(points[out])
+        return uv
+
+    def lookup(self, side, uv):
+        """Where the disk points ``uv`` (..., 2) float32 come from in picture ``side`` (0 source, 1 target), by
+        OpenCV's remap of its table (bilinear): (..., 2) float32."""
+        import cv2
+
+        scale = TABLE / (2 * REACH)
+        shape = uv.shape
+        flat = uv.reshape(-1, 2)
+        width = 1024  # remap's maps are at most 32767 on each side
+        m = np.zeros((-(-len(flat) // width) * width, 2), np.float32)
+        m[: len(flat)] = (flat + REACH) * scale - 0.5
+        out = cv2.remap(self.tables[side], m.reshape(-1, width, 2), None, interpolation=cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_REPLICATE)
+        return out.reshape(-1, 2)[: len(flat)].reshape(shape)
+
+    def at(self, frame, points):
+        """Where ``points`` (P, 2) inside ``frame`` come from: (source, target), (P, 2) each (for tests and the docs;
+        the frames are drawn through :func:`pipeline.texture.frame_maps`)."""
+        shape = self._shape(np.asarray(frame, np.float64), self.step)
+        uv = shape.linear(np.asarray(points, np.float64))[0].astype(np.float32)
+        return tuple(self.lookup(side, uv).astype(np.float64) for side in (0, 1))
+
+
+def _rasterised(nodes, tri, corners):
+    """A (TABLE, TABLE, 2) float32 image whose pixels take the values ``nodes`` (N, 2) at ``corners`` (N, 2, table
+    pixel coordinates), linear in each triangle of ``tri``: OpenCV fills each triangle with its index, then each
+    pixel takes its triangle's affine map (a pixel no triangle took, that of the nearest one that did)."""
+    import cv2
+
+    ids = np.full((TABLE, TABLE), -1, np.int32)
+    for i, triangle in enumerate(np.round(corners * 16).astype(np.int32)[tri]):  # 4 fractional bits
+        cv2.fillConvexPoly(ids, triangle, i, shift=4)
+    hole = (ids < 0).astype(np.uint8)
+    if hole.any():
+        _, labels = cv2.distanceTransformWithLabels(hole, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
+        taken = np.flatnonzero(hole.ravel() == 0)  # labels number the taken pixels in scan order
+        ids = ids.ravel()[taken[labels.ravel() - 1]].reshape(TABLE, TABLE)
+    a, b, c = (corners[tri[:, m]] for m in range(3))
+    p, q, r = (nodes[tri[:, m]] for m in range(3))
+    e1, e2 = b - a, c - a
+    den = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    inverse = np.stack([np.c_[e2[:, 1], -e2[:, 0]], np.c_[-e1[:, 1], e1[:, 0]]], axis=1) / den[:, None, None]
+    linear = np.stack([q - p, r - p], axis=2) @ inverse  # (T, 2, 2): the picture's change per table pixel
+    shift = p - (linear @ a[:, :, None])[:, :, 0]
+    affine = np.concatenate([linear, shift[:, :, None]], axis=2).astype(np.float32)  # (T, 2, 3)
+    out = np.empty((TABLE, TABLE, 2), np.float32)
+    xs = np.arange(TABLE, dtype=np.float32)
+    for row in range(0, TABLE, 256):  # by rows, so that the pixels' affine maps stay small
+        m = affine[ids[row : row + 256]]
+        out[row : row + 256] = m[..., 2] + m[..., 0] * xs[None, :, None] + m[..., 1] * xs[row : row + 256, None, None]
+    return out
+
+
+def _bilinear(table, at):
+    """``table`` (H, W, 2) read bilinearly at pixel coordinates ``at`` (P, 2), in float32 (no fixed-point weights)."""
+    h, w = table.shape[:2]
+    at = np.clip(at, 0, [w - 1.001, h - 1.001]).astype(np.float32)
+    i = at.astype(np.int64)
+    f = (at - i).astype(np.float32)
+    x, y = i[:, 0], i[:, 1]
+    fx, fy = f[:, :1], f[:, 1:]
+    top = table[y, x] * (1 - fx) + table[y, x + 1] * fx
+    bottom = table[y + 1, x] * (1 - fx) + table[y + 1, x + 1] * fx
+    return top * (1 - fy) + bottom * fy

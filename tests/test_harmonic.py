@@ -1,0 +1,161 @@
+"""Maps through the disk (pipeline.harmonic): one to one, where the composed mean value maps fold."""
+
+import cv2
+import numpy as np
+import pytest
+from PIL import Image
+from shapes import DATA, star
+
+import pipeline
+from pipeline.contour import largest_contour
+from pipeline.harmonic import DiskMaps, _Shape, inside_points
+from pipeline.images import read_mask
+from pipeline.render import Canvas, rasterize
+from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps
+
+
+def _turns(points, tri):
+    p = points[tri]
+    return (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
+
+
+def _jacobian(m):
+    m = m.astype(np.float64)
+    return (np.gradient(m[..., 0], axis=1) * np.gradient(m[..., 1], axis=0)
+            - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
+
+
+@pytest.fixture(scope="module")
+def spiral_circle():
+    """The hand-drawn spiral and circle (512 x 512), 768 points, and their morph's frames at the key times."""
+    masks = [read_mask(DATA / "drawn" / f"{name}.png") for name in ("spiral", "circle")]
+    src = pipeline.resample(largest_contour(masks[0]), 768)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 768))
+    return masks, src, tgt, pipeline.morph(src, tgt, TIMES)
+
+
+def _grid_shape(polygon, step=8.0):
+    lower = polygon.min(axis=0) - step
+    gx, gy = np.meshgrid(np.arange(lower[0], polygon[:, 0].max() + step, step),
+                         np.arange(lower[1], polygon[:, 1].max() + step, step))
+    inside, _ = inside_points(gx.shape, lower, step, polygon, np.array([0, len(polygon)]), exact=True)
+    n = len(polygon)
+    area = np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1]) / 2
+    angle = np.sign(area) * 2 * np.pi * np.arange(n) / n  # the ring's way round
+    disk = np.c_[np.cos(angle), np.sin(angle)]
+    return _Shape(polygon, np.c_[gx.ravel(), gy.ravel()][inside], disk, np.sign(area)), area
+
+
+def test_the_triangulation_covers_the_inside_and_its_disk_image_turns_one_way(spiral_circle):
+    """Every frame's triangulation tiles the ring's inside exactly (its area, none turned over), and its convex
+    combination map onto the disk turns every triangle the same way: one to one (Floater 2003)."""
+    _, _, _, keys = spiral_circle
+    for frame in keys[[0, 8, 16]]:
+        shape, area = _grid_shape(frame)
+        plane, disk = _turns(shape.nodes, shape.tri), _turns(shape.uv, shape.tri)
+        assert (plane * np.sign(area) > 0).all()
+        assert plane.sum() / 2 == pytest.approx(area, rel=1e-9)
+        assert (disk * np.sign(area) > 0).all()
+
+
+def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle):
+    """From the spiral to the circle, the composed mean value maps fold over more than 5% of a frame; the disk's
+    maps fold in at most 0.5% of every frame (inside it eroded by 2 px, where that picture is seen)."""
+    masks, src, tgt, keys = spiral_circle
+    disk, composed = DiskMaps(keys[[0, -1]], TIMES[[0, -1]]), TransitionMaps(keys, TIMES)
+    canvas = Canvas(512, 512)
+    worst = {"disk": 0.0, "composed": 0.0}
+    for t in (0.25, 0.5, 0.75):
+        f = pipeline.morph(src, tgt, np.array([t]))[0]
+        inside = cv2.erode((rasterize(f, canvas) > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+        for name, maps in (("disk", disk), ("composed", composed)):
+            for m in frame_maps(maps, f, t, (0, 0, 512, 512), canvas.affine):
+                worst[name] = max(worst[name], float((_jacobian(m)[inside] <= 0).mean()))
+    assert worst["composed"] > 0.05
+    assert worst["disk"] <= 0.005
+
+
+def test_a_turned_copy_maps_by_the_turn():
+    """Between a star and its copy turned by 60 degrees, the frame turned by 30 comes from the source turned back
+    by 30 and from the target turned on by 30: the map follows the curves' similarity inside (within a pixel)."""
+    src = star(768, arms=5, depth=0.35, scale=120.0) + [250.0, 250.0]
+
+    def turned(p, degrees):
+        a = np.radians(degrees)
+        z = (p[:, 0] - 250) + 1j * (p[:, 1] - 250)
+        z = z * np.exp(1j * a)
+        return np.c_[z.real + 250, z.imag + 250]
+
+    maps = DiskMaps(np.stack([src, turned(src, 60)]), np.array([0.0, 1.0]))
+    frame = turned(src, 30)
+    canvas = Canvas(500, 500)
+    inside = cv2.erode((rasterize(frame, canvas) > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    ys, xs = np.nonzero(inside)
+    points = np.c_[xs, ys].astype(np.float64)
+    drawn = [m[inside] for m in frame_maps(maps, frame, 0.5, (0, 0, 500, 500), canvas.affine)]  # as frames are drawn
+    for to_source, to_target in (maps.at(frame, points), drawn):
+        err_source = np.hypot(*(to_source - turned(points, -30)).T)
+        err_target = np.hypot(*(to_target - turned(points, 30)).T)
+        assert err_source.mean() < 0.5 and err_target.mean() < 0.5
+        assert err_source.max() < 2.0 and err_target.max() < 2.0
+
+
+def test_beyond_the_outline_the_maps_are_reflected_through_it():
+    """Beside the outline outside, a frame's map goes beyond the disk (not onto its rim, which would squeeze the
+    pixels there), and a table beyond the disk mirrors the table inside through the ring: the points at radii
+    1 + r and 1 - r, at one angle, average to the ring's point there."""
+    src = star(768, arms=5, depth=0.35, scale=120.0) + [250.0, 250.0]
+    maps = DiskMaps(np.stack([src, src]), np.array([0.0, 1.0]))
+    step = 8.0
+    lower = src.min(axis=0) - 3 * step
+    gx, gy = np.meshgrid(np.arange(lower[0], src[:, 0].max() + 3 * step, step),
+                         np.arange(lower[1], src[:, 1].max() + 3 * step, step))
+    inside, band = inside_points(gx.shape, lower, step, src, np.array([0, len(src)]), exact=True)
+    uv = maps.to_disk(src, np.c_[gx.ravel(), gy.ravel()], inside, band)
+    assert band.sum() > 100 and (np.hypot(*uv[band].T) > 1).all() and (np.hypot(*uv[inside].T) < 1).all()
+    k = np.arange(0, len(src), 7) + 0.5  # halfway along every 7th edge
+    angle = maps.sign * 2 * np.pi * k / len(src)
+    rim = np.c_[np.cos(angle), np.sin(angle)]
+    ring = (src[np.floor(k).astype(int)] + src[(np.floor(k).astype(int) + 1) % len(src)]) / 2
+    for r in (0.01, 0.02):
+        out, back = (maps.lookup(0, (rim * (1 + s * r)).astype(np.float32)) for s in (1, -1))
+        assert np.hypot(*((out + back) / 2 - ring).T).max() < 0.1
+
+
+def test_the_disk_is_chosen_where_the_composed_maps_fold(spiral_circle):
+    _, _, _, keys = spiral_circle
+    assert isinstance(choose_maps(keys), DiskMaps)
+    src = star(768, arms=5, depth=0.3, scale=100.0) + [160.0, 160.0]
+    t = np.linspace(0, 2 * np.pi, 768, endpoint=False)
+    circle = np.c_[160 + 90 * np.cos(t), 160 + 90 * np.sin(t)]
+    tgt = pipeline.correspond(src, circle)
+    assert isinstance(choose_maps(pipeline.morph(src, tgt, TIMES)), TransitionMaps)
+    with pytest.raises(ValueError, match="one ring"):
+        DiskMaps(np.zeros((2, 8, 2)), np.array([0.0, 1.0]), np.array([0, 4, 8]))
+
+
+def test_a_textured_spiral_keeps_its_silhouette_and_its_ends(spiral_circle, tmp_path):
+    """The command through the disk: the ends are the pictures, every frame the untextured silhouette, painted."""
+    masks, _, _, _ = spiral_circle
+    rng = np.random.default_rng(3)
+    paths = []
+    for k, mask in enumerate(masks):
+        ys, xs = np.mgrid[0:512, 0:512]
+        colours = rng.integers(30, 226, size=(512 // 14 + 1, 512 // 14 + 1, 3))
+        pic = np.zeros((512, 512, 4), np.uint8)
+        pic[..., :3] = colours[ys // 14, xs // 14]
+        pic[..., 3] = mask * 255
+        paths.append(tmp_path / f"{k}.png")
+        Image.fromarray(pic, "RGBA").save(paths[-1])
+    pipeline.morph_images(paths, tmp_path / "tex", texture=True, frames=4, points=768)
+    pipeline.morph_images(paths, tmp_path / "plain", frames=4, points=768)
+    tex = [np.asarray(Image.open(p)) for p in sorted((tmp_path / "tex").glob("frame_*.png"))]
+    plain = [np.asarray(Image.open(p)) for p in sorted((tmp_path / "plain").glob("frame_*.png"))]
+    assert len(tex) == len(plain) == 5
+    for a, b in zip(tex, plain):
+        assert np.array_equal(a[..., 3], b[..., 0])
+        assert not (a[a[..., 3] == 255][:, :3] == 0).all(axis=1).any()
+    for frame, path in ((tex[0], paths[0]), (tex[-1], paths[1])):
+        pic = np.asarray(Image.open(path))
+        inside = cv2.erode((pic[..., 3] > 0).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+        assert np.abs(frame[inside][:, :3].astype(float) - pic[inside][:, :3]).mean() <= 2.0
