@@ -17,8 +17,8 @@ is solved at grid points (the inside nodes of a triangulation of the frame's rin
 that varies fast (the disk's thin slivers where a shape is thin and long) is read from the tables
 pixel by pixel. Beyond the outline, in the frames and in the tables, each map is reflected through
 the outline (``2 uv(foot) - uv(mirror image)``), so that the pixels beside it interpolate a map that
-does not fold there (nearest values and mean value coordinates beyond the outline folded 1 to 5% in
-a band along it, in scripts/texture_trial.py).
+goes on as it does inside (with the rim's own point beyond the outline instead, the spiral of
+scripts/texture_trial.py showed twice the torn cells and folds).
 
 Polygons follow the package's convention (``(n, 2)`` float64, closed, last vertex not repeated, in
 the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
@@ -35,8 +35,8 @@ TABLE = 2048
 END_STEP = 4.0
 #: Grid cells beside the outline where a map is extended beyond it.
 BAND = 2
-#: Vertices of a frame's ring its triangulation keeps, at most (at 8192 points, 179 ms a frame against 299 with all,
-#: the folds the same in scripts/texture_trial.py).
+#: Vertices of a frame's ring its triangulation keeps, at most (at 8192 points, 179 ms a frame against 299 with all;
+#: at 1536, the folds of scripts/texture_trial.py the same).
 RING = 1024
 #: Half the side of the square the tables cover (the disk is radius 1).
 REACH = 1.05

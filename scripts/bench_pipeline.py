@@ -217,7 +217,16 @@ def texture_child(pictures, frames):
         b = cv2.remap(rgb[1], g, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         cv2.merge([cv2.addWeighted(a, 1 - t, b, t, 0.0), covers[k]])
     floor = time.perf_counter() - start
-    print(json.dumps({"ours": ours, "floor": floor, "frames": len(frames_)}))
+    from pipeline.harmonic import DiskMaps
+    from pipeline.texture import TIMES, textured
+
+    start = time.perf_counter()  # the same frames through the disk, as a transition whose composed maps fold goes
+    keys = plan.level_views(plan.frames(0, TIMES))[0]
+    disk = DiskMaps(keys[[0, -1]], TIMES[[0, -1]])
+    for f, t, cov in zip(frames_, plan.t, covers):
+        textured(disk, f, float(t), tex.pictures, cov, canvas.affine)
+    disk_time = time.perf_counter() - start
+    print(json.dumps({"ours": ours, "floor": floor, "disk": disk_time, "frames": len(frames_)}))
 
 
 def texture(frames, memory_frames, repeat):
@@ -237,6 +246,8 @@ def texture(frames, memory_frames, repeat):
         print("|---|---:|---:|---:|")
         print(f"| pipeline.texture.Texture | {1000 * r['ours'] / n:.1f} | {1000 * r['floor'] / n:.1f} "
               f"| {r['ours'] / r['floor']:.1f} |")
+        print(f"| the same frames through the disk (pipeline.harmonic.DiskMaps) | {1000 * r['disk'] / n:.1f} "
+              f"| {1000 * r['floor'] / n:.1f} | {r['disk'] / r['floor']:.1f} |")
         print("\n| output | untextured command (s) | textured command (s) | ratio |")
         print("|---|---:|---:|---:|")
         for fmt in ("mp4", "gif"):

@@ -173,6 +173,44 @@ def figure_texture():
     return "texture.png"
 
 
+def figure_texture_spiral():
+    """The spiral to the circle, checkered, at t = 0.25, 0.5, 0.75: through the composed mean value maps (top row) and
+    through the disk (bottom), the pixels where the source's map folds red."""
+    import cv2
+
+    from pipeline.contour import largest_contour
+    from pipeline.harmonic import DiskMaps
+    from pipeline.images import read_mask
+    from pipeline.render import Canvas
+    from pipeline.texture import TIMES, TransitionMaps, frame_maps
+
+    masks = [read_mask(DATA / "drawn" / f"{name}.png") for name in ("spiral", "circle")]
+    src = pipeline.resample(largest_contour(masks[0]), 1536)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 1536))
+    keys = pipeline.morph(src, tgt, TIMES)
+    h, w = masks[0].shape
+    canvas = Canvas(w, h)
+    rows = []
+    for maps in (TransitionMaps(keys, TIMES), DiskMaps(keys[[0, -1]], TIMES[[0, -1]])):
+        row = []
+        for t in (0.25, 0.5, 0.75):
+            f = pipeline.morph(src, tgt, np.array([t]))[0]
+            s, _ = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine)
+            cover = rasterize(f, canvas) > 127
+            m = s.astype(np.float64)
+            jac = (np.gradient(m[..., 0], axis=1) * np.gradient(m[..., 1], axis=0)
+                   - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
+            cell = (np.floor(s[..., 0] / 14) + np.floor(s[..., 1] / 14)) % 2 == 1
+            img = np.zeros((h, w, 3), np.uint8)
+            img[cover] = (40, 40, 40)
+            img[cover & cell] = (230, 200, 60)
+            img[cover & (jac <= 0)] = (255, 0, 0)
+            row.append(cv2.resize(img, (w // 2, h // 2), interpolation=cv2.INTER_AREA))
+        rows.append(np.hstack(row))
+    write_png(OUT / "texture_spiral.png", np.vstack(rows))
+    return "texture_spiral.png"
+
+
 def sweep_table():
     images = sorted((DATA / "maps").glob("*.png")) + sorted((DATA / "mpeg7").glob("*.png"))
     for old in ("results.csv", "summary.json"):  # a fresh sweep, not a resumed one
@@ -192,6 +230,7 @@ def main():
     print("wrote", figure_parts())
     print("wrote", figure_vector())
     print("wrote", figure_texture())
+    print("wrote", figure_texture_spiral())
     for pair, name in (((DATA / "maps" / "france.png", DATA / "maps" / "germany.png"), "figure6_9_france_germany.png"),
                        ((DATA / "mpeg7" / "horse-1.png", DATA / "mpeg7" / "horse-2.png"), "figure6_9_methods.png")):
         name, counts = figure6_9(pair, name)

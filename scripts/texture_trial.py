@@ -2,7 +2,8 @@
 
 For each pair (a star, a C and a hand-drawn spiral each to a circle, a thin limb turning by 90
 degrees, a spring to a frog, camel to horse, France to Germany), the morph's frames and their maps
-(:class:`pipeline.texture.TransitionMaps`) to both pictures; in each frame, inside the frame's
+to both pictures (as :func:`pipeline.texture.choose_maps` chooses them, or with ``--map`` the
+composed mean value maps or the maps through the disk); in each frame, inside the frame's
 silhouette eroded by 2 px:
 
 * source (target) map folded: the share of pixels where that map's Jacobian is not positive, in
@@ -14,7 +15,7 @@ silhouette eroded by 2 px:
   outline may cut a cell already -- a folded map shows a cell twice. All figures are the worst
   frame's.
 
-Run: ``python scripts/texture_trial.py [--frames 21]``.
+Run: ``python scripts/texture_trial.py [--frames 21] [--map auto|disk|mvc] [--only spiral]``.
 """
 
 import argparse

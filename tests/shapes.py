@@ -49,6 +49,13 @@ def spiral(n):
     return p if _area(p) > 0 else p[::-1].copy()
 
 
+def jacobian(m):
+    """The Jacobian determinant of a map sampled on pixels, (H, W, 2) -> (H, W), by central differences."""
+    m = m.astype(np.float64)
+    return (np.gradient(m[..., 0], axis=1) * np.gradient(m[..., 1], axis=0)
+            - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
+
+
 def _area(p):
     x, y = p[:, 0], p[:, 1]
     return 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 from PIL import Image
-from shapes import DATA, star
+from shapes import DATA, jacobian, star
 
 import pipeline
 from pipeline.contour import largest_contour
@@ -17,12 +17,6 @@ from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps
 def _turns(points, tri):
     p = points[tri]
     return (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
-
-
-def _jacobian(m):
-    m = m.astype(np.float64)
-    return (np.gradient(m[..., 0], axis=1) * np.gradient(m[..., 1], axis=0)
-            - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +64,7 @@ def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle
         inside = cv2.erode((rasterize(f, canvas) > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         for name, maps in (("disk", disk), ("composed", composed)):
             for m in frame_maps(maps, f, t, (0, 0, 512, 512), canvas.affine):
-                worst[name] = max(worst[name], float((_jacobian(m)[inside] <= 0).mean()))
+                worst[name] = max(worst[name], float((jacobian(m)[inside] <= 0).mean()))
     assert worst["composed"] > 0.05
     assert worst["disk"] <= 0.005
 

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 from PIL import Image
-from shapes import DATA, star
+from shapes import DATA, jacobian, star
 
 import pipeline
 from pipeline.images import read_mask
@@ -55,12 +55,6 @@ def test_the_maps_of_similar_copies_are_those_similarities_at_every_pixel():
     assert np.abs(tg[near] - to_target[near]).max() < 0.05
 
 
-def _jacobian(m):
-    m = m.astype(np.float64)
-    return (np.gradient(m[..., 0], axis=1) * np.gradient(m[..., 1], axis=0)
-            - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
-
-
 def _eroded(mask, px=2):
     return cv2.erode(mask.astype(np.uint8), np.ones((2 * px + 1, 2 * px + 1), np.uint8)).astype(bool)
 
@@ -102,7 +96,7 @@ def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle(shape):
         inside = _eroded(rasterize(f, canvas) > 127)
         for m, weight in zip(frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine), (1 - t, t)):
             if weight > 0:
-                assert (_jacobian(m)[inside] > 0).all(), t
+                assert (jacobian(m)[inside] > 0).all(), t
 
 
 # ---- the command: --texture --------------------------------------------------------------------------------------
