@@ -102,13 +102,14 @@ def _triangles(nodes, n, sign):
     does (``sign`` of its area))."""
     from scipy.spatial import Delaunay
 
-    delaunay = Delaunay(nodes)
+    scale = np.max(nodes.max(axis=0) - nodes.min(axis=0))
+    delaunay = Delaunay(nodes)  # (a shear or a jitter of the grid's cocircular squares is faster, but chose diagonals
+    # that put a turned copy's map 0.4 to 3 px off instead of 0.35)
     tri = delaunay.simplices.copy()
     # a triangle with an inside node lies inside; one of three ring vertices lies inside when, its vertices in the
     # ring's order, it turns as the ring does (the triangulation keeps the ring's short edges: nodes stay away)
     p = nodes[np.sort(tri, axis=1)]
     turn = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
-    scale = np.max(nodes.max(axis=0) - nodes.min(axis=0))
     keep = ((tri >= n).any(axis=1) | (turn * sign > 0)) & (np.abs(turn) > 1e-12 * scale * scale)  # none flat
     p = nodes[tri]
     turn = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
@@ -238,7 +239,11 @@ class DiskMaps:
         self.disk = np.c_[np.cos(angle), np.sin(angle)]
         self.ends = (keys[0], keys[-1])
         self.step = END_STEP if step is None else float(step)
-        self.tables = [self._table(end) for end in self.ends]
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(1, thread_name_prefix="pipeline-disk") as pool:  # the two tables side by side
+            target = pool.submit(self._table, self.ends[1])
+            self.tables = [self._table(self.ends[0]), target.result()]
 
     def _table(self, polygon):
         """Where each pixel of a :data:`TABLE`-square image of the disk comes from in the picture of ``polygon``:
@@ -258,36 +263,50 @@ class DiskMaps:
 
     def _reflect(self, table, polygon):
         """Set the pixels of ``table`` beyond the disk to the map reflected through the ring: twice the ring's point
-        at that angle less the table at the mirror image."""
-        scale, centre = TABLE / (2 * REACH), (TABLE - 1) / 2
-        xs = np.arange(TABLE, dtype=np.float64)
-        uv = (np.c_[np.tile(xs, TABLE), np.repeat(xs, TABLE)] - centre) / scale
-        beyond = np.flatnonzero(np.hypot(uv[:, 0], uv[:, 1]) > 1.0)
-        n = len(polygon)
-        k = (self.sign * np.arctan2(uv[beyond, 1], uv[beyond, 0]) / (2 * np.pi) % 1.0) * n
-        k0 = np.floor(k).astype(np.int64) % n
-        f = (k - np.floor(k))[:, None]
-        k1 = (k0 + 1) % n
-        foot = (1 - f) * self.disk[k0] + f * self.disk[k1]
-        ring = (1 - f) * polygon[k0] + f * polygon[k1]
-        mirror = (2 * foot - uv[beyond]) * scale + centre
-        table.reshape(-1, 2)[beyond] = 2 * ring - _bilinear(table, mirror)
+        at that angle less the table at the mirror image (by rows, so that the pixels' arrays stay small)."""
+        scale, centre, n = TABLE / (2 * REACH), (TABLE - 1) / 2, len(polygon)
+        xs = (np.arange(TABLE) - centre) / scale
+        done = []  # set after all are read: a mirror image's neighbours may lie just beyond the disk
+        for row in range(0, TABLE, 256):
+            ys = xs[row : row + 256]
+            beyond = np.argwhere(xs[None, :] ** 2 + ys[:, None] ** 2 > 1.0)  # (row, column) pairs
+            uv = np.c_[xs[beyond[:, 1]], ys[beyond[:, 0]]]
+            k = (self.sign * np.arctan2(uv[:, 1], uv[:, 0]) / (2 * np.pi) % 1.0) * n
+            k0 = np.floor(k).astype(np.int64) % n
+            f = (k - np.floor(k))[:, None]
+            k1 = (k0 + 1) % n
+            foot = (1 - f) * self.disk[k0] + f * self.disk[k1]
+            ring = (1 - f) * polygon[k0] + f * polygon[k1]
+            mirror = (2 * foot - uv) * scale + centre
+            done.append(((row + beyond[:, 0]).astype(np.int32), beyond[:, 1].astype(np.int32),
+                         (2 * ring - _remap(table, mirror)).astype(np.float32)))
+        for rows, columns, values in done:
+            table[rows, columns] = values
 
-    def to_disk(self, frame, points, inside, band):
-        """The disk points of ``points`` (P, 2) of ``frame``: those ``inside`` by the frame's convex combination map
-        (a triangulation of the ring and the inside points away from it), those of the ``band`` beside the
-        outline by reflecting it through the outline (:meth:`_Shape.beyond`), the others the disk's centre."""
+    def to_disk(self, frame, points, inside, band, step):
+        """The disk points of grid ``points`` (P, 2, every ``step``) of ``frame``: those inside by the frame's convex
+        combination map (a triangulation of its ring, subsampled to :data:`RING` vertices, and of the inside points
+        away from it), those beside the outline by reflecting it through the outline (:meth:`_Shape.beyond`), the
+        others the disk's centre. ``inside`` and ``band`` (:func:`inside_points`, not exact) are tested again
+        exactly against the subsampled ring within a cell of it."""
+        from matplotlib.path import Path
+        from scipy.spatial import cKDTree
+
         frame = np.asarray(frame, np.float64)
         keep = np.unique(np.linspace(0, len(frame), min(len(frame), RING), endpoint=False).astype(np.int64))
+        ring, disk = frame[keep], self.disk[keep]
+        used = np.flatnonzero(inside | band)
+        close = used[cKDTree(ring).query(points[used], distance_upper_bound=1.5 * step + _spacing(ring))[0] < np.inf]
+        inside, band = inside.copy(), band.copy()
+        inside[close] = Path(ring).contains_points(points[close])
+        band[close] = ~inside[close]
         uv = np.zeros(points.shape)
-        shape = _Shape(frame[keep], points[inside], self.disk[keep], self.sign)
+        shape = _Shape(ring, points[inside], disk, self.sign)
         at = np.flatnonzero(inside)
-        uv[at[shape.far]] = shape.uv[len(keep):]
+        uv[at[shape.far]] = shape.uv[len(ring):]
         near = at[~shape.far]
         if len(near):
-            uv[near], ok = shape.linear(points[near])
-            band = band.copy()
-            band[near[~ok]] = True  # inside the frame, outside its subsampled ring
+            uv[near] = shape.linear(points[near])[0]
         out = np.flatnonzero(band)
         if len(out):
             uv[out] = shape.beyond(points[out])
@@ -296,17 +315,8 @@ class DiskMaps:
     def lookup(self, side, uv):
         """Where the disk points ``uv`` (..., 2) float32 come from in picture ``side`` (0 source, 1 target), by
         OpenCV's remap of its table (bilinear): (..., 2) float32."""
-        import cv2
-
         scale = TABLE / (2 * REACH)
-        shape = uv.shape
-        flat = uv.reshape(-1, 2)
-        width = 1024  # remap's maps are at most 32767 on each side
-        m = np.zeros((-(-len(flat) // width) * width, 2), np.float32)
-        m[: len(flat)] = (flat + REACH) * scale - 0.5
-        out = cv2.remap(self.tables[side], m.reshape(-1, width, 2), None, interpolation=cv2.INTER_LINEAR,
-                        borderMode=cv2.BORDER_REPLICATE)
-        return out.reshape(-1, 2)[: len(flat)].reshape(shape)
+        return _remap(self.tables[side], (uv.reshape(-1, 2) + REACH) * scale - 0.5).reshape(uv.shape)
 
     def at(self, frame, points):
         """Where ``points`` (P, 2) inside ``frame`` come from: (source, target), (P, 2) each (for tests and the docs;
@@ -328,8 +338,9 @@ def _rasterised(nodes, tri, corners):
     hole = (ids < 0).astype(np.uint8)
     if hole.any():
         _, labels = cv2.distanceTransformWithLabels(hole, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
-        taken = np.flatnonzero(hole.ravel() == 0)  # labels number the taken pixels in scan order
-        ids = ids.ravel()[taken[labels.ravel() - 1]].reshape(TABLE, TABLE)
+        taken = np.flatnonzero(hole.ravel() == 0).astype(np.int32)  # labels number the taken pixels in scan order
+        labels -= 1
+        ids = ids.ravel()[taken[labels.ravel()]].reshape(TABLE, TABLE)
     a, b, c = (corners[tri[:, m]] for m in range(3))
     p, q, r = (nodes[tri[:, m]] for m in range(3))
     e1, e2 = b - a, c - a
@@ -346,14 +357,13 @@ def _rasterised(nodes, tri, corners):
     return out
 
 
-def _bilinear(table, at):
-    """``table`` (H, W, 2) read bilinearly at pixel coordinates ``at`` (P, 2), in float32 (no fixed-point weights)."""
-    h, w = table.shape[:2]
-    at = np.clip(at, 0, [w - 1.001, h - 1.001]).astype(np.float32)
-    i = at.astype(np.int64)
-    f = (at - i).astype(np.float32)
-    x, y = i[:, 0], i[:, 1]
-    fx, fy = f[:, :1], f[:, 1:]
-    top = table[y, x] * (1 - fx) + table[y, x + 1] * fx
-    bottom = table[y + 1, x] * (1 - fx) + table[y + 1, x + 1] * fx
-    return top * (1 - fy) + bottom * fy
+def _remap(table, at):
+    """``table`` (H, W, 2) float32 read bilinearly at pixel coordinates ``at`` (P, 2) by OpenCV's remap (its maps at
+    most 32767 a side, so in rows of 1024), the edge's values beyond it: (P, 2) float32."""
+    import cv2
+
+    width = 1024
+    m = np.zeros((-(-len(at) // width) * width, 2), np.float32)
+    m[: len(at)] = at
+    out = cv2.remap(table, m.reshape(-1, width, 2), None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(-1, 2)[: len(at)]

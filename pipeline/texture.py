@@ -287,14 +287,14 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     points = (np.c_[gx.ravel(), gy.ravel()] - shift) / scale
     frame = np.asarray(frame, np.float64)
     disk = isinstance(maps, DiskMaps)
-    inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings, exact=disk)
+    inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
     used = inside | band
 
     def fine(coarse):
         return cv2.resize(coarse, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
 
     if disk:  # the disk points upsampled, then each picture's table read at every pixel
-        uv = maps.to_disk(frame, points, inside, band).reshape(ny, nx, 2).astype(np.float32)
+        uv = maps.to_disk(frame, points, inside, band, grid / scale).reshape(ny, nx, 2).astype(np.float32)
         fine_uv = fine(uv)
         identity = points.reshape(ny, nx, 2).astype(np.float32)  # a picture's own map at its end
         coarse = [identity if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, uv) for side in (0, 1)]
