@@ -161,13 +161,28 @@ def _spacing(polygon):
     return float(np.max(np.hypot(*(np.roll(polygon, -1, axis=0) - polygon).T)))
 
 
-class _Shape:
-    """One ring's triangulation (its vertices and inside points away from it) and that triangulation's map to the disk."""
+def _densified(polygon, disk, spacing):
+    """The ring with points put along its edges longer than ``spacing``, and their disk points along the chords
+    (a coarse level's long edges would keep the inside points far away, :class:`_Shape`)."""
+    nxt = np.roll(polygon, -1, axis=0)
+    parts = np.maximum(1, np.ceil(np.hypot(*(nxt - polygon).T) / spacing)).astype(np.int64)
+    if (parts == 1).all():
+        return polygon, disk
+    start = np.repeat(np.arange(len(polygon)), parts)
+    u = ((np.arange(parts.sum()) - np.repeat(np.cumsum(parts) - parts, parts)) / np.repeat(parts, parts))[:, None]
+    end = (start + 1) % len(polygon)
+    return polygon[start] + u * (polygon[end] - polygon[start]), disk[start] + u * (disk[end] - disk[start])
 
-    def __init__(self, polygon, points, disk, sign):
+
+class _Shape:
+    """One ring's triangulation (its vertices, with points along its edges longer than ``spacing``, and inside points
+    away from it) and that triangulation's map to the disk."""
+
+    def __init__(self, polygon, points, disk, sign, spacing):
         from scipy.spatial import cKDTree
 
-        self.polygon, self.disk = polygon, disk
+        self.polygon, self.disk = _densified(polygon, disk, spacing)
+        polygon, disk = self.polygon, self.disk
         self.tree = cKDTree(polygon)
         self.far = self.tree.query(points)[0] > max(_spacing(polygon), 1e-9)  # so the Delaunay keeps the ring's edges
         self.nodes = np.r_[polygon, points[self.far]]
@@ -259,7 +274,7 @@ class DiskMaps:
         lower, upper = polygon.min(axis=0) - step, polygon.max(axis=0) + step
         gx, gy = np.meshgrid(np.arange(lower[0], upper[0], step), np.arange(lower[1], upper[1], step))
         inside, _ = inside_points(gx.shape, lower, step, polygon, np.array([0, len(polygon)]), exact=True)
-        return _Shape(polygon, np.c_[gx.ravel(), gy.ravel()][inside], self.disk, self.sign)
+        return _Shape(polygon, np.c_[gx.ravel(), gy.ravel()][inside], self.disk, self.sign, step / 2)
 
     def _reflect(self, table, polygon):
         """Set the pixels of ``table`` beyond the disk to the map reflected through the ring: twice the ring's point
@@ -301,9 +316,9 @@ class DiskMaps:
         inside[close] = Path(ring).contains_points(points[close])
         band[close] = ~inside[close]
         uv = np.zeros(points.shape)
-        shape = _Shape(ring, points[inside], disk, self.sign)
+        shape = _Shape(ring, points[inside], disk, self.sign, step / 2)
         at = np.flatnonzero(inside)
-        uv[at[shape.far]] = shape.uv[len(ring):]
+        uv[at[shape.far]] = shape.uv[len(shape.polygon):]
         near = at[~shape.far]
         if len(near):
             uv[near] = shape.linear(points[near])[0]

@@ -37,7 +37,7 @@ def _grid_shape(polygon, step=8.0):
     area = np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1]) / 2
     angle = np.sign(area) * 2 * np.pi * np.arange(n) / n  # the ring's way round
     disk = np.c_[np.cos(angle), np.sin(angle)]
-    return _Shape(polygon, np.c_[gx.ravel(), gy.ravel()][inside], disk, np.sign(area)), area
+    return _Shape(polygon, np.c_[gx.ravel(), gy.ravel()][inside], disk, np.sign(area), step / 2), area
 
 
 def test_the_triangulation_covers_the_inside_and_its_disk_image_turns_one_way(spiral_circle):
@@ -69,10 +69,11 @@ def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle
     assert worst["disk"] <= 0.005
 
 
-def test_a_turned_copy_maps_by_the_turn():
+@pytest.mark.parametrize("n", [768, 30])  # 30: a coarse level's long edges, points put along them
+def test_a_turned_copy_maps_by_the_turn(n):
     """Between a star and its copy turned by 60 degrees, the frame turned by 30 comes from the source turned back
     by 30 and from the target turned on by 30: the map follows the curves' similarity inside (within a pixel)."""
-    src = star(768, arms=5, depth=0.35, scale=120.0) + [250.0, 250.0]
+    src = star(n, arms=5, depth=0.35, scale=120.0) + [250.0, 250.0]
 
     def turned(p, degrees):
         a = np.radians(degrees)
