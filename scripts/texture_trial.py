@@ -179,7 +179,7 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
         dominant = np.where((weight >= 0.5)[..., None], s, g + 1e5)  # the target's cells apart from the source's
         worst["torn"] = max(worst["torn"], torn_cells(dominant, inside, baseline))
     m = worst["map"]
-    kind_name = "disk" if isinstance(maps, DiskMaps) else "mvc"
+    kind_name = "disk" if isinstance(maps, DiskMaps) else "composed"
     print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} |", flush=True)
 
 
