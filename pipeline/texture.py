@@ -258,7 +258,7 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
 
     Parameters
     ----------
-    maps : TransitionMaps
+    maps : TransitionMaps or pipeline.harmonic.DiskMaps
     frame : ndarray of shape (n, 2)
         The frame at time ``t``, in the pictures' coordinates.
     box : (x0, y0, x1, y1)
@@ -286,14 +286,13 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     scale, shift = to_pixels[0, 0], to_pixels[:, 2]
     points = (np.c_[gx.ravel(), gy.ravel()] - shift) / scale
     frame = np.asarray(frame, np.float64)
-    disk = isinstance(maps, DiskMaps)
     inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
     used = inside | band
 
     def fine(coarse):
         return cv2.resize(coarse, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
 
-    if disk:  # the disk points upsampled, then each picture's table read at every pixel
+    if isinstance(maps, DiskMaps):  # the disk points upsampled, then each picture's table read at every pixel
         uv = maps.to_disk(frame, points, inside, band, grid / scale).reshape(ny, nx, 2).astype(np.float32)
         fine_uv = fine(uv)
         identity = points.reshape(ny, nx, 2).astype(np.float32)  # a picture's own map at its end
@@ -390,7 +389,7 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
 
     Parameters
     ----------
-    maps : TransitionMaps
+    maps : TransitionMaps or pipeline.harmonic.DiskMaps
     frame : ndarray of shape (n, 2)
         The frame at time ``t`` (the source's weight ``1 - t``, the target's ``t``), in the pictures' coordinates.
     t : float
