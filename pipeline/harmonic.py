@@ -26,13 +26,14 @@ the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
 
 import numpy as np
 
-__all__ = ["DiskMaps", "inside_points", "disk_map", "TABLE", "END_STEP", "RING", "BAND"]
+__all__ = ["DiskMaps", "inside_points", "disk_map", "TABLE", "END_NODES", "RING", "BAND"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
 #: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
 TABLE = 2048
-#: Pixels of the pictures between the inside nodes of their own triangulations.
-END_STEP = 4.0
+#: About how many inside nodes each picture's own triangulation has (their spacing at least 2 px): in
+#: scripts/texture_trial.py the spiral seen folded went from 0.15% at a spacing of 4 px to 0.05% at 2.
+END_NODES = 30_000
 #: Grid cells beside the outline where a map is extended beyond it.
 BAND = 2
 #: Vertices of a frame's ring its triangulation keeps, at most (at 8192 points, 179 ms a frame against 299 with all;
@@ -226,7 +227,8 @@ class DiskMaps:
     rings : ndarray, optional
         Must be one ring (``[0, n]`` or None).
     step : float, optional, keyword-only
-        The pictures' pixels between the inside nodes of the ends' triangulations (:data:`END_STEP`).
+        The pictures' pixels between the inside nodes of the ends' triangulations (by default about
+        :data:`END_NODES` nodes, at least 2 px apart).
 
     Examples
     --------
@@ -253,7 +255,7 @@ class DiskMaps:
         angle = self.sign * 2 * np.pi * np.arange(n) / n
         self.disk = np.c_[np.cos(angle), np.sin(angle)]
         self.ends = (keys[0], keys[-1])
-        self.step = END_STEP if step is None else float(step)
+        self.step = step
         from concurrent.futures import ThreadPoolExecutor
 
         with ThreadPoolExecutor(1, thread_name_prefix="pipeline-disk") as pool:  # the two tables side by side
@@ -263,7 +265,8 @@ class DiskMaps:
     def _table(self, polygon):
         """Where each pixel of a :data:`TABLE`-square image of the disk comes from in the picture of ``polygon``:
         (TABLE, TABLE, 2) float32; beyond the disk, reflected through its ring."""
-        shape = self._shape(polygon, self.step)
+        area = abs(np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1])) / 2
+        shape = self._shape(polygon, max(2.0, np.sqrt(area / END_NODES)) if self.step is None else float(self.step))
         table = _rasterised(shape.nodes, shape.tri, (shape.uv + REACH) * (TABLE / (2 * REACH)) - 0.5)
         self._reflect(table, polygon)
         return table
@@ -336,7 +339,7 @@ class DiskMaps:
     def at(self, frame, points):
         """Where ``points`` (P, 2) inside ``frame`` come from: (source, target), (P, 2) each (for tests and the docs;
         the frames are drawn through :func:`pipeline.texture.frame_maps`)."""
-        shape = self._shape(np.asarray(frame, np.float64), self.step)
+        shape = self._shape(np.asarray(frame, np.float64), 2.0 if self.step is None else float(self.step))
         uv = shape.linear(np.asarray(points, np.float64))[0].astype(np.float32)
         return tuple(self.lookup(side, uv).astype(np.float64) for side in (0, 1))
 
