@@ -56,10 +56,10 @@ _PUBLIC = {
 }
 #: The submodules, loaded on first use (``pipeline.metrics`` and so on).
 _SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "contour", "correspondence", "coverage",
-               "crossings", "errors", "flow", "geometry", "harmonic", "images", "methods", "metrics", "mr", "multires", "mvc",
-               "options", "parsing", "parts", "partsfix", "plan", "regress", "render", "ringmatch", "rings", "sampling",
-               "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep", "testing", "text", "texture", "tracks",
-               "validity", "writers")
+               "crossings", "errors", "flow", "folds", "geometry", "harmonic", "images", "methods", "metrics", "mr",
+               "multires", "mvc", "options", "parsing", "parts", "partsfix", "plan", "regress", "render",
+               "ringmatch", "rings", "sampling", "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep",
+               "testing", "text", "texture", "tracks", "validity", "writers")
 
 __all__ = list(_PUBLIC)
 

@@ -26,6 +26,8 @@ the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
 
 import numpy as np
 
+from .geometry import signed_area
+
 __all__ = ["DiskMaps", "inside_points", "disk_map", "TABLE", "END_NODES", "RING", "BAND"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
@@ -39,6 +41,8 @@ BAND = 2
 #: Vertices of a frame's ring its triangulation keeps, at most (at 8192 points, 179 ms a frame against 299 with all;
 #: at 1536, the folds of scripts/texture_trial.py the same).
 RING = 1024
+#: Times at most that the ring's edges that the Delaunay lost (where parts of the ring nearly touch) are halved.
+SPLITS = 8
 #: Half the side of the square the tables cover (the disk is radius 1).
 REACH = 1.05
 
@@ -175,6 +179,25 @@ def _densified(polygon, disk, spacing):
     return polygon[start] + u * (polygon[end] - polygon[start]), disk[start] + u * (disk[end] - disk[start])
 
 
+def _lost_edges(simplices, polygon):
+    """The edges (k, k + 1) of a ring (its vertices the first nodes) that no triangle of ``simplices`` has, but
+    those of no length (a repeated vertex, which Delaunay leaves out)."""
+    n, size = len(polygon), int(simplices.max()) + 1
+    a = np.sort(np.r_[simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]], axis=1)
+    k = np.arange(n)
+    ring = np.sort(np.c_[k, (k + 1) % n], axis=1)
+    lost = ~np.isin(ring[:, 0] * size + ring[:, 1], a[:, 0] * size + a[:, 1])
+    long = np.hypot(*(np.roll(polygon, -1, axis=0) - polygon).T) > 1e-9 * np.ptp(polygon, axis=0).max()
+    return k[lost & long]
+
+
+def _halved(values, edges):
+    """A ring's values (n, 2) with the midpoint of each edge (k, k + 1) of ``edges`` put after vertex k."""
+    n = len(values)
+    mid = (values[edges] + values[(edges + 1) % n]) / 2
+    return np.insert(values, edges + 1, mid, axis=0)
+
+
 class _Shape:
     """One ring's triangulation (its vertices, with points along its edges longer than ``spacing``, and inside points
     away from it) and that triangulation's map to the disk."""
@@ -182,12 +205,17 @@ class _Shape:
     def __init__(self, polygon, points, disk, sign, spacing):
         from scipy.spatial import cKDTree
 
-        self.polygon, self.disk = _densified(polygon, disk, spacing)
-        polygon, disk = self.polygon, self.disk
+        polygon, disk = _densified(polygon, disk, spacing)
+        far = cKDTree(polygon).query(points)[0] > max(_spacing(polygon), 1e-9)  # so the Delaunay keeps the ring's edges
+        for attempt in range(SPLITS + 1):  # and where parts of the ring nearly touch, the edges it lost are halved
+            self.nodes = np.r_[polygon, points[far]]
+            self.delaunay, self.kept, self.tri = _triangles(self.nodes, len(polygon), sign)
+            lost = _lost_edges(self.delaunay.simplices, polygon)
+            if not len(lost) or attempt == SPLITS:
+                break
+            polygon, disk = _halved(polygon, lost), _halved(disk, lost)
+        self.polygon, self.disk, self.far = polygon, disk, far
         self.tree = cKDTree(polygon)
-        self.far = self.tree.query(points)[0] > max(_spacing(polygon), 1e-9)  # so the Delaunay keeps the ring's edges
-        self.nodes = np.r_[polygon, points[self.far]]
-        self.delaunay, self.kept, self.tri = _triangles(self.nodes, len(polygon), sign)
         self.uv = disk_map(self.nodes, self.tri, disk)
 
     def linear(self, points):
@@ -250,7 +278,7 @@ class DiskMaps:
         self.rings = np.array([0, n]) if rings is None else np.asarray(rings, np.int64)
         if len(self.rings) != 2:
             raise ValueError("DiskMaps maps one ring; shapes of several take pipeline.texture.TransitionMaps")
-        area = np.sum(keys[0, :, 0] * np.roll(keys[0, :, 1], -1) - np.roll(keys[0, :, 0], -1) * keys[0, :, 1])
+        area = signed_area(keys[0])
         self.sign = 1.0 if area > 0 else -1.0
         angle = self.sign * 2 * np.pi * np.arange(n) / n
         self.disk = np.c_[np.cos(angle), np.sin(angle)]
@@ -265,7 +293,7 @@ class DiskMaps:
     def _table(self, polygon):
         """Where each pixel of a :data:`TABLE`-square image of the disk comes from in the picture of ``polygon``:
         (TABLE, TABLE, 2) float32; beyond the disk, reflected through its ring."""
-        area = abs(np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1])) / 2
+        area = abs(signed_area(polygon))
         shape = self._shape(polygon, max(2.0, np.sqrt(area / END_NODES)) if self.step is None else float(self.step))
         table = _rasterised(shape.nodes, shape.tri, (shape.uv + REACH) * (TABLE / (2 * REACH)) - 0.5)
         self._reflect(table, polygon)
@@ -313,12 +341,14 @@ class DiskMaps:
         frame = np.asarray(frame, np.float64)
         keep = np.unique(np.linspace(0, len(frame), min(len(frame), RING), endpoint=False).astype(np.int64))
         ring, disk = frame[keep], self.disk[keep]
+        uv = np.zeros(points.shape)
+        if abs(signed_area(ring)) <= 1e-9 * max(np.ptp(ring, axis=0).max(), 1e-9) ** 2:  # a frame shrunk to a line
+            return uv
         used = np.flatnonzero(inside | band)
         close = used[cKDTree(ring).query(points[used], distance_upper_bound=1.5 * step + _spacing(ring))[0] < np.inf]
         inside, band = inside.copy(), band.copy()
         inside[close] = Path(ring).contains_points(points[close])
         band[close] = ~inside[close]
-        uv = np.zeros(points.shape)
         shape = _Shape(ring, points[inside], disk, self.sign, step / 2)
         at = np.flatnonzero(inside)
         uv[at[shape.far]] = shape.uv[len(shape.polygon):]

@@ -11,7 +11,7 @@ those after it); a frame takes one more mean value step to its neighbouring key 
 identity, at t = 1 the target's. A transition of one ring whose composed maps fold much
 (:data:`FOLDS`) is mapped through the disk instead (:mod:`pipeline.harmonic`: one to one, slower;
 :func:`choose_maps`). Where one map still folds, the other picture takes the place
-(:func:`fold_weights`). :func:`textured` warps both pictures (``cv2.remap``, their colours spread
+(:func:`pipeline.folds.fold_weights`). :func:`textured` warps both pictures (``cv2.remap``, their colours spread
 beyond their masks first by :func:`bleed`, so no dark fringe) and cross-dissolves them, the frame's
 own (untextured) silhouette its alpha; :class:`Texture` draws a plan's frames so.
 
@@ -22,12 +22,15 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 
 import numpy as np
 
+from .folds import fold_weights, pixel_fold_weights
+from .folds import folded_cells as _folded
 from .harmonic import DiskMaps
 from .harmonic import inside_points as _inside
 from .mvc import mean_value_coordinates, ring_steps
 from .validity import ring_areas
 
-__all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "warp", "textured",
+__all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
+           "warp", "textured",
            "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
@@ -303,62 +306,12 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
         out = [fine(c) for c in coarse]
     if not weights:
         return out
+    if isinstance(maps, DiskMaps):  # its coarse grid samples a one-to-one map too sparsely to show where it folds
+        return out + [pixel_fold_weights(*out, t)]
     a = fold_weights(*coarse, used.reshape(ny, nx), t)
     if a is not None:
         a = cv2.resize(a, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
     return out + [a]
-
-
-def _folded(coarse, used):
-    """Which grid points of a map sampled on a grid (ny, nx, 2) touch a folded cell: one of whose four corner
-    triangles turns the other way (cells with a corner not ``used`` do not count)."""
-    a, b, c, d = coarse[:-1, :-1], coarse[:-1, 1:], coarse[1:, :-1], coarse[1:, 1:]  # corners: a b / c d
-
-    def turn(p, q, r):
-        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
-
-    bad = (turn(a, b, c) <= 0) | (turn(b, d, a) <= 0) | (turn(d, c, b) <= 0) | (turn(c, a, d) <= 0)
-    bad &= used[:-1, :-1] & used[:-1, 1:] & used[1:, :-1] & used[1:, 1:]
-    out = np.zeros(used.shape, bool)
-    out[:-1, :-1] |= bad
-    out[:-1, 1:] |= bad
-    out[1:, :-1] |= bad
-    out[1:, 1:] |= bad
-    return out
-
-
-def fold_weights(source, target, used, t):
-    """The source picture's weight at each grid point of a frame whose maps fold somewhere, or None where neither does.
-
-    The cross-dissolve weighs the source ``1 - t`` and the target ``t``; where one map folds (a grid
-    cell turned over) and the other does not, the one that does not takes that place's whole weight,
-    so that what is seen there is never a folded picture while the other is whole. Where both fold,
-    the weights stay ``1 - t`` and ``t``. The change is spread over a cell on each side (a 3 x 3
-    mean), so that no seam shows.
-
-    Parameters
-    ----------
-    source, target : ndarray of shape (ny, nx, 2)
-        The maps on the grid.
-    used : ndarray of shape (ny, nx), bool
-        The grid points inside the frame or beside its outline (the others are not drawn).
-    t : float
-
-    Returns
-    -------
-    ndarray of shape (ny, nx), float32, or None
-    """
-    import cv2
-
-    folded = [_folded(m, used) for m in (source, target)]
-    if not (folded[0].any() or folded[1].any()):
-        return None
-    a = np.full(used.shape, 1.0 - t, np.float32)
-    a[folded[1] & ~folded[0]] = 1.0  # only the target's map folds there: the source alone
-    a[folded[0] & ~folded[1]] = 0.0
-    if 0.0 < t < 1.0:
-        a = cv2.blur(a, (3, 3), borderType=cv2.BORDER_REPLICATE)
-    return a
 
 
 def warp(picture, mapping):
@@ -446,9 +399,9 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
 
 
 #: A transition of one ring whose composed maps fold in more than this share of a key frame's grid goes through the
-#: disk. In scripts/texture_trial.py: spiral to circle 85% and spring to frog 27%, where the disk does far better;
-#: camel to horse 15%, France to Germany 3%, star to circle 2%, where the composed maps do as well or better, faster.
-FOLDS = 0.2
+#: disk. In scripts/texture_trial.py: spiral to circle 85%, spring to frog 27%, camel to horse 15%, where the disk
+#: does better; France to Germany 3% and star to circle 2%, where the composed maps do as well or better, faster.
+FOLDS = 0.1
 
 
 def choose_maps(keys, rings=None):
@@ -480,7 +433,7 @@ class Texture:
         self._maps = {}
 
     def maps(self, transition, k):
-        """The :class:`TransitionMaps` of ``transition`` at the plan's k-th drawn level (those of the last two
+        """The maps of ``transition`` at the plan's k-th drawn level (:func:`choose_maps`; those of the last two
         transitions drawn are kept: frames come transition by transition, so memory does not grow with the keys)."""
         if (transition, k) not in self._maps:
             if len({i for i, _ in self._maps} - {transition}) >= 2:

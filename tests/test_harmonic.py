@@ -52,6 +52,39 @@ def test_the_triangulation_covers_the_inside_and_its_disk_image_turns_one_way(sp
         assert (disk * np.sign(area) > 0).all()
 
 
+def _u_shape(gap=0.25, arm=30.0, length=150.0, wave=6.0):
+    """A U whose two arms' facing sides wave alike ``gap`` px apart, one with vertices every 4 px, the other every
+    3.3 (so that they do not face each other): a ring whose parts nearly touch."""
+    up, down = np.arange(arm, length, 4.0), np.arange(length, arm, -3.3)
+    right = 2 * arm + gap + wave
+    ring = [np.c_[np.linspace(0, right, 20, endpoint=False), np.zeros(20)],  # the bottom
+            np.c_[np.full(40, right), np.linspace(0, length, 40, endpoint=False)],  # the right arm's outside
+            np.c_[np.linspace(right, arm + gap + wave * np.sin(length / 8), 10, endpoint=False), np.full(10, length)],
+            np.c_[arm + gap + wave * np.sin(down / 8), down],  # the right arm's inside, down
+            np.c_[arm + gap / 2 + wave * np.sin(arm / 8), arm],  # the bottom of the gap
+            np.c_[arm + wave * np.sin(up / 8), up],  # the left arm's inside, up
+            np.c_[np.linspace(arm + wave * np.sin(length / 8), 0, 10, endpoint=False), np.full(10, length)],
+            np.c_[np.zeros(40), np.linspace(length, 0, 40, endpoint=False)]]  # the left arm's outside
+    return np.concatenate(ring) + 50.0
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_where_parts_nearly_touch_the_triangulation_keeps_the_ring(flip):
+    """Arms 0.25 px apart with 4 px edges: the Delaunay loses ring edges across the gap unless they are halved; the
+    kept triangles still tile the ring's inside exactly and turn one way in the disk, either way round."""
+    ring = _u_shape()[::-1] if flip else _u_shape()
+    area = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1]) / 2
+    sign = np.sign(area)
+    angle = sign * 2 * np.pi * np.arange(len(ring)) / len(ring)
+    lower = ring.min(axis=0) - 8.0
+    gx, gy = np.meshgrid(np.arange(lower[0], ring[:, 0].max() + 8, 8.0), np.arange(lower[1], ring[:, 1].max() + 8, 8.0))
+    inside, _ = inside_points(gx.shape, lower, 8.0, ring, np.array([0, len(ring)]), exact=True)
+    shape = _Shape(ring, np.c_[gx.ravel(), gy.ravel()][inside], np.c_[np.cos(angle), np.sin(angle)], sign, 4.0)
+    plane, disk = _turns(shape.nodes, shape.tri), _turns(shape.uv, shape.tri)
+    assert plane.sum() / 2 == pytest.approx(area, rel=1e-9)
+    assert (plane * sign > 0).all() and (disk * sign > 0).all()
+
+
 def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle):
     """From the spiral to the circle, the composed mean value maps fold over more than 5% of a frame; the disk's
     maps fold in at most 0.5% of every frame (inside it eroded by 2 px, where that picture is seen)."""
@@ -67,13 +100,20 @@ def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle
                 worst[name] = max(worst[name], float((jacobian(m)[inside] <= 0).mean()))
     assert worst["composed"] > 0.05
     assert worst["disk"] <= 0.005
+    f = pipeline.morph(src, tgt, np.array([0.5]))[0]  # the cross-dissolve keeps its weights but where a pixel folds
+    s, g, a = frame_maps(disk, f, 0.5, (0, 0, 512, 512), canvas.affine, weights=True)
+    cover = rasterize(f, canvas) > 127
+    off = np.zeros(cover.shape, bool) if a is None else np.abs(a - 0.5) > 0.1
+    assert off[cover].mean() < 0.03  # (from the coarse grid instead, 16%)
 
 
-@pytest.mark.parametrize("n", [768, 30])  # 30: a coarse level's long edges, points put along them
+@pytest.mark.parametrize("n", [768, 30, -768])  # 30: a coarse level's long edges; -768: the ring clockwise
 def test_a_turned_copy_maps_by_the_turn(n):
     """Between a star and its copy turned by 60 degrees, the frame turned by 30 comes from the source turned back
-    by 30 and from the target turned on by 30: the map follows the curves' similarity inside (within a pixel)."""
-    src = star(n, arms=5, depth=0.35, scale=120.0) + [250.0, 250.0]
+    by 30 and from the target turned on by 30: the map follows the curves' similarity inside (0.5 px on average,
+    2 at most)."""
+    src = star(abs(n), arms=5, depth=0.35, scale=120.0) + [250.0, 250.0]
+    src = src[::-1].copy() if n < 0 else src
 
     def turned(p, degrees):
         a = np.radians(degrees)
@@ -142,6 +182,8 @@ def test_a_textured_spiral_keeps_its_silhouette_and_its_ends(spiral_circle, tmp_
         pic[..., 3] = mask * 255
         paths.append(tmp_path / f"{k}.png")
         Image.fromarray(pic, "RGBA").save(paths[-1])
+    _, _, _, keys = spiral_circle
+    assert isinstance(choose_maps(keys), DiskMaps)  # as the command's own (768 points, the drawn pair)
     pipeline.morph_images(paths, tmp_path / "tex", texture=True, frames=4, points=768)
     pipeline.morph_images(paths, tmp_path / "plain", frames=4, points=768)
     tex = [np.asarray(Image.open(p)) for p in sorted((tmp_path / "tex").glob("frame_*.png"))]
@@ -150,6 +192,8 @@ def test_a_textured_spiral_keeps_its_silhouette_and_its_ends(spiral_circle, tmp_
     for a, b in zip(tex, plain):
         assert np.array_equal(a[..., 3], b[..., 0])
         assert not (a[a[..., 3] == 255][:, :3] == 0).all(axis=1).any()
+    middle = tex[2][tex[2][..., 3] == 255][:, :3]  # the pictures' cells, warped: many colours, not one
+    assert len(np.unique(middle, axis=0)) > 200
     for frame, path in ((tex[0], paths[0]), (tex[-1], paths[1])):
         pic = np.asarray(Image.open(path))
         inside = cv2.erode((pic[..., 3] > 0).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)

@@ -289,24 +289,6 @@ def test_texture_refuses_svgs_and_outlines_and_says_vector_outputs_stay_silhouet
     assert not (tmp_path / "m.gif").exists()
 
 
-def test_where_one_map_folds_the_other_picture_takes_the_place():
-    from pipeline.texture import fold_weights
-
-    ys, xs = np.mgrid[0:12, 0:12].astype(np.float32)
-    identity = np.stack([xs, ys], axis=-1) * 8
-    folded = identity.copy()
-    folded[5:7, 5:7] = folded[5:7, 5:7][:, ::-1]  # two grid columns swapped: the cells there turn over
-    used = np.ones((12, 12), bool)
-    assert fold_weights(identity, identity, used, 0.3) is None
-    a = fold_weights(identity, folded, used, 0.3)  # the target's map folds: the source alone there
-    assert a[5, 5] > 0.85 and a[0, 0] == pytest.approx(0.7) and a[11, 11] == pytest.approx(0.7)  # spread by a 3x3 mean
-    b = fold_weights(folded, identity, used, 0.3)  # the source's folds: the target alone
-    assert b[5, 5] < 0.3 and b[0, 0] == pytest.approx(0.7)
-    both = fold_weights(folded, folded, used, 0.3)
-    assert both[5, 5] == pytest.approx(0.7)  # both fold: the weights as they were
-    assert fold_weights(identity, folded, np.zeros((12, 12), bool), 0.3) is None  # not drawn: no matter
-
-
 def test_a_scaled_picture_is_the_input_moved_by_the_curves_to_pixels(camel_horse, tmp_path):
     """--size scales the view: the first frame is the source picture moved by the map the curves file records."""
     paths, pics = camel_horse
