@@ -157,9 +157,23 @@ def test_beyond_the_outline_the_maps_are_reflected_through_it():
         assert np.hypot(*((out + back) / 2 - ring).T).max() < 0.1
 
 
-def test_the_disk_is_chosen_where_the_composed_maps_fold(spiral_circle):
+class _Counted(DiskMaps):
+    """DiskMaps that counts how many are made (a stand-in for pipeline.texture's own, so a test sees the choice)."""
+
+    made = 0
+
+    def __init__(self, *args, **kwargs):
+        type(self).made += 1
+        super().__init__(*args, **kwargs)
+
+
+def test_the_disk_is_chosen_where_the_composed_maps_fold(spiral_circle, monkeypatch):
+    import pipeline.texture
+
     _, _, _, keys = spiral_circle
-    assert isinstance(choose_maps(keys), DiskMaps)
+    monkeypatch.setattr(pipeline.texture, "DiskMaps", lambda keys, times, rings: ("disk", len(keys), rings.tolist()))
+    assert choose_maps(keys) == ("disk", 2, [0, len(keys[0])])  # the ends only, one ring
+    monkeypatch.undo()
     src = star(768, arms=5, depth=0.3, scale=100.0) + [160.0, 160.0]
     t = np.linspace(0, 2 * np.pi, 768, endpoint=False)
     circle = np.c_[160 + 90 * np.cos(t), 160 + 90 * np.sin(t)]
@@ -169,7 +183,7 @@ def test_the_disk_is_chosen_where_the_composed_maps_fold(spiral_circle):
         DiskMaps(np.zeros((2, 8, 2)), np.array([0.0, 1.0]), np.array([0, 4, 8]))
 
 
-def test_a_textured_spiral_keeps_its_silhouette_and_its_ends(spiral_circle, tmp_path):
+def test_a_textured_spiral_keeps_its_silhouette_and_its_ends(spiral_circle, tmp_path, monkeypatch):
     """The command through the disk: the ends are the pictures, every frame the untextured silhouette, painted."""
     masks, _, _, _ = spiral_circle
     rng = np.random.default_rng(3)
@@ -182,9 +196,11 @@ def test_a_textured_spiral_keeps_its_silhouette_and_its_ends(spiral_circle, tmp_
         pic[..., 3] = mask * 255
         paths.append(tmp_path / f"{k}.png")
         Image.fromarray(pic, "RGBA").save(paths[-1])
-    _, _, _, keys = spiral_circle
-    assert isinstance(choose_maps(keys), DiskMaps)  # as the command's own (768 points, the drawn pair)
+    import pipeline.texture
+
+    monkeypatch.setattr(pipeline.texture, "DiskMaps", _Counted)
     pipeline.morph_images(paths, tmp_path / "tex", texture=True, frames=4, points=768)
+    assert _Counted.made == 1  # the command's transition went through the disk
     pipeline.morph_images(paths, tmp_path / "plain", frames=4, points=768)
     tex = [np.asarray(Image.open(p)) for p in sorted((tmp_path / "tex").glob("frame_*.png"))]
     plain = [np.asarray(Image.open(p)) for p in sorted((tmp_path / "plain").glob("frame_*.png"))]
