@@ -27,8 +27,9 @@ the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
 import numpy as np
 
 from .geometry import signed_area
+from .mvc import ring_steps
 
-__all__ = ["DiskMaps", "inside_points", "disk_map", "TABLE", "END_NODES", "RING", "BAND"]
+__all__ = ["DiskMaps", "inside_points", "nearest_edges", "disk_map", "TABLE", "END_NODES", "RING", "BAND"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
 #: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
@@ -84,21 +85,29 @@ def inside_points(shape, origin, step, polygon, rings, *, exact=False):
     return inside, band
 
 
-def _feet(points, polygon, nearest):
-    """For each point, the nearest point of the two edges at its ``nearest`` vertex: (edge start index, parameter u
-    in [0, 1] along the edge, the foot (P, 2))."""
-    n = len(polygon)
+def nearest_edges(points, polygon, nearest, rings=None):
+    """For each point, the nearest point of the two edges at its ``nearest`` vertex of ``polygon`` (within that
+    vertex's ring; ``rings`` the ring offsets, one ring when None): (edge start a, edge end b, parameter u in
+    [0, 1] from a to b, the foot (P, 2))."""
+    nxt, prv = ring_steps(len(polygon), rings)
     best = np.full(len(points), np.inf)
-    start, along, foot = np.zeros(len(points), np.int64), np.zeros(len(points)), np.zeros_like(points)
-    for a in ((nearest - 1) % n, nearest):
-        p, q = polygon[a], polygon[(a + 1) % n]
-        e = q - p
+    start, end, along, foot = (np.zeros(len(points), np.int64), np.zeros(len(points), np.int64), np.zeros(len(points)),
+                               np.zeros_like(points))
+    for a, b in ((prv[nearest], nearest), (nearest, nxt[nearest])):
+        p, e = polygon[a], polygon[b] - polygon[a]
         u = np.clip(((points - p) * e).sum(1) / np.maximum((e * e).sum(1), 1e-300), 0.0, 1.0)
         f = p + u[:, None] * e
         d = ((points - f) ** 2).sum(1)
         closer = d < best
-        best[closer], start[closer], along[closer], foot[closer] = d[closer], a[closer], u[closer], f[closer]
-    return start, along, foot
+        best[closer], start[closer], end[closer], along[closer], foot[closer] = d[closer], a[closer], b[closer], u[
+            closer], f[closer]
+    return start, end, along, foot
+
+
+def _turns(points, tri):
+    """Twice the signed area of each triangle ``tri`` (T, 3) of ``points``."""
+    p = points[tri]
+    return (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
 
 
 def _triangles(nodes, n, sign):
@@ -113,11 +122,9 @@ def _triangles(nodes, n, sign):
     tri = delaunay.simplices.copy()
     # a triangle with an inside node lies inside; one of three ring vertices lies inside when, its vertices in the
     # ring's order, it turns as the ring does (the triangulation keeps the ring's short edges: nodes stay away)
-    p = nodes[np.sort(tri, axis=1)]
-    turn = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
+    turn = _turns(nodes, np.sort(tri, axis=1))
     keep = ((tri >= n).any(axis=1) | (turn * sign > 0)) & (np.abs(turn) > 1e-12 * scale * scale)  # none flat
-    p = nodes[tri]
-    turn = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
+    turn = _turns(nodes, tri)
     tri[turn * sign < 0] = tri[turn * sign < 0][:, [0, 2, 1]]
     return delaunay, keep, tri[keep]
 
@@ -236,9 +243,8 @@ class _Shape:
         """The map to the disk at ``points`` beside the ring outside it, reflected through the ring: twice the disk
         point of the nearest point of the ring (the foot) less the map at the point's mirror image, ``2 foot - p``
         (the foot's disk point where the mirror image is not inside)."""
-        start, u, foot = _feet(points, self.polygon, self.tree.query(points)[1])
-        nxt = (start + 1) % len(self.polygon)
-        ring = (1 - u[:, None]) * self.disk[start] + u[:, None] * self.disk[nxt]
+        start, end, u, foot = nearest_edges(points, self.polygon, self.tree.query(points)[1])
+        ring = (1 - u[:, None]) * self.disk[start] + u[:, None] * self.disk[end]
         mirror, ok = self.linear(2 * foot - points)
         return np.where(ok[:, None], 2 * ring - mirror, ring)
 
@@ -282,13 +288,12 @@ class DiskMaps:
         self.sign = 1.0 if area > 0 else -1.0
         angle = self.sign * 2 * np.pi * np.arange(n) / n
         self.disk = np.c_[np.cos(angle), np.sin(angle)]
-        self.ends = (keys[0], keys[-1])
         self.step = step
         from concurrent.futures import ThreadPoolExecutor
 
         with ThreadPoolExecutor(1, thread_name_prefix="pipeline-disk") as pool:  # the two tables side by side
-            target = pool.submit(self._table, self.ends[1])
-            self.tables = [self._table(self.ends[0]), target.result()]
+            target = pool.submit(self._table, keys[-1])
+            self.tables = [self._table(keys[0]), target.result()]
 
     def _table(self, polygon):
         """Where each pixel of a :data:`TABLE`-square image of the disk comes from in the picture of ``polygon``:

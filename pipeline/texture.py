@@ -24,9 +24,9 @@ import numpy as np
 
 from .folds import fold_weights, pixel_fold_weights
 from .folds import folded_cells as _folded
-from .harmonic import DiskMaps
+from .harmonic import DiskMaps, nearest_edges
 from .harmonic import inside_points as _inside
-from .mvc import mean_value_coordinates, ring_steps
+from .mvc import mean_value_coordinates
 from .validity import ring_areas
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
@@ -75,25 +75,14 @@ def _extension(points, frame, picture, rings, nearest):
     the point of the picture's polygon that corresponds to the nearest point of the frame's boundary, plus the
     offset from there turned and scaled as that edge is (so exact on the boundary, a similarity beside it).
     ``nearest``: the index of each point's nearest vertex of ``frame``."""
-    nxt, prv = ring_steps(len(frame), rings)
-    k = nearest
-    best, out = np.full(len(points), np.inf), np.empty_like(points)
-    f = frame[:, 0] + 1j * frame[:, 1]
+    a, b, u, foot = nearest_edges(points, frame, nearest, rings)
+    e = frame[b] - frame[a]
+    e = e[:, 0] + 1j * e[:, 1]
     g = picture[:, 0] + 1j * picture[:, 1]
-    z = points[:, 0] + 1j * points[:, 1]
-    for a, b in ((prv[k], k), (k, nxt[k])):  # the two edges at the nearest vertex
-        e = f[b] - f[a]
-        length2 = np.maximum(np.abs(e) ** 2, 1e-300)
-        u = np.clip(((z - f[a]) * np.conj(e)).real / length2, 0.0, 1.0)
-        foot = f[a] + u * e
-        dist = np.abs(z - foot)
-        ge = g[b] - g[a]
-        turn = np.where(np.abs(e) > 1e-12, ge / np.where(np.abs(e) > 1e-12, e, 1.0), 1.0)
-        value = g[a] + u * ge + turn * (z - foot)
-        closer = dist < best
-        best[closer] = dist[closer]
-        out[closer] = np.c_[value.real, value.imag][closer]
-    return out
+    ge = g[b] - g[a]
+    turn = np.where(np.abs(e) > 1e-12, ge / np.where(np.abs(e) > 1e-12, e, 1.0), 1.0)
+    value = g[a] + u * ge + turn * ((points[:, 0] - foot[:, 0]) + 1j * (points[:, 1] - foot[:, 1]))
+    return np.c_[value.real, value.imag]
 
 
 class _Grid:
