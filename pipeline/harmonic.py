@@ -13,12 +13,14 @@ the frame's map to the disk followed by the inverse of the picture's, is one to 
 The pictures' inverse maps are drawn once a transition into tables over the disk
 (:data:`TABLE` pixels square, each triangle's affine map where it lies). A frame's map to the disk
 is solved at grid points (the inside nodes of a triangulation of the frame's ring, subsampled to
-:data:`RING` vertices) and upsampled: only that smooth part of the map is interpolated, and the part
-that varies fast (the disk's thin slivers where a shape is thin and long) is read from the tables
-pixel by pixel. Beyond the outline, in the frames and in the tables, each map is reflected through
-the outline (``2 uv(foot) - uv(mirror image)``), so that the pixels beside it interpolate a map that
-goes on as it does inside (with the rim's own point beyond the outline instead, the spiral of
-scripts/texture_trial.py showed twice the torn cells and folds).
+:data:`RING` vertices) and upsampled where a grid cell lies inside, away from the ring; in the cells
+along the ring, where a cell may span parts of a thin shape far apart on the disk, each pixel takes
+the triangulation's own map (:func:`sharpened`). The part that varies fast (the disk's thin slivers
+where a shape is thin and long) is read from the tables pixel by pixel. Beyond the outline, in the
+frames and in the tables, each map is reflected through the outline (``2 uv(foot) - uv(mirror
+image)``), so that the pixels beside it interpolate a map that goes on as it does inside (with the
+rim's own point beyond the outline instead, the spiral of scripts/texture_trial.py showed twice the
+torn cells and folds).
 
 Polygons follow the package's convention (``(n, 2)`` float64, closed, last vertex not repeated, in
 the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
@@ -29,7 +31,7 @@ import numpy as np
 from .geometry import signed_area
 from .mvc import ring_steps
 
-__all__ = ["DiskMaps", "inside_points", "nearest_edges", "disk_map", "TABLE", "END_NODES", "RING", "BAND"]
+__all__ = ["DiskMaps", "inside_points", "nearest_edges", "disk_map", "sharpened", "TABLE", "END_NODES", "RING", "BAND"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
 #: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
@@ -225,10 +227,11 @@ class _Shape:
         self.tree = cKDTree(polygon)
         self.uv = disk_map(self.nodes, self.tri, disk)
 
-    def linear(self, points):
-        """The map to the disk at ``points``, linear in each triangle, and which points lie inside the ring."""
+    def linear(self, points, start=None):
+        """The map to the disk at ``points``, linear in each triangle, and which points lie inside the ring.
+        ``start``: a simplex of the Delaunay near each point, walked from (:func:`_walk`; scipy's search otherwise)."""
         d = self.delaunay
-        simplex = d.find_simplex(points)
+        simplex = d.find_simplex(points) if start is None else _walk(d, points, start)
         ok = simplex >= 0
         ok[ok] = self.kept[simplex[ok]]
         out = np.zeros_like(points)
@@ -238,6 +241,19 @@ class _Shape:
             lam = np.c_[lam, 1 - lam.sum(axis=1)]
             out[ok] = np.einsum("pi,pij->pj", lam, self.uv[d.simplices[s]])
         return out, ok
+
+    def pixels(self, box, to_pixels):
+        """The simplex of the Delaunay inside the ring at each output pixel of ``box`` (x0, y0, x1, y1), -1 where there
+        is none, as OpenCV fills them (its fill also takes pixels just beside a simplex: a start for :func:`_walk`)."""
+        import cv2
+
+        x0, y0, x1, y1 = box
+        ids = np.full((y1 - y0, x1 - x0), -1, np.int32)
+        corners = np.round((self.delaunay.points * to_pixels[0, 0] + to_pixels[:, 2] - [x0, y0]) * 16).astype(np.int32)
+        kept = np.flatnonzero(self.kept)
+        for i, simplex in zip(kept.tolist(), corners[self.delaunay.simplices[kept]]):  # 4 fractional bits
+            cv2.fillConvexPoly(ids, simplex, i, shift=4)
+        return ids
 
     def beyond(self, points):
         """The map to the disk at ``points`` beside the ring outside it, reflected through the ring: twice the disk
@@ -340,6 +356,11 @@ class DiskMaps:
         away from it), those beside the outline by reflecting it through the outline (:meth:`_Shape.beyond`), the
         others the disk's centre. ``inside`` and ``band`` (:func:`inside_points`, not exact) are tested again
         exactly against the subsampled ring within a cell of it."""
+        return self.frame_disk(frame, points, inside, band, step)[0]
+
+    def frame_disk(self, frame, points, inside, band, step):
+        """:meth:`to_disk`, and which points are nodes of the frame's triangulation away from its ring ((P,) bool),
+        and that triangulation (None for a frame shrunk to a line), whose map is exact at any point inside."""
         from matplotlib.path import Path
         from scipy.spatial import cKDTree
 
@@ -347,8 +368,9 @@ class DiskMaps:
         keep = np.unique(np.linspace(0, len(frame), min(len(frame), RING), endpoint=False).astype(np.int64))
         ring, disk = frame[keep], self.disk[keep]
         uv = np.zeros(points.shape)
+        smooth = np.zeros(len(points), bool)
         if abs(signed_area(ring)) <= 1e-9 * max(np.ptp(ring, axis=0).max(), 1e-9) ** 2:  # a frame shrunk to a line
-            return uv
+            return uv, smooth, None
         used = np.flatnonzero(inside | band)
         close = used[cKDTree(ring).query(points[used], distance_upper_bound=1.5 * step + _spacing(ring))[0] < np.inf]
         inside, band = inside.copy(), band.copy()
@@ -363,7 +385,8 @@ class DiskMaps:
         out = np.flatnonzero(band)
         if len(out):
             uv[out] = shape.beyond(points[out])
-        return uv
+        smooth[at[shape.far]] = True
+        return uv, smooth, shape
 
     def lookup(self, side, uv):
         """Where the disk points ``uv`` (..., 2) float32 come from in picture ``side`` (0 source, 1 target), by
@@ -377,6 +400,56 @@ class DiskMaps:
         shape = self._shape(np.asarray(frame, np.float64), 2.0 if self.step is None else float(self.step))
         uv = shape.linear(np.asarray(points, np.float64))[0].astype(np.float32)
         return tuple(self.lookup(side, uv).astype(np.float64) for side in (0, 1))
+
+
+def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
+    """Pixels' disk points ``fine`` (h, w, 2) float32, upsampled from grid points every ``grid`` pixels, with those
+    inside the frame in a cell with a corner not ``smooth`` (ny, nx) (not a node away from the ring, or beside a
+    ring's vertex) set to the triangulation ``shape``'s exact map, in place: where the shape is thin, a cell spans
+    parts of it far apart on the disk, and their mean folds the map. Cells without a corner ``used`` (inside the
+    frame or beside it) are left. ``origin``: the output pixel of fine[0, 0], grid point (0, 0) at
+    ``origin - grid + (grid - 1) / 2``."""
+    h, w = fine.shape[:2]
+    ny, nx = smooth.shape
+    clean = smooth[:-1, :-1] & smooth[:-1, 1:] & smooth[1:, :-1] & smooth[1:, 1:]
+    clean |= ~(used[:-1, :-1] | used[:-1, 1:] | used[1:, :-1] | used[1:, 1:])
+    scale, shift = to_pixels[0, 0], to_pixels[:, 2]
+    first = np.asarray(origin, np.float64) - grid + (grid - 1) / 2
+    cell = np.floor((shape.polygon * scale + shift - first) / grid).astype(np.int64)
+    ok = (cell >= 0).all(axis=1) & (cell[:, 0] < nx - 1) & (cell[:, 1] < ny - 1)
+    clean[cell[ok, 1], cell[ok, 0]] = False
+    cx = np.clip(np.floor((origin[0] + np.arange(w) - first[0]) / grid).astype(np.int64), 0, nx - 2)
+    cy = np.clip(np.floor((origin[1] + np.arange(h) - first[1]) / grid).astype(np.int64), 0, ny - 2)
+    rows, cols = np.nonzero(~clean[cy][:, cx])
+    if not len(rows):
+        return fine
+    points = (np.c_[origin[0] + cols, origin[1] + rows] - shift) / scale
+    ids = shape.pixels((origin[0], origin[1], origin[0] + w, origin[1] + h), to_pixels)
+    uv, inside = shape.linear(points, ids[rows, cols])
+    fine[rows[inside], cols[inside]] = uv[inside]
+    return fine
+
+
+def _walk(delaunay, points, start, steps=32):
+    """The simplex of a scipy Delaunay holding each of ``points`` (P, 2), -1 beyond its hull: walked from ``start``
+    (P,; -1 leaves a point out, as known to lie outside), each step across the edge opposite the most negative
+    barycentric coordinate (a few steps from a simplex beside the point; those still walking after ``steps`` are
+    found by scipy's search)."""
+    simplex = np.asarray(start, np.int64).copy()
+    todo = np.flatnonzero(simplex >= 0)
+    for _ in range(steps):
+        if not len(todo):
+            return simplex
+        t = delaunay.transform[simplex[todo]]
+        lam = np.einsum("pij,pj->pi", t[:, :2], points[todo] - t[:, 2])
+        lam = np.c_[lam, 1 - lam.sum(axis=1)]
+        worst = lam.argmin(axis=1)
+        out = lam[np.arange(len(todo)), worst] < -1e-9
+        todo = todo[out]
+        simplex[todo] = delaunay.neighbors[simplex[todo], worst[out]]
+        todo = todo[simplex[todo] >= 0]
+    simplex[todo] = delaunay.find_simplex(points[todo])
+    return simplex
 
 
 def _rasterised(nodes, tri, corners):

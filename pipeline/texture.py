@@ -24,7 +24,7 @@ import numpy as np
 
 from .folds import fold_weights, pixel_fold_weights
 from .folds import folded_cells as _folded
-from .harmonic import DiskMaps, nearest_edges
+from .harmonic import DiskMaps, nearest_edges, sharpened
 from .harmonic import inside_points as _inside
 from .mvc import mean_value_coordinates
 from .validity import ring_areas
@@ -284,12 +284,14 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     def fine(coarse):
         return cv2.resize(coarse, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
 
-    if isinstance(maps, DiskMaps):  # the disk points upsampled, then each picture's table read at every pixel
-        uv = maps.to_disk(frame, points, inside, band, grid / scale).reshape(ny, nx, 2).astype(np.float32)
+    if isinstance(maps, DiskMaps):  # disk points upsampled (exact along the ring), each table read at every pixel
+        uv, smooth, shape = maps.frame_disk(frame, points, inside, band, grid / scale)
+        uv = uv.reshape(ny, nx, 2).astype(np.float32)
         fine_uv = fine(uv)
+        if shape is not None:
+            sharpened(fine_uv, shape, smooth.reshape(ny, nx), used.reshape(ny, nx), grid, (x0, y0), to_pixels)
         identity = points.reshape(ny, nx, 2).astype(np.float32)  # a picture's own map at its end
-        coarse = [identity if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, uv) for side in (0, 1)]
-        out = [fine(c) if c is identity else maps.lookup(side, fine_uv) for side, c in enumerate(coarse)]
+        out = [fine(identity) if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, fine_uv) for side in (0, 1)]
     else:
         coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
         out = [fine(c) for c in coarse]

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 from PIL import Image
-from shapes import DATA, jacobian, star
+from shapes import DATA, archive_contour, jacobian, star
 
 import pipeline
 from pipeline.contour import largest_contour
@@ -105,6 +105,23 @@ def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle
     cover = rasterize(f, canvas) > 127
     off = np.zeros(cover.shape, bool) if a is None else np.abs(a - 0.5) > 0.1
     assert off[cover].mean() < 0.03  # (from the coarse grid instead, 16%)
+
+
+def test_the_thin_coils_of_a_spring_are_mapped_pixel_by_pixel():
+    """Spring to frog at t = 0.05, the frame nearly the spring: a cell of the output grid spans coils far apart on the
+    disk, so there each pixel takes the frame's triangulation itself (pipeline.harmonic.sharpened), and the two maps
+    fold together (where neither picture can stand in for the other) in at most 0.05% of the frame, eroded by 2 px
+    (upsampled from the grid alone: 0.45%)."""
+    src = archive_contour("spring-1", 1536)
+    tgt = pipeline.correspond(src, archive_contour("frog-1", 1536))
+    maps = DiskMaps(np.stack([src, tgt]), np.array([0.0, 1.0]))
+    w, h = (np.ceil(np.maximum(src.max(axis=0), tgt.max(axis=0))) + 8).astype(int)
+    canvas = Canvas(int(w), int(h))
+    f = pipeline.morph(src, tgt, np.array([0.05]))[0]
+    inside = cv2.erode((rasterize(f, canvas) > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    s, g = frame_maps(maps, f, 0.05, (0, 0, int(w), int(h)), canvas.affine)
+    both = (jacobian(s) <= 0) & (jacobian(g) <= 0)
+    assert both[inside].mean() <= 0.0005
 
 
 @pytest.mark.parametrize("n", [768, 30, -768])  # 30: a coarse level's long edges; -768: the ring clockwise
