@@ -371,7 +371,12 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
 
     coverage = np.asarray(coverage, np.uint8)
     h, w = coverage.shape
-    out = np.zeros((h, w, 4), np.uint8) if background is None else np.full((h, w, 3), background, np.uint8)
+    if background is None:
+        out = np.zeros((h, w, 4), np.uint8)
+    else:
+        from .writers import solid
+
+        out = solid((h, w), background)
     x, y, bw, bh = cv2.boundingRect(coverage)
     if bw == 0:
         return out
