@@ -190,14 +190,38 @@ def _densified(polygon, disk, spacing):
 
 def _lost_edges(simplices, polygon):
     """The edges (k, k + 1) of a ring (its vertices the first nodes) that no triangle of ``simplices`` has, but
-    those of no length (a repeated vertex, which Delaunay leaves out)."""
+    those shorter than a millionth of the ring's extent (a repeated vertex, or ends Qhull merges: the spiral's
+    frames bunch vertices 1e-5 px apart at its tip, and halving those edges only lost more of them)."""
     n, size = len(polygon), int(simplices.max()) + 1
     a = np.sort(np.r_[simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]], axis=1)
     k = np.arange(n)
     ring = np.sort(np.c_[k, (k + 1) % n], axis=1)
     lost = ~np.isin(ring[:, 0] * size + ring[:, 1], a[:, 0] * size + a[:, 1])
-    long = np.hypot(*(np.roll(polygon, -1, axis=0) - polygon).T) > 1e-9 * np.ptp(polygon, axis=0).max()
+    long = np.hypot(*(np.roll(polygon, -1, axis=0) - polygon).T) > 1e-6 * np.ptp(polygon, axis=0).max()
     return k[lost & long]
+
+
+def _gabriel(polygon, disk):
+    """The ring (and its disk points) with its edges halved, up to :data:`SPLITS` times, until no other vertex lies in
+    any edge's diametral circle: such an edge is in every Delaunay triangulation of the ring's vertices and of points
+    farther from them than the longest edge (a point in the circle is within the edge's length of its ends), so one
+    Delaunay keeps the ring where its parts nearly touch (the spiral's frames took 3.3 a frame, lost edges halved)."""
+    from scipy.spatial import cKDTree
+
+    for _ in range(SPLITS):
+        n = len(polygon)
+        if n < 4:
+            break
+        nxt = np.roll(polygon, -1, axis=0)
+        half = np.hypot(*(nxt - polygon).T) / 2
+        d, i = cKDTree(polygon).query((polygon + nxt) / 2, k=3)  # another vertex inside comes before both ends
+        k = np.arange(n)[:, None]
+        inside = (d < half[:, None] * (1 - 1e-9)) & (i != k) & (i != (k + 1) % n)
+        bad = np.flatnonzero(inside.any(axis=1))
+        if not len(bad):
+            break
+        polygon, disk = _halved(polygon, bad), _halved(disk, bad)
+    return polygon, disk
 
 
 def _halved(values, edges):
@@ -216,6 +240,7 @@ class _Shape:
 
         polygon, disk = _densified(polygon, disk, spacing)
         far = cKDTree(polygon).query(points)[0] > max(_spacing(polygon), 1e-9)  # so the Delaunay keeps the ring's edges
+        polygon, disk = _gabriel(polygon, disk)
         for attempt in range(SPLITS + 1):  # and where parts of the ring nearly touch, the edges it lost are halved
             self.nodes = np.r_[polygon, points[far]]
             self.delaunay, self.kept, self.tri = _triangles(self.nodes, len(polygon), sign)
@@ -420,11 +445,11 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     clean[cell[ok, 1], cell[ok, 0]] = False
     cx = np.clip(np.floor((origin[0] + np.arange(w) - first[0]) / grid).astype(np.int64), 0, nx - 2)
     cy = np.clip(np.floor((origin[1] + np.arange(h) - first[1]) / grid).astype(np.int64), 0, ny - 2)
-    rows, cols = np.nonzero(~clean[cy][:, cx])
+    ids = shape.pixels((origin[0], origin[1], origin[0] + w, origin[1] + h), to_pixels)
+    rows, cols = np.nonzero(~clean[cy][:, cx] & (ids >= 0))  # (those no triangle inside took lie outside)
     if not len(rows):
         return fine
     points = (np.c_[origin[0] + cols, origin[1] + rows] - shift) / scale
-    ids = shape.pixels((origin[0], origin[1], origin[0] + w, origin[1] + h), to_pixels)
     uv, inside = shape.linear(points, ids[rows, cols])
     fine[rows[inside], cols[inside]] = uv[inside]
     return fine
