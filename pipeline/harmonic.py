@@ -29,9 +29,20 @@ the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
 import numpy as np
 
 from .geometry import signed_area
-from .mvc import ring_steps
+from .triangulation import (
+    SPLITS,
+    delaunay_inside,
+    densified,
+    gabriel,
+    halved,
+    inside_points,
+    longest_edge,
+    lost_edges,
+    nearest_edges,
+    walk,
+)
 
-__all__ = ["DiskMaps", "inside_points", "nearest_edges", "disk_map", "sharpened", "TABLE", "END_NODES", "RING", "BAND"]
+__all__ = ["DiskMaps", "disk_map", "sharpened", "TABLE", "END_NODES", "RING"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
 #: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
@@ -39,96 +50,11 @@ TABLE = 2048
 #: About how many inside nodes each picture's own triangulation has (their spacing at least 2 px): in
 #: scripts/texture_trial.py the spiral seen folded went from 0.15% at a spacing of 4 px to 0.05% at 2.
 END_NODES = 30_000
-#: Grid cells beside the outline where a map is extended beyond it.
-BAND = 2
 #: Vertices of a frame's ring its triangulation keeps, at most (at 8192 points, 179 ms a frame against 299 with all;
 #: at 1536, the folds of scripts/texture_trial.py the same).
 RING = 1024
-#: Times at most that the ring's edges that the Delaunay lost (where parts of the ring nearly touch) are halved.
-SPLITS = 8
 #: Half the side of the square the tables cover (the disk is radius 1).
 REACH = 1.05
-
-
-def inside_points(shape, origin, step, polygon, rings, *, exact=False):
-    """Which grid points (every ``step`` from ``origin``, ``shape`` (ny, nx), in scan order) lie inside the rings
-    (even-odd: holes are outside), by OpenCV filling the rings at the grid's resolution, and which lie outside
-    within :data:`BAND` cells of the outline: (inside, band), boolean (ny * nx,) each.
-
-    The filling also takes the grid points its edges touch, some just outside the outline; ``exact``
-    tests those again exactly (a triangulation of the inside needs it). The key grids of
-    :class:`pipeline.texture.TransitionMaps` do not: their extension beside the outline folded more
-    from the exact points in scripts/texture_trial.py."""
-    import cv2
-
-    mask = np.zeros(shape, np.uint8)
-    fixed = np.round((polygon - origin) / step * 16).astype(np.int32)  # 4 fractional bits
-    cv2.fillPoly(mask, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:]) if b - a >= 3], 1, shift=4)
-    edge = np.zeros(shape, np.uint8)
-    cv2.polylines(edge, [fixed[a:b] for a, b in zip(rings[:-1], rings[1:])], True, 1, thickness=1, shift=4)
-    near = cv2.dilate(edge | mask, np.ones((2 * BAND + 1, 2 * BAND + 1), np.uint8))
-    inside = mask.ravel().astype(bool)
-    band = near.ravel().astype(bool) & ~inside
-    if not exact:
-        return inside, band
-    from matplotlib.path import Path
-
-    ny, nx = shape
-    points = np.c_[np.tile(np.arange(nx), ny), np.repeat(np.arange(ny), nx)] * step + origin
-    edge = cv2.dilate(edge, np.ones((3, 3), np.uint8)).ravel().astype(bool) & inside
-    close = np.flatnonzero(edge)
-    if len(close):
-        odd = np.zeros(len(close), bool)  # even-odd over the rings
-        for a, b in zip(rings[:-1], rings[1:]):
-            if b - a >= 3:
-                odd ^= Path(polygon[a:b]).contains_points(points[close])
-        inside[close[~odd]] = False
-        band[close[~odd]] = True
-    return inside, band
-
-
-def nearest_edges(points, polygon, nearest, rings=None):
-    """For each point, the nearest point of the two edges at its ``nearest`` vertex of ``polygon`` (within that
-    vertex's ring; ``rings`` the ring offsets, one ring when None): (edge start a, edge end b, parameter u in
-    [0, 1] from a to b, the foot (P, 2))."""
-    nxt, prv = ring_steps(len(polygon), rings)
-    best = np.full(len(points), np.inf)
-    start, end, along, foot = (np.zeros(len(points), np.int64), np.zeros(len(points), np.int64), np.zeros(len(points)),
-                               np.zeros_like(points))
-    for a, b in ((prv[nearest], nearest), (nearest, nxt[nearest])):
-        p, e = polygon[a], polygon[b] - polygon[a]
-        u = np.clip(((points - p) * e).sum(1) / np.maximum((e * e).sum(1), 1e-300), 0.0, 1.0)
-        f = p + u[:, None] * e
-        d = ((points - f) ** 2).sum(1)
-        closer = d < best
-        best[closer], start[closer], end[closer], along[closer], foot[closer] = d[closer], a[closer], b[closer], u[
-            closer], f[closer]
-    return start, end, along, foot
-
-
-def _turns(points, tri):
-    """Twice the signed area of each triangle ``tri`` (T, 3) of ``points``."""
-    p = points[tri]
-    return (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
-
-
-def _triangles(nodes, n, sign):
-    """The Delaunay triangulation of ``nodes`` (the ring's n vertices first, then inside points) and which of its
-    triangles lie inside the ring: (scipy Delaunay, kept (S,) bool, the kept triangles (T, 3) turning as the ring
-    does (``sign`` of its area))."""
-    from scipy.spatial import Delaunay
-
-    scale = np.max(nodes.max(axis=0) - nodes.min(axis=0))
-    delaunay = Delaunay(nodes)  # (a shear or a jitter of the grid's cocircular squares is faster, but chose diagonals
-    # that put a turned copy's map 0.4 to 3 px off instead of 0.35)
-    tri = delaunay.simplices.copy()
-    # a triangle with an inside node lies inside; one of three ring vertices lies inside when, its vertices in the
-    # ring's order, it turns as the ring does (the triangulation keeps the ring's short edges: nodes stay away)
-    turn = _turns(nodes, np.sort(tri, axis=1))
-    keep = ((tri >= n).any(axis=1) | (turn * sign > 0)) & (np.abs(turn) > 1e-12 * scale * scale)  # none flat
-    turn = _turns(nodes, tri)
-    tri[turn * sign < 0] = tri[turn * sign < 0][:, [0, 2, 1]]
-    return delaunay, keep, tri[keep]
 
 
 def disk_map(nodes, tri, boundary):
@@ -170,67 +96,6 @@ def disk_map(nodes, tri, boundary):
     return np.r_[boundary, np.asarray(inside).reshape(-1, 2)]
 
 
-def _spacing(polygon):
-    """The longest edge of a ring."""
-    return float(np.max(np.hypot(*(np.roll(polygon, -1, axis=0) - polygon).T)))
-
-
-def _densified(polygon, disk, spacing):
-    """The ring with points put along its edges longer than ``spacing``, and their disk points along the chords
-    (a coarse level's long edges would keep the inside points far away, :class:`_Shape`)."""
-    nxt = np.roll(polygon, -1, axis=0)
-    parts = np.maximum(1, np.ceil(np.hypot(*(nxt - polygon).T) / spacing)).astype(np.int64)
-    if (parts == 1).all():
-        return polygon, disk
-    start = np.repeat(np.arange(len(polygon)), parts)
-    u = ((np.arange(parts.sum()) - np.repeat(np.cumsum(parts) - parts, parts)) / np.repeat(parts, parts))[:, None]
-    end = (start + 1) % len(polygon)
-    return polygon[start] + u * (polygon[end] - polygon[start]), disk[start] + u * (disk[end] - disk[start])
-
-
-def _lost_edges(simplices, polygon):
-    """The edges (k, k + 1) of a ring (its vertices the first nodes) that no triangle of ``simplices`` has, but
-    those shorter than a millionth of the ring's extent (a repeated vertex, or ends Qhull merges: the spiral's
-    frames bunch vertices 1e-5 px apart at its tip, and halving those edges only lost more of them)."""
-    n, size = len(polygon), int(simplices.max()) + 1
-    a = np.sort(np.r_[simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]], axis=1)
-    k = np.arange(n)
-    ring = np.sort(np.c_[k, (k + 1) % n], axis=1)
-    lost = ~np.isin(ring[:, 0] * size + ring[:, 1], a[:, 0] * size + a[:, 1])
-    long = np.hypot(*(np.roll(polygon, -1, axis=0) - polygon).T) > 1e-6 * np.ptp(polygon, axis=0).max()
-    return k[lost & long]
-
-
-def _gabriel(polygon, disk):
-    """The ring (and its disk points) with its edges halved, up to :data:`SPLITS` times, until no other vertex lies in
-    any edge's diametral circle: such an edge is in every Delaunay triangulation of the ring's vertices and of points
-    farther from them than the longest edge (a point in the circle is within the edge's length of its ends), so one
-    Delaunay keeps the ring where its parts nearly touch (the spiral's frames took 3.3 a frame, lost edges halved)."""
-    from scipy.spatial import cKDTree
-
-    for _ in range(SPLITS):
-        n = len(polygon)
-        if n < 4:
-            break
-        nxt = np.roll(polygon, -1, axis=0)
-        half = np.hypot(*(nxt - polygon).T) / 2
-        d, i = cKDTree(polygon).query((polygon + nxt) / 2, k=3)  # another vertex inside comes before both ends
-        k = np.arange(n)[:, None]
-        inside = (d < half[:, None] * (1 - 1e-9)) & (i != k) & (i != (k + 1) % n)
-        bad = np.flatnonzero(inside.any(axis=1))
-        if not len(bad):
-            break
-        polygon, disk = _halved(polygon, bad), _halved(disk, bad)
-    return polygon, disk
-
-
-def _halved(values, edges):
-    """A ring's values (n, 2) with the midpoint of each edge (k, k + 1) of ``edges`` put after vertex k."""
-    n = len(values)
-    mid = (values[edges] + values[(edges + 1) % n]) / 2
-    return np.insert(values, edges + 1, mid, axis=0)
-
-
 class _Shape:
     """One ring's triangulation (its vertices, with points along its edges longer than ``spacing``, and inside points
     away from it) and that triangulation's map to the disk."""
@@ -238,25 +103,26 @@ class _Shape:
     def __init__(self, polygon, points, disk, sign, spacing):
         from scipy.spatial import cKDTree
 
-        polygon, disk = _densified(polygon, disk, spacing)
-        far = cKDTree(polygon).query(points)[0] > max(_spacing(polygon), 1e-9)  # so the Delaunay keeps the ring's edges
-        polygon, disk = _gabriel(polygon, disk)
+        polygon, disk = densified(polygon, disk, spacing)
+        far = cKDTree(polygon).query(points)[0] > max(longest_edge(polygon), 1e-9)  # so the Delaunay keeps the ring's edges
+        polygon, disk = gabriel(polygon, disk)
         for attempt in range(SPLITS + 1):  # and where parts of the ring nearly touch, the edges it lost are halved
             self.nodes = np.r_[polygon, points[far]]
-            self.delaunay, self.kept, self.tri = _triangles(self.nodes, len(polygon), sign)
-            lost = _lost_edges(self.delaunay.simplices, polygon)
+            self.delaunay, self.kept, self.tri = delaunay_inside(self.nodes, len(polygon), sign)
+            lost = lost_edges(self.delaunay.simplices, polygon)
             if not len(lost) or attempt == SPLITS:
                 break
-            polygon, disk = _halved(polygon, lost), _halved(disk, lost)
+            polygon, disk = halved(polygon, lost), halved(disk, lost)
         self.polygon, self.disk, self.far = polygon, disk, far
         self.tree = cKDTree(polygon)
         self.uv = disk_map(self.nodes, self.tri, disk)
 
     def linear(self, points, start=None):
         """The map to the disk at ``points``, linear in each triangle, and which points lie inside the ring.
-        ``start``: a simplex of the Delaunay near each point, walked from (:func:`_walk`; scipy's search otherwise)."""
+        ``start``: a simplex of the Delaunay near each point, walked from (:func:`pipeline.triangulation.walk`;
+        scipy's search otherwise)."""
         d = self.delaunay
-        simplex = d.find_simplex(points) if start is None else _walk(d, points, start)
+        simplex = d.find_simplex(points) if start is None else walk(d, points, start)
         ok = simplex >= 0
         ok[ok] = self.kept[simplex[ok]]
         out = np.zeros_like(points)
@@ -269,7 +135,8 @@ class _Shape:
 
     def pixels(self, box, to_pixels):
         """The simplex of the Delaunay inside the ring at each output pixel of ``box`` (x0, y0, x1, y1), -1 where there
-        is none, as OpenCV fills them (its fill also takes pixels just beside a simplex: a start for :func:`_walk`)."""
+        is none, as OpenCV fills them (its fill also takes pixels just beside a simplex: a start for
+        :func:`pipeline.triangulation.walk`)."""
         import cv2
 
         x0, y0, x1, y1 = box
@@ -379,8 +246,8 @@ class DiskMaps:
         """The disk points of grid ``points`` (P, 2, every ``step``) of ``frame``: those inside by the frame's convex
         combination map (a triangulation of its ring, subsampled to :data:`RING` vertices, and of the inside points
         away from it), those beside the outline by reflecting it through the outline (:meth:`_Shape.beyond`), the
-        others the disk's centre. ``inside`` and ``band`` (:func:`inside_points`, not exact) are tested again
-        exactly against the subsampled ring within a cell of it."""
+        others the disk's centre. ``inside`` and ``band`` (:func:`pipeline.triangulation.inside_points`, not
+        exact) are tested again exactly against the subsampled ring within a cell of it."""
         return self.frame_disk(frame, points, inside, band, step)[0]
 
     def frame_disk(self, frame, points, inside, band, step):
@@ -397,7 +264,7 @@ class DiskMaps:
         if abs(signed_area(ring)) <= 1e-9 * max(np.ptp(ring, axis=0).max(), 1e-9) ** 2:  # a frame shrunk to a line
             return uv, smooth, None
         used = np.flatnonzero(inside | band)
-        close = used[cKDTree(ring).query(points[used], distance_upper_bound=1.5 * step + _spacing(ring))[0] < np.inf]
+        close = used[cKDTree(ring).query(points[used], distance_upper_bound=1.5 * step + longest_edge(ring))[0] < np.inf]
         inside, band = inside.copy(), band.copy()
         inside[close] = Path(ring).contains_points(points[close])
         band[close] = ~inside[close]
@@ -453,28 +320,6 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     uv, inside = shape.linear(points, ids[rows, cols])
     fine[rows[inside], cols[inside]] = uv[inside]
     return fine
-
-
-def _walk(delaunay, points, start, steps=32):
-    """The simplex of a scipy Delaunay holding each of ``points`` (P, 2), -1 beyond its hull: walked from ``start``
-    (P,; -1 leaves a point out, as known to lie outside), each step across the edge opposite the most negative
-    barycentric coordinate (a few steps from a simplex beside the point; those still walking after ``steps`` are
-    found by scipy's search)."""
-    simplex = np.asarray(start, np.int64).copy()
-    todo = np.flatnonzero(simplex >= 0)
-    for _ in range(steps):
-        if not len(todo):
-            return simplex
-        t = delaunay.transform[simplex[todo]]
-        lam = np.einsum("pij,pj->pi", t[:, :2], points[todo] - t[:, 2])
-        lam = np.c_[lam, 1 - lam.sum(axis=1)]
-        worst = lam.argmin(axis=1)
-        out = lam[np.arange(len(todo)), worst] < -1e-9
-        todo = todo[out]
-        simplex[todo] = delaunay.neighbors[simplex[todo], worst[out]]
-        todo = todo[simplex[todo] >= 0]
-    simplex[todo] = delaunay.find_simplex(points[todo])
-    return simplex
 
 
 def _rasterised(nodes, tri, corners):

@@ -24,9 +24,10 @@ import numpy as np
 
 from .folds import fold_weights, pixel_fold_weights
 from .folds import folded_cells as _folded
-from .harmonic import DiskMaps, nearest_edges, sharpened
-from .harmonic import inside_points as _inside
+from .harmonic import DiskMaps, sharpened
 from .mvc import mean_value_coordinates
+from .triangulation import inside_points as _inside
+from .triangulation import nearest_edges
 from .validity import ring_areas
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
@@ -268,8 +269,6 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     (ndarray, ndarray)
         (y1 - y0, x1 - x0, 2) float32 each: the source's and the target's picture coordinates.
     """
-    import cv2
-
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
     nx, ny = -(-w // grid) + 2, -(-h // grid) + 2  # one grid point before the box and enough after it
@@ -281,28 +280,42 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
     used = inside | band
 
-    def fine(coarse):
-        return cv2.resize(coarse, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
-
-    if isinstance(maps, DiskMaps):  # disk points upsampled (exact along the ring), each table read at every pixel
-        uv, smooth, shape = maps.frame_disk(frame, points, inside, band, grid / scale)
-        uv = uv.reshape(ny, nx, 2).astype(np.float32)
-        fine_uv = fine(uv)
-        if shape is not None:
-            sharpened(fine_uv, shape, smooth.reshape(ny, nx), used.reshape(ny, nx), grid, (x0, y0), to_pixels)
-        identity = points.reshape(ny, nx, 2).astype(np.float32)  # a picture's own map at its end
-        out = [fine(identity) if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, fine_uv) for side in (0, 1)]
+    if isinstance(maps, DiskMaps):
+        out = _disk_maps(maps, frame, t, points, (inside, band), grid, box, to_pixels)
     else:
         coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
-        out = [fine(c) for c in coarse]
+        out = [_upsampled(c, grid, w, h) for c in coarse]
     if not weights:
         return out
     if isinstance(maps, DiskMaps):  # its coarse grid samples a one-to-one map too sparsely to show where it folds
         return out + [pixel_fold_weights(*out, t)]
     a = fold_weights(*coarse, used.reshape(ny, nx), t)
-    if a is not None:
-        a = cv2.resize(a, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
-    return out + [a]
+    return out + [None if a is None else _upsampled(a, grid, w, h)]
+
+
+def _upsampled(coarse, grid, w, h):
+    """A map on grid points every ``grid`` pixels, one before the box (:func:`frame_maps`), at the box's w x h pixels."""
+    import cv2
+
+    ny, nx = coarse.shape[:2]
+    return cv2.resize(coarse, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
+
+
+def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
+    """:func:`frame_maps` through the disk (``near``: the grid points inside and beside the frame): the disk points
+    upsampled (exact along the ring, :func:`pipeline.harmonic.sharpened`), each picture's table read at every pixel."""
+    x0, y0, x1, y1 = box
+    w, h = x1 - x0, y1 - y0
+    inside, band = near
+    ny, nx = -(-h // grid) + 2, -(-w // grid) + 2
+    scale = to_pixels[0, 0]
+    uv, smooth, shape = maps.frame_disk(frame, points, inside, band, grid / scale)
+    fine_uv = _upsampled(uv.reshape(ny, nx, 2).astype(np.float32), grid, w, h)
+    if shape is not None:
+        sharpened(fine_uv, shape, smooth.reshape(ny, nx), (inside | band).reshape(ny, nx), grid, (x0, y0), to_pixels)
+    identity = points.reshape(ny, nx, 2).astype(np.float32)  # a picture's own map at its end
+    return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, fine_uv)
+            for side in (0, 1)]
 
 
 def warp(picture, mapping):
@@ -369,14 +382,11 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
     """
     import cv2
 
+    from .writers import colour_over, solid
+
     coverage = np.asarray(coverage, np.uint8)
     h, w = coverage.shape
-    if background is None:
-        out = np.zeros((h, w, 4), np.uint8)
-    else:
-        from .writers import solid
-
-        out = solid((h, w), background)
+    out = np.zeros((h, w, 4), np.uint8) if background is None else solid((h, w), background)
     x, y, bw, bh = cv2.boundingRect(coverage)
     if bw == 0:
         return out
@@ -388,8 +398,6 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
         rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn
         out[y : y + bh, x : x + bw] = cv2.merge([rgb, alpha])
     else:
-        from .writers import colour_over
-
         out[y : y + bh, x : x + bw] = colour_over(rgb, alpha, background)
     return out
 

@@ -49,6 +49,22 @@ def spiral(n):
     return p if _area(p) > 0 else p[::-1].copy()
 
 
+def u_shape(gap=0.25, arm=30.0, length=150.0, wave=6.0):
+    """A U whose two arms' facing sides wave alike ``gap`` px apart, one with vertices every 4 px, the other every
+    3.3 (so that they do not face each other): a ring whose parts nearly touch."""
+    up, down = np.arange(arm, length, 4.0), np.arange(length, arm, -3.3)
+    right = 2 * arm + gap + wave
+    ring = [np.c_[np.linspace(0, right, 20, endpoint=False), np.zeros(20)],  # the bottom
+            np.c_[np.full(40, right), np.linspace(0, length, 40, endpoint=False)],  # the right arm's outside
+            np.c_[np.linspace(right, arm + gap + wave * np.sin(length / 8), 10, endpoint=False), np.full(10, length)],
+            np.c_[arm + gap + wave * np.sin(down / 8), down],  # the right arm's inside, down
+            np.c_[arm + gap / 2 + wave * np.sin(arm / 8), arm],  # the bottom of the gap
+            np.c_[arm + wave * np.sin(up / 8), up],  # the left arm's inside, up
+            np.c_[np.linspace(arm + wave * np.sin(length / 8), 0, 10, endpoint=False), np.full(10, length)],
+            np.c_[np.zeros(40), np.linspace(length, 0, 40, endpoint=False)]]  # the left arm's outside
+    return np.concatenate(ring) + 50.0
+
+
 def jacobian(m):
     """The Jacobian determinant of a map sampled on pixels, (H, W, 2) -> (H, W), by central differences."""
     m = m.astype(np.float64)

@@ -4,14 +4,15 @@ import cv2
 import numpy as np
 import pytest
 from PIL import Image
-from shapes import DATA, archive_contour, jacobian, star
+from shapes import DATA, archive_contour, jacobian, star, u_shape
 
 import pipeline
 from pipeline.contour import largest_contour
-from pipeline.harmonic import DiskMaps, _Shape, inside_points
+from pipeline.harmonic import DiskMaps, _Shape
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
 from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps
+from pipeline.triangulation import inside_points
 
 
 def _turns(points, tri):
@@ -52,27 +53,11 @@ def test_the_triangulation_covers_the_inside_and_its_disk_image_turns_one_way(sp
         assert (disk * np.sign(area) > 0).all()
 
 
-def _u_shape(gap=0.25, arm=30.0, length=150.0, wave=6.0):
-    """A U whose two arms' facing sides wave alike ``gap`` px apart, one with vertices every 4 px, the other every
-    3.3 (so that they do not face each other): a ring whose parts nearly touch."""
-    up, down = np.arange(arm, length, 4.0), np.arange(length, arm, -3.3)
-    right = 2 * arm + gap + wave
-    ring = [np.c_[np.linspace(0, right, 20, endpoint=False), np.zeros(20)],  # the bottom
-            np.c_[np.full(40, right), np.linspace(0, length, 40, endpoint=False)],  # the right arm's outside
-            np.c_[np.linspace(right, arm + gap + wave * np.sin(length / 8), 10, endpoint=False), np.full(10, length)],
-            np.c_[arm + gap + wave * np.sin(down / 8), down],  # the right arm's inside, down
-            np.c_[arm + gap / 2 + wave * np.sin(arm / 8), arm],  # the bottom of the gap
-            np.c_[arm + wave * np.sin(up / 8), up],  # the left arm's inside, up
-            np.c_[np.linspace(arm + wave * np.sin(length / 8), 0, 10, endpoint=False), np.full(10, length)],
-            np.c_[np.zeros(40), np.linspace(length, 0, 40, endpoint=False)]]  # the left arm's outside
-    return np.concatenate(ring) + 50.0
-
-
 @pytest.mark.parametrize("flip", [False, True])
 def test_where_parts_nearly_touch_the_triangulation_keeps_the_ring(flip):
     """Arms 0.25 px apart with 4 px edges: the Delaunay loses ring edges across the gap unless they are halved; the
     kept triangles still tile the ring's inside exactly and turn one way in the disk, either way round."""
-    ring = _u_shape()[::-1] if flip else _u_shape()
+    ring = u_shape()[::-1] if flip else u_shape()
     area = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1]) / 2
     sign = np.sign(area)
     angle = sign * 2 * np.pi * np.arange(len(ring)) / len(ring)
