@@ -15,6 +15,7 @@ frames are computed again), and a frame that leaves the view (chosen before all 
 the rest are computed, the view chosen again, and the frames kept are drawn again).
 """
 
+import collections
 import queue
 import sys
 import tempfile
@@ -25,7 +26,11 @@ import numpy as np
 from .geometry import bounds
 from .render import choose_canvas, level_labels, panels, rasterize
 
-__all__ = ["FrameStore", "Settler", "stream", "ahead"]
+__all__ = ["FrameStore", "Settler", "stream", "ahead", "DRAWING"]
+
+#: Textured frames drawn at once, by as many threads (the warp's numpy steps hold one core while OpenCV's
+#: take both; see README, Textured morphs).
+DRAWING = 2
 
 
 class MorphChanged(Exception):
@@ -253,25 +258,43 @@ def draw(store, canvas, *, style, sheet, watch, settler, inside=None, raster=Tru
         texture = Texture(plan, pictures)
         if sheet is not None:
             sheet.texture = texture
-    for start, frames in store:
-        if settler.changed():
-            raise MorphChanged()
-        if inside is not None:
-            lower, upper = bounds(frames)
-            if np.any(lower < inside[0]) or np.any(upper > inside[1]):
-                raise LeavesPicture()
-        views = plan.level_views(frames)
-        for k in range(len(frames)):
-            with watch("render"):
-                per_level = [v[k] for v in views]
-                image = (_picture(per_level, canvas, rings, names, style, texture, start + k, background) if raster
-                         else per_level[0])
-                if sheet is not None:
-                    sheet.add(start + k, per_level, style)
-            if start + k == len(plan.t) - 1 and settler.changed(wait=True):
+    pool = None
+    if texture is not None and raster:  # textured frames drawn DRAWING at once, handed over in order
+        from concurrent.futures import ThreadPoolExecutor
+
+        pool = ThreadPoolExecutor(DRAWING, thread_name_prefix="pipeline-texture")
+    pending, last = collections.deque(), len(plan.t) - 1
+    try:
+        for start, frames in store:
+            if settler.changed():
                 raise MorphChanged()
-            yield image
-        settler.start()  # once the first frames are out
+            if inside is not None:
+                lower, upper = bounds(frames)
+                if np.any(lower < inside[0]) or np.any(upper > inside[1]):
+                    raise LeavesPicture()
+            views = plan.level_views(frames)
+            for k in range(len(frames)):
+                with watch("render"):
+                    per_level = [v[k] for v in views]
+                    if pool is not None:
+                        texture.prepare(start + k, len(rings))  # its maps made here, in order: the drawers only read
+                        pending.append(pool.submit(_picture, per_level, canvas, rings, names, style, texture, start + k,
+                                                   background))
+                    else:
+                        pending.append(_picture(per_level, canvas, rings, names, style, texture, start + k, background)
+                                       if raster else per_level[0])
+                    if sheet is not None:
+                        sheet.add(start + k, per_level, style)
+                while pending and (pool is None or len(pending) >= DRAWING or start + k == last):
+                    with watch("render"):
+                        image = pending.popleft() if pool is None else pending.popleft().result()
+                    if start + k == last and not pending and settler.changed(wait=True):
+                        raise MorphChanged()
+                    yield image
+            settler.start()  # once the first frames are out
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def stream(store, sinks, canvas, *, watch):

@@ -440,13 +440,20 @@ class Texture:
     def maps(self, transition, k):
         """The maps of ``transition`` at the plan's k-th drawn level (:func:`choose_maps`; those of the last two
         transitions drawn are kept: frames come transition by transition, so memory does not grow with the keys)."""
-        if (transition, k) not in self._maps:
+        maps = self._maps.get((transition, k))
+        if maps is None:
             if len({i for i, _ in self._maps} - {transition}) >= 2:
                 oldest = next(iter(self._maps))[0]
                 self._maps = {key: m for key, m in self._maps.items() if key[0] != oldest}
-            self._maps[(transition, k)] = choose_maps(self.plan.level_views(self.plan.frames(transition, TIMES))[k],
-                                                      self.plan.level_rings()[k])
-        return self._maps[(transition, k)]
+            maps = choose_maps(self.plan.level_views(self.plan.frames(transition, TIMES))[k], self.plan.level_rings()[k])
+            self._maps[(transition, k)] = maps
+        return maps
+
+    def prepare(self, index, levels):
+        """Make the maps output frame ``index`` needs at each of its ``levels`` drawn levels now (so that threads
+        drawing frames side by side only read them)."""
+        for k in range(levels):
+            self.maps(int(self.plan.transition[index]), k)
 
     def draw(self, index, k, frame, coverage, canvas, *, background=None):
         """Output frame ``index`` at the k-th drawn level, ``frame`` its points there and ``coverage`` its silhouette
