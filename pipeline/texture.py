@@ -281,7 +281,7 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     used = inside | band
 
     if isinstance(maps, DiskMaps):
-        out = _disk_maps(maps, frame, t, points, (inside, band), grid, box, to_pixels)
+        out = _disk_maps(maps, frame, t, points.reshape(ny, nx, 2), (inside, band), grid, box, to_pixels)
     else:
         coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
         out = [_upsampled(c, grid, w, h) for c in coarse]
@@ -302,18 +302,18 @@ def _upsampled(coarse, grid, w, h):
 
 
 def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
-    """:func:`frame_maps` through the disk (``near``: the grid points inside and beside the frame): the disk points
-    upsampled (exact along the ring, :func:`pipeline.harmonic.sharpened`), each picture's table read at every pixel."""
+    """:func:`frame_maps` through the disk, from its grid ``points`` (ny, nx, 2) and which of them lie inside and
+    beside the frame (``near``): the disk points upsampled (exact along the ring, :func:`pipeline.harmonic.sharpened`),
+    each picture's table read at every pixel."""
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
+    ny, nx = points.shape[:2]
     inside, band = near
-    ny, nx = -(-h // grid) + 2, -(-w // grid) + 2
-    scale = to_pixels[0, 0]
-    uv, smooth, shape = maps.frame_disk(frame, points, inside, band, grid / scale)
+    uv, smooth, shape = maps.frame_disk(frame, points.reshape(-1, 2), inside, band, grid / to_pixels[0, 0])
     fine_uv = _upsampled(uv.reshape(ny, nx, 2).astype(np.float32), grid, w, h)
     if shape is not None:
         sharpened(fine_uv, shape, smooth.reshape(ny, nx), (inside | band).reshape(ny, nx), grid, (x0, y0), to_pixels)
-    identity = points.reshape(ny, nx, 2).astype(np.float32)  # a picture's own map at its end
+    identity = points.astype(np.float32)  # a picture's own map at its end
     return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, fine_uv)
             for side in (0, 1)]
 
