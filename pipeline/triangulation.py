@@ -139,7 +139,7 @@ def gabriel(polygon, disk):
     """The ring (and its disk points) with its edges halved, up to :data:`SPLITS` times, until no other vertex lies in
     any edge's diametral circle: such an edge is in every Delaunay triangulation of the ring's vertices and of points
     farther from them than the longest edge (a point in the circle is within the edge's length of its ends), so one
-    Delaunay keeps the ring where its parts nearly touch (the spiral's frames took 3.3 a frame, lost edges halved)."""
+    Delaunay keeps the ring where its parts nearly touch (a U whose arms are 0.25 px apart needs no second one)."""
     from scipy.spatial import cKDTree
 
     for _ in range(SPLITS):
