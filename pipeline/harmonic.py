@@ -137,15 +137,10 @@ class _Shape:
         """The simplex of the Delaunay inside the ring at each output pixel of ``box`` (x0, y0, x1, y1), -1 where there
         is none, as OpenCV fills them (its fill also takes pixels just beside a simplex: a start for
         :func:`pipeline.triangulation.walk`)."""
-        import cv2
-
         x0, y0, x1, y1 = box
-        ids = np.full((y1 - y0, x1 - x0), -1, np.int32)
-        corners = np.round((self.delaunay.points * to_pixels[0, 0] + to_pixels[:, 2] - [x0, y0]) * 16).astype(np.int32)
         kept = np.flatnonzero(self.kept)
-        for i, simplex in zip(kept.tolist(), corners[self.delaunay.simplices[kept]]):  # 4 fractional bits
-            cv2.fillConvexPoly(ids, simplex, i, shift=4)
-        return ids
+        corners = self.delaunay.points * to_pixels[0, 0] + to_pixels[:, 2] - [x0, y0]
+        return _filled((y1 - y0, x1 - x0), corners, self.delaunay.simplices[kept], kept)
 
     def beyond(self, points):
         """The map to the disk at ``points`` beside the ring outside it, reflected through the ring: twice the disk
@@ -242,17 +237,14 @@ class DiskMaps:
         for rows, columns, values in done:
             table[rows, columns] = values
 
-    def to_disk(self, frame, points, inside, band, step):
+    def frame_disk(self, frame, points, inside, band, step):
         """The disk points of grid ``points`` (P, 2, every ``step``) of ``frame``: those inside by the frame's convex
         combination map (a triangulation of its ring, subsampled to :data:`RING` vertices, and of the inside points
         away from it), those beside the outline by reflecting it through the outline (:meth:`_Shape.beyond`), the
-        others the disk's centre. ``inside`` and ``band`` (:func:`pipeline.triangulation.inside_points`, not
-        exact) are tested again exactly against the subsampled ring within a cell of it."""
-        return self.frame_disk(frame, points, inside, band, step)[0]
-
-    def frame_disk(self, frame, points, inside, band, step):
-        """:meth:`to_disk`, and which points are nodes of the frame's triangulation away from its ring ((P,) bool),
-        and that triangulation (None for a frame shrunk to a line), whose map is exact at any point inside."""
+        others the disk's centre; which points are nodes of that triangulation away from the ring ((P,) bool); and
+        the triangulation (None for a frame shrunk to a line), whose map is exact at any point inside. ``inside``
+        and ``band`` (:func:`pipeline.triangulation.inside_points`, not exact) are tested again exactly against the
+        subsampled ring within a cell of it."""
         from matplotlib.path import Path
         from scipy.spatial import cKDTree
 
@@ -322,15 +314,24 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     return fine
 
 
+def _filled(shape, corners, tri, labels):
+    """An int32 image of ``shape`` with each triangle ``tri`` (T, 3) of ``corners`` (N, 2, pixel coordinates) filled by
+    OpenCV with its label (T,), later triangles over earlier ones, -1 where none is."""
+    import cv2
+
+    ids = np.full(shape, -1, np.int32)
+    for label, triangle in zip(labels.tolist(), np.round(corners * 16).astype(np.int32)[tri]):  # 4 fractional bits
+        cv2.fillConvexPoly(ids, triangle, label, shift=4)
+    return ids
+
+
 def _rasterised(nodes, tri, corners):
     """A (TABLE, TABLE, 2) float32 image whose pixels take the values ``nodes`` (N, 2) at ``corners`` (N, 2, table
     pixel coordinates), linear in each triangle of ``tri``: OpenCV fills each triangle with its index, then each
     pixel takes its triangle's affine map (a pixel no triangle took, that of the nearest one that did)."""
     import cv2
 
-    ids = np.full((TABLE, TABLE), -1, np.int32)
-    for i, triangle in enumerate(np.round(corners * 16).astype(np.int32)[tri]):  # 4 fractional bits
-        cv2.fillConvexPoly(ids, triangle, i, shift=4)
+    ids = _filled((TABLE, TABLE), corners, tri, np.arange(len(tri)))
     hole = (ids < 0).astype(np.uint8)
     if hole.any():
         _, labels = cv2.distanceTransformWithLabels(hole, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)

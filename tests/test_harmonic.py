@@ -148,7 +148,7 @@ def test_beyond_the_outline_the_maps_are_reflected_through_it():
     gx, gy = np.meshgrid(np.arange(lower[0], src[:, 0].max() + 3 * step, step),
                          np.arange(lower[1], src[:, 1].max() + 3 * step, step))
     inside, band = inside_points(gx.shape, lower, step, src, np.array([0, len(src)]), exact=True)
-    uv = maps.to_disk(src, np.c_[gx.ravel(), gy.ravel()], inside, band, step)
+    uv = maps.frame_disk(src, np.c_[gx.ravel(), gy.ravel()], inside, band, step)[0]
     assert band.sum() > 100 and (np.hypot(*uv[band].T) > 1).all() and (np.hypot(*uv[inside].T) < 1).all()
     k = np.arange(0, len(src), 7) + 0.5  # halfway along every 7th edge
     angle = maps.sign * 2 * np.pi * k / len(src)
