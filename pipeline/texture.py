@@ -280,15 +280,13 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
     used = inside | band
 
-    if isinstance(maps, DiskMaps):
+    if isinstance(maps, DiskMaps):  # its fold weights from the pixels: the coarse grid samples it too sparsely
         out = _disk_maps(maps, frame, t, points.reshape(ny, nx, 2), (inside, band), grid, box, to_pixels)
-    else:
-        coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
-        out = [_upsampled(c, grid, w, h) for c in coarse]
+        return out + [pixel_fold_weights(*out, t)] if weights else out
+    coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
+    out = [_upsampled(c, grid, w, h) for c in coarse]
     if not weights:
         return out
-    if isinstance(maps, DiskMaps):  # its coarse grid samples a one-to-one map too sparsely to show where it folds
-        return out + [pixel_fold_weights(*out, t)]
     a = fold_weights(*coarse, used.reshape(ny, nx), t)
     return out + [None if a is None else _upsampled(a, grid, w, h)]
 
