@@ -313,12 +313,14 @@ def read_picture(path, *, foreground="auto", max_pixels=MAX_PIXELS, warn=True):
     img = _read_pixels(path, max_pixels=max_pixels)
     mask = mask_from_pixels(img, foreground=foreground, name=path, warn=warn)
     colour, _ = _colours_and_alpha(img if img.dtype != bool else img.astype(np.uint8))
-    c = colour.astype(np.float64)
-    if colour.dtype.kind == "f":
-        c = c * 255.0  # _read_pixels mapped floats onto [0, 1]
-    elif colour.dtype.itemsize > 1:
-        c = c / np.iinfo(colour.dtype).max * 255.0
-    c = np.clip(np.round(c), 0, 255).astype(np.uint8)
+    c = colour
+    if colour.dtype != np.uint8:  # (uint8 as it is: the scaling below took 80 ms a 1024 x 1024 picture)
+        c = colour.astype(np.float64)
+        if colour.dtype.kind == "f":
+            c = c * 255.0  # _read_pixels mapped floats onto [0, 1]
+        elif colour.dtype.itemsize > 1:
+            c = c / np.iinfo(colour.dtype).max * 255.0
+        c = np.clip(np.round(c), 0, 255).astype(np.uint8)
     rgb = np.repeat(c, 3, axis=-1) if c.shape[-1] == 1 else c[..., :3]
     return np.concatenate([rgb, (mask * np.uint8(255))[..., None]], axis=-1)
 

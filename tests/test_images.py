@@ -124,3 +124,22 @@ def test_a_tiff_with_a_damaged_tag_is_one_reason_and_nothing_logged(tmp_path, ca
     with pytest.raises(InputError, match="damaged.tif: damaged TIFF: the image data cannot be decoded"):
         read_mask(tmp_path / "damaged.tif")
     assert not caplog.records and capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16])
+def test_a_picture_keeps_its_colours_and_its_mask_is_the_alpha(tmp_path, dtype):
+    """read_picture: 8-bit colours exactly as stored, 16-bit ones scaled to 0..255, the alpha the mask."""
+    from pipeline.images import read_picture
+
+    rng = np.random.default_rng(5)
+    top = np.iinfo(dtype).max
+    rgba = rng.integers(0, top, (40, 50, 4), dtype=dtype, endpoint=True)
+    rgba[..., 3] = 0
+    rgba[10:30, 10:40, 3] = top
+    path = tmp_path / ("pic.png" if dtype == np.uint8 else "pic.tif")  # Pillow writes no 16-bit RGBA
+    iio.imwrite(path, rgba)
+    pic = read_picture(path)
+    assert pic.dtype == np.uint8 and pic.shape == (40, 50, 4)
+    expected = rgba[..., :3] if dtype == np.uint8 else np.round(rgba[..., :3] / top * 255).astype(np.uint8)
+    assert np.array_equal(pic[..., :3], expected)
+    assert np.array_equal(pic[..., 3] > 0, rgba[..., 3] > 0)
