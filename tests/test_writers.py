@@ -229,3 +229,15 @@ def test_mp4_settings_reach_x264(tmp_path):
         morph_images([bat, bird], tmp_path / "g.gif", crf=10)
     with pytest.raises(InputError, match="'quick' is not an x264 preset"):
         morph_images([bat, bird], tmp_path / "q.mp4", preset="quick")
+
+
+def test_textured_gif_colours_are_the_nearest_of_the_palette():
+    """Each 5-bit RGB box's colour is the palette's nearest to its centre (checked against every distance)."""
+    from pipeline.writers.gif import _nearest_colours
+
+    colours = np.random.default_rng(3).integers(0, 256, (256, 3)).astype(np.uint8)
+    table = _nearest_colours(colours)
+    centres = np.stack(np.meshgrid(*[np.arange(32)] * 3, indexing="ij"), -1).reshape(-1, 3) * 8 + 4
+    d = ((centres[:, None, :] - colours[None].astype(np.int64)) ** 2).sum(-1)
+    assert table.shape == (32768,) and table.dtype == np.uint8
+    assert np.array_equal(d[np.arange(len(d)), table], d.min(axis=1))

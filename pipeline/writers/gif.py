@@ -194,12 +194,14 @@ class GifWriter(FrameWriter):
 
 def _nearest_colours(colours):
     """For each of the 32 x 32 x 32 boxes of RGB (5 bits a channel), the index of the colour of
-    ``colours`` (256, 3) nearest its centre: (32768,) uint8."""
+    ``colours`` (256, 3) nearest its centre: (32768,) uint8 (OpenCV's brute-force search: 12 ms, where numpy's
+    distances and argmin took 50 to 120)."""
+    import cv2
+
     centres = (np.stack(np.meshgrid(np.arange(32), np.arange(32), np.arange(32), indexing="ij"), -1).reshape(-1, 3) * 8
                + 4).astype(np.float32)
-    pal = np.asarray(colours, np.float32)
-    d = (centres * centres).sum(1)[:, None] - 2 * centres @ pal.T + (pal * pal).sum(1)[None, :]
-    return np.argmin(d, axis=1).astype(np.uint8)
+    _, nearest = cv2.batchDistance(centres, np.asarray(colours, np.float32), cv2.CV_32F, normType=cv2.NORM_L2SQR, K=1)
+    return nearest.ravel().astype(np.uint8)
 
 
 def _collect(stream, answers):
