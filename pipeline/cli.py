@@ -399,10 +399,34 @@ def _run_regress(args):
 BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
 
+#: The C library's allocator gives every block this large and larger pages of its own, and takes them back
+#: when the block is freed (glibc's M_MMAP_THRESHOLD, 128 KiB at start, raised as large blocks are freed). A
+#: frame's arrays are megabytes each, so below this each would come in fresh pages to be faulted in and zeroed,
+#: frame after frame: France to Germany's textured frames took 25 ms each at the threshold a run happened to have,
+#: 13 at 64 MiB (scripts/bench_pipeline.py's pair). Freed memory up to twice this stays with the process for the
+#: next frame (M_TRIM_THRESHOLD).
+MMAP_THRESHOLD = 64 << 20
+
+
+def tune_allocator():
+    """Set :data:`MMAP_THRESHOLD` in glibc's allocator, where there is one (elsewhere nothing is done)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # another C library than glibc
+        return
+    mallopt(-3, MMAP_THRESHOLD)  # M_MMAP_THRESHOLD
+    mallopt(-1, 2 * MMAP_THRESHOLD)  # M_TRIM_THRESHOLD
+
+
 def main(argv=None):
     """The ``mrmorph`` command with the arguments ``argv`` (the process's by default): its exit status."""
     for name, value in BLAS_THREADS.items():
         os.environ.setdefault(name, value)
+    tune_allocator()
     previous = signals.install()  # {} where the entry point (pipeline.__main__) installed them first
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version")):

@@ -185,6 +185,7 @@ def texture_child(pictures, frames):
     import cv2
     import numpy as np
 
+    from pipeline.cli import tune_allocator
     from pipeline.images import read_picture
     from pipeline.options import MorphOptions
     from pipeline.plan import plan_morph
@@ -193,6 +194,7 @@ def texture_child(pictures, frames):
     from pipeline.stopwatch import Stopwatch
     from pipeline.texture import Texture, frame_maps
 
+    tune_allocator()  # as the command does
     o = MorphOptions.check(pictures, None, points=8192, coarse=4, frames=frames - 1)
     watch = Stopwatch()
     shapes, _ = prepare_shapes(pictures, points=o.points, coarse=o.coarse, watch=watch)

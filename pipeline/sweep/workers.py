@@ -78,6 +78,9 @@ def _worker_start():
     for s in STOP_SIGNALS:
         signal.signal(s, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+    from ..cli import tune_allocator
+
+    tune_allocator()  # as the command's process has it
     try:  # Linux: the kernel kills this worker when the sweep's process dies, even by SIGKILL
         import ctypes
 
