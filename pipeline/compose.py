@@ -110,7 +110,9 @@ def _textures(sinks, shapes, o, watch):
     """Read each key shape's picture for ``--texture`` (its alpha the very mask its contour was traced in):
     the notes for the user."""
     from .images import read_picture
+    from .texture import preload
 
+    preload()
     with watch("read"):
         sinks.set_pictures(read_picture(s.path, foreground=o.foreground, max_pixels=o.max_pixels, warn=False)
                            for s in shapes)  # the shapes warned already where a mask was thresholded

@@ -224,6 +224,18 @@ class TransitionMaps:
                            [(j, self.to_source, 0), (j + 1, self.to_target, last)])
 
 
+def preload():
+    """Start loading scipy.spatial (for the key frames' nearest vertices, 0.12 s of a textured run's start) in a
+    thread, beside the reading of the pictures. Not a daemon: the interpreter's exit waits for it, so that no exit
+    cuts an import off midway (:func:`pipeline.__main__.leave` too)."""
+    import importlib
+    import sys
+    import threading
+
+    if "scipy.spatial" not in sys.modules:
+        threading.Thread(target=importlib.import_module, args=("scipy.spatial",), name="pipeline-preload").start()
+
+
 def bleed(picture):
     """The picture with every pixel outside its mask (alpha 0) given the colour of the nearest pixel
     inside, its alpha kept: a warp that samples just outside a shape's edge then finds the shape's
@@ -317,8 +329,9 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
 
 
 def warp(picture, mapping):
-    """The colours of ``picture`` (H', W', 3) uint8 at ``mapping`` (h, w, 2) float32: (h, w, 3) uint8, bilinear
-    (OpenCV's remap, in steps of 1/32 of a pixel), the edge colours beyond the picture."""
+    """The colours of ``picture`` (H', W', C) uint8 at ``mapping`` (h, w, 2) float32: (h, w, C) uint8, bilinear
+    (OpenCV's remap, in steps of 1/32 of a pixel), the edge colours beyond the picture. OpenCV warps four
+    channels faster than three (1.5 ms against 2.8 at 1000 x 900 on one core), so pictures are kept RGBA."""
     import cv2
 
     return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
@@ -349,7 +362,8 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
         The frame at time ``t`` (the source's weight ``1 - t``, the target's ``t``), in the pictures' coordinates.
     t : float
     pictures : (ndarray, ndarray)
-        The source and target pictures' colours, (H', W', 3) uint8 (RGB, contiguous), best :func:`bleed` first.
+        The source and target pictures, (H', W', 4) uint8 RGBA (or RGB; contiguous), best :func:`bleed` first: their
+        colours are drawn, not their alpha.
     coverage : ndarray of shape (H, W), uint8
         The frame's silhouette (:func:`pipeline.render.rasterize`): the result's alpha, the untextured one's.
     to_pixels : ndarray of shape (2, 3)
@@ -392,6 +406,8 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
         grid = 2 * GRID if max(bw, bh) >= LARGE else GRID
     rgb = _mix(maps, frame, t, pictures, (x, y, x + bw, y + bh), to_pixels, grid)
     alpha = np.ascontiguousarray(coverage[y : y + bh, x : x + bw])
+    if rgb.shape[2] == 4:
+        rgb = cv2.cvtColor(rgb, cv2.COLOR_RGBA2RGB)
     if background is None:
         rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn
         out[y : y + bh, x : x + bw] = cv2.merge([rgb, alpha])
@@ -432,7 +448,7 @@ class Texture:
 
     def __init__(self, plan, pictures):
         self.plan = plan
-        self.pictures = [np.ascontiguousarray(bleed(p)[..., :3]) for p in pictures]  # the colours, spread beyond the masks
+        self.pictures = [bleed(p) for p in pictures]  # the colours spread beyond the masks, RGBA (:func:`warp`)
         self._maps = {}
 
     def maps(self, transition, k):
