@@ -109,13 +109,19 @@ def morph_images(paths, out, **options):
 def _textures(sinks, shapes, o, watch):
     """Read each key shape's picture for ``--texture`` (its alpha the very mask its contour was traced in):
     the notes for the user."""
+    from concurrent.futures import ThreadPoolExecutor
+
     from .images import read_picture
     from .texture import preload
 
+    def read(shape):  # the shapes warned already where a mask was thresholded
+        return read_picture(shape.path, foreground=o.foreground, max_pixels=o.max_pixels, warn=False)
+
     preload()
     with watch("read"):
-        sinks.set_pictures(read_picture(s.path, foreground=o.foreground, max_pixels=o.max_pixels, warn=False)
-                           for s in shapes)  # the shapes warned already where a mask was thresholded
+        with ThreadPoolExecutor(2, thread_name_prefix="pipeline-read") as pool:  # decoders let go of the GIL
+            pictures = list(pool.map(read, shapes))
+        sinks.set_pictures(pictures)
     if not sinks.textured:
         return [f"--texture: {sinks.video.target} is a vector output, whose frames stay silhouettes"]
     return []

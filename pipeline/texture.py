@@ -448,7 +448,10 @@ class Texture:
 
     def __init__(self, plan, pictures):
         self.plan = plan
-        self.pictures = [bleed(p) for p in pictures]  # the colours spread beyond the masks, RGBA (:func:`warp`)
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(2, thread_name_prefix="pipeline-bleed") as pool:  # OpenCV lets go of the GIL
+            self.pictures = list(pool.map(bleed, pictures))  # the colours spread beyond the masks, RGBA (:func:`warp`)
         self._maps = {}
 
     def maps(self, transition, k):

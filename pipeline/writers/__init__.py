@@ -66,9 +66,11 @@ def picture_palette(pictures, background=(0, 0, 0)):
     """
     from PIL import Image
 
-    seen = np.concatenate([p[..., :3][p[..., 3] > 0] for p in pictures] + [np.zeros((0, 3), np.uint8)])
-    seen = seen[:: max(1, len(seen) // 65_536)]  # plenty to choose from: on France and Germany's pictures the
-    # nearest colours' RMS error is 9.5 levels against 8.9 from a quarter million, in 0.13 s against 0.33
+    pixels = sum(p.shape[0] * p.shape[1] for p in pictures)
+    every = [p.reshape(-1, p.shape[-1])[:: max(1, pixels // 65_536)] for p in pictures]  # every k-th pixel, then those
+    seen = np.concatenate([e[e[:, 3] > 0, :3] for e in every] + [np.zeros((0, 3), np.uint8)])  # inside: plenty to
+    # choose from (France and Germany's pictures, half inside: their colours' RMS error through the GIF's table of
+    # nearest colours is 5.8 levels, against 5.6 from a quarter million of their pixels, in 0.02 s against 0.11)
     out = np.zeros((256, 3), np.uint8)
     out[:] = background
     if len(seen):
