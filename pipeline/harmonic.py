@@ -31,6 +31,7 @@ import numpy as np
 from .geometry import signed_area
 from .triangulation import (
     SPLITS,
+    barycentric,
     delaunay_inside,
     densified,
     gabriel,
@@ -121,25 +122,63 @@ class _Shape:
         """The map to the disk at ``points``, linear in each triangle, and which points lie inside the ring.
         ``start``: a simplex of the Delaunay near each point, walked from (:func:`pipeline.triangulation.walk`;
         scipy's search otherwise)."""
-        d = self.delaunay
-        simplex = d.find_simplex(points) if start is None else walk(d, points, start)
+        if start is None:  # from a simplex at the nearest vertex of the ring (the points are near it)
+            start = self._incident[self.tree.query(points)[1]]
+        simplex = walk(self.delaunay, points, start, transform=self._transform)
         ok = simplex >= 0
         ok[ok] = self.kept[simplex[ok]]
         out = np.zeros_like(points)
         if ok.any():
-            s = simplex[ok]
-            lam = np.einsum("pij,pj->pi", d.transform[s, :2], points[ok] - d.transform[s, 2])
-            lam = np.c_[lam, 1 - lam.sum(axis=1)]
-            out[ok] = np.einsum("pi,pij->pj", lam, self.uv[d.simplices[s]])
+            a = self._affine[simplex[ok]]
+            p = points[ok]
+            out[ok] = p[:, :1] * a[:, 0] + p[:, 1:] * a[:, 1] + a[:, 2]
         return out, ok
 
-    def pixels(self, box, to_pixels):
+    @property
+    def _transform(self):
+        """The Delaunay's barycentric transforms (:func:`pipeline.triangulation.barycentric`), once."""
+        if getattr(self, "_transform_", None) is None:
+            self._transform_ = barycentric(self.delaunay)
+        return self._transform_
+
+    @property
+    def _incident(self):
+        """A simplex at each node, once."""
+        if getattr(self, "_incident_", None) is None:
+            self._incident_ = np.full(len(self.nodes), -1, np.int64)
+            self._incident_[self.delaunay.simplices.ravel()] = np.repeat(np.arange(len(self.delaunay.simplices)), 3)
+        return self._incident_
+
+    @property
+    def _affine(self):
+        """Each simplex's map to the disk as (S, 3, 2): a point p goes to p_x a[0] + p_y a[1] + a[2] (the barycentric
+        coordinates folded in once: three numbers a point to gather instead of fifteen)."""
+        if getattr(self, "_affine_", None) is None:
+            d = self.delaunay
+            m, r = self._transform[:, :2], self._transform[:, 2]  # lam_i = m_i . (p - r), i = 0, 1; lam_2 = 1 - ...
+            u = self.uv[d.simplices]
+            c = np.einsum("sik,sij->sjk", u[:, :2] - u[:, 2:], m)  # the linear part: uv = u_2 + c (p - r)
+            self._affine_ = np.concatenate([c, (u[:, 2] - np.einsum("sjk,sj->sk", c, r))[:, None]], axis=1)
+        return self._affine_
+
+    def pixels(self, box, to_pixels, cells=None):
         """The simplex of the Delaunay inside the ring at each output pixel of ``box`` (x0, y0, x1, y1), -1 where there
         is none, as OpenCV fills them (its fill also takes pixels just beside a simplex: a start for
-        :func:`pipeline.triangulation.walk`)."""
+        :func:`pipeline.triangulation.walk`). ``cells`` = (wanted, first, grid): only the pixels of the cells
+        ``wanted`` (cy, cx) bool are needed, cell (i, j) from ``first + grid * (j, i)`` (in the box's pixels) on."""
         x0, y0, x1, y1 = box
         kept = np.flatnonzero(self.kept)
         corners = self.delaunay.points * to_pixels[0, 0] + to_pixels[:, 2] - [x0, y0]
+        if cells is not None:  # only the simplices whose box (and a pixel around it) meets a cell wanted
+            wanted, first, grid = cells
+            at = corners[self.delaunay.simplices[kept]]
+            ny, nx = wanted.shape
+            lo = np.floor((at.min(axis=1) - 1 - first) / grid).astype(np.int64)
+            hi = np.floor((at.max(axis=1) + 1 - first) / grid).astype(np.int64)
+            (c0, r0), (c1, r1) = (np.clip(v, 0, [nx - 1, ny - 1]).T for v in (lo, hi))
+            total = np.pad(wanted.astype(np.int32).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+            meets = total[r1 + 1, c1 + 1] - total[r0, c1 + 1] - total[r1 + 1, c0] + total[r0, c0] > 0
+            kept = kept[meets & (hi >= 0).all(axis=1) & (lo[:, 0] < nx) & (lo[:, 1] < ny)]
         return _filled((y1 - y0, x1 - x0), corners, self.delaunay.simplices[kept], kept)
 
     def beyond(self, points):
@@ -304,7 +343,7 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     clean[cell[ok, 1], cell[ok, 0]] = False
     cx = np.clip(np.floor((origin[0] + np.arange(w) - first[0]) / grid).astype(np.int64), 0, nx - 2)
     cy = np.clip(np.floor((origin[1] + np.arange(h) - first[1]) / grid).astype(np.int64), 0, ny - 2)
-    ids = shape.pixels((origin[0], origin[1], origin[0] + w, origin[1] + h), to_pixels)
+    ids = shape.pixels((origin[0], origin[1], origin[0] + w, origin[1] + h), to_pixels, (~clean, first - origin, grid))
     rows, cols = np.nonzero(~clean[cy][:, cx] & (ids >= 0))  # (those no triangle inside took lie outside)
     if not len(rows):
         return fine

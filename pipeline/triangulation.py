@@ -165,23 +165,60 @@ def halved(values, edges):
     return np.insert(values, edges + 1, mid, axis=0)
 
 
-def walk(delaunay, points, start, steps=32):
+def barycentric(delaunay):
+    """scipy's ``delaunay.transform`` (S, 3, 2) by numpy: a point p's barycentric coordinates in simplex s are
+    ``T[s, :2] @ (p - T[s, 2])`` and one less their sum; NaN for a simplex nearly flat, as scipy has it (the
+    reciprocal condition number of its edge matrix below 1000 eps; the ring's collinear vertices on the hull make
+    such slivers). scipy computes it for every simplex at the first ``transform`` or ``find_simplex``: 12 ms for
+    12,000 simplices, this 2 ms."""
+    p = delaunay.points[delaunay.simplices]
+    r = p[:, 2]
+    (a, b), (c, d) = (p[:, 0] - r).T, (p[:, 1] - r).T  # the columns p_0 - r, p_1 - r: [[a, c], [b, d]]
+    det = a * d - b * c
+    norms = np.maximum(np.abs(a) + np.abs(b), np.abs(c) + np.abs(d)) * np.maximum(np.abs(a) + np.abs(c), np.abs(b) + np.abs(d))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.stack([np.stack([d, -c], -1), np.stack([-b, a], -1)], 1) / det[:, None, None]
+    inv[~(np.abs(det) >= 1000 * np.finfo(np.float64).eps * norms)] = np.nan
+    return np.concatenate([inv, r[:, None]], axis=1)
+
+
+def walk(delaunay, points, start, steps=32, *, transform=None):
     """The simplex of a scipy Delaunay holding each of ``points`` (P, 2), -1 beyond its hull: walked from ``start``
     (P,; -1 leaves a point out, as known to lie outside), each step across the edge opposite the most negative
-    barycentric coordinate (a few steps from a simplex beside the point; those still walking after ``steps`` are
-    found by scipy's search)."""
+    barycentric coordinate (from a flat simplex, to its neighbour nearest the point); a few steps from a simplex
+    beside the point, and those still walking after ``steps`` are found by :func:`search`. ``transform``:
+    :func:`barycentric`'s, if known."""
+    transform = barycentric(delaunay) if transform is None else transform
     simplex = np.asarray(start, np.int64).copy()
     todo = np.flatnonzero(simplex >= 0)
     for _ in range(steps):
         if not len(todo):
             return simplex
-        t = delaunay.transform[simplex[todo]]
+        t = transform[simplex[todo]]
         lam = np.einsum("pij,pj->pi", t[:, :2], points[todo] - t[:, 2])
         lam = np.c_[lam, 1 - lam.sum(axis=1)]
-        worst = lam.argmin(axis=1)
-        out = lam[np.arange(len(todo)), worst] < -1e-9
+        flat = np.isnan(lam[:, 0])
+        worst = np.where(flat, 0, np.nan_to_num(lam).argmin(axis=1))
+        out = flat | (lam[np.arange(len(todo)), worst] < -1e-9)
+        if flat.any():  # no coordinates: toward the neighbour whose centre is nearest
+            around = delaunay.neighbors[simplex[todo[flat]]]
+            centre = delaunay.points[delaunay.simplices[np.maximum(around, 0)]].mean(axis=2)
+            gap = np.where(around >= 0, np.hypot(*(centre - points[todo[flat]][:, None]).transpose(2, 0, 1)), np.inf)
+            worst[flat] = gap.argmin(axis=1)
         todo = todo[out]
         simplex[todo] = delaunay.neighbors[simplex[todo], worst[out]]
         todo = todo[simplex[todo] >= 0]
-    simplex[todo] = delaunay.find_simplex(points[todo])
+    simplex[todo] = search(transform, points[todo])
     return simplex
+
+
+def search(transform, points, chunk=64):
+    """The first simplex holding each of ``points`` (P, 2) by their barycentric coordinates in every simplex
+    (:func:`barycentric`'s ``transform``; flat ones hold none), -1 where none does: for the few a walk leaves."""
+    found = np.full(len(points), -1, np.int64)
+    for k in range(0, len(points), chunk):
+        p = points[k : k + chunk]
+        lam = np.einsum("sij,psj->psi", transform[:, :2], p[:, None, :] - transform[None, :, 2])
+        holds = (lam >= -1e-9).all(axis=2) & (lam.sum(axis=2) <= 1 + 1e-9)
+        found[k : k + chunk] = np.where(holds.any(axis=1), holds.argmax(axis=1), -1)
+    return found

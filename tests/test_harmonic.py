@@ -216,3 +216,33 @@ def test_a_textured_spiral_keeps_its_silhouette_and_its_ends(spiral_circle, tmp_
         pic = np.asarray(Image.open(path))
         inside = cv2.erode((pic[..., 3] > 0).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         assert np.abs(frame[inside][:, :3].astype(float) - pic[inside][:, :3]).mean() <= 2.0
+
+
+def test_only_the_triangles_that_reach_the_cells_wanted_are_filled(spiral_circle):
+    """The pixels' triangles filled for some grid cells only are those of all the triangles, in those cells, while
+    far fewer triangles are filled."""
+    import pipeline.harmonic as harmonic
+
+    _, src, _, _ = spiral_circle
+    shape, _ = _grid_shape(src)
+    to_pixels = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    box, grid, first = (0, 0, 512, 512), 8, np.array([-4.5, -4.5])
+    cy, cx = np.mgrid[0:66, 0:66]
+    wanted = (np.hypot(cx - 33, cy - 33) < 12) | (cx % 17 == 0)  # a disc of cells and some columns
+    filled = []
+
+    def counted(size, corners, tri, labels):
+        filled.append(len(tri))
+        return fill(size, corners, tri, labels)
+
+    fill, harmonic._filled = harmonic._filled, counted
+    try:
+        every, some = shape.pixels(box, to_pixels), shape.pixels(box, to_pixels, (wanted, first, grid))
+    finally:
+        harmonic._filled = fill
+    x, y = np.meshgrid(np.arange(512), np.arange(512))
+    row, col = (np.clip(np.floor((v - f) / grid).astype(int), 0, 65) for v, f in ((y, first[1]), (x, first[0])))
+    mine = wanted[row, col]
+    assert (every[mine] >= 0).sum() > 10_000
+    assert np.array_equal(every[mine], some[mine])
+    assert filled[1] < 0.6 * filled[0]

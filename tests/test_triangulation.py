@@ -6,7 +6,17 @@ from scipy.spatial import Delaunay
 from shapes import spiral, u_shape
 
 from pipeline.geometry import signed_area
-from pipeline.triangulation import delaunay_inside, gabriel, inside_points, longest_edge, lost_edges, turns, walk
+from pipeline.triangulation import (
+    barycentric,
+    delaunay_inside,
+    gabriel,
+    inside_points,
+    longest_edge,
+    lost_edges,
+    search,
+    turns,
+    walk,
+)
 
 
 def _inside_grid(ring, step):
@@ -60,6 +70,32 @@ def test_the_walk_finds_the_simplex_that_holds_each_point():
     assert (start != truth).mean() > 0.5
     assert walk(d, points[:5], np.full(5, -1)).tolist() == [-1] * 5
     assert walk(d, nodes.max(axis=0)[None] + 1.0, np.array([truth[0]])).tolist() == [-1]
+
+
+def test_the_walk_crosses_the_flat_slivers_of_a_hull_of_collinear_points():
+    """A square whose sides are rows of collinear points: Qhull leaves slivers along them, whose transforms are NaN
+    (numpy's barycentric transforms as scipy's: same values, same flat simplices). A walk that starts in a sliver
+    still ends in the simplex that holds the point, and the brute-force search agrees."""
+    side = np.linspace(0, 100, 41)
+    border = np.r_[np.c_[side, 0 * side], np.c_[side, 0 * side + 100], np.c_[0 * side, side], np.c_[0 * side + 100, side]]
+    rng = np.random.default_rng(8)
+    border += rng.normal(0, 1e-12, border.shape)  # nearly collinear, as a densified ring's points are
+    d = Delaunay(np.unique(np.r_[border, rng.uniform(10, 90, (200, 2))], axis=0))
+    mine, theirs = barycentric(d), d.transform
+    flat = np.isnan(theirs).any(axis=(1, 2))
+    assert flat.sum() > 50 and np.array_equal(np.isnan(mine).any(axis=(1, 2)), flat)
+    corners = d.points[d.simplices]
+    e1, e2 = corners[:, 0] - corners[:, 2], corners[:, 1] - corners[:, 2]
+    solid = np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) > 1e-3  # the slivers nearly flat are ill-conditioned
+    assert np.allclose(mine[solid], theirs[solid])
+    lam = np.einsum("pij,pj->pi", mine[solid, :2], corners[solid].mean(axis=1) - mine[solid, 2])
+    assert np.allclose(lam, 1 / 3)
+    points = rng.uniform(1, 99, (500, 2))
+    truth = d.find_simplex(points)
+    start = np.full(len(points), np.flatnonzero(flat)[0])
+    found = walk(d, points, start, transform=mine)
+    assert np.array_equal(found, truth)
+    assert np.array_equal(search(mine, points), truth)
 
 
 def test_edges_too_short_for_qhull_are_not_counted_lost():
