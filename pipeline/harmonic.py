@@ -122,8 +122,8 @@ class _Shape:
         """The map to the disk at ``points``, linear in each triangle, and which points lie inside the ring.
         ``start``: a simplex of the Delaunay near each point, walked from (:func:`pipeline.triangulation.walk`;
         scipy's search otherwise)."""
-        if start is None:  # from a simplex at the nearest vertex of the ring (the points are near it)
-            start = self._incident[self.tree.query(points)[1]]
+        if start is None:  # from a simplex at the nearest node
+            start = self._incident[self._nodes_tree.query(points)[1]]
         simplex = walk(self.delaunay, points, start, transform=self._transform)
         ok = simplex >= 0
         ok[ok] = self.kept[simplex[ok]]
@@ -140,6 +140,15 @@ class _Shape:
         if getattr(self, "_transform_", None) is None:
             self._transform_ = barycentric(self.delaunay)
         return self._transform_
+
+    @property
+    def _nodes_tree(self):
+        """A k-d tree of the nodes, once."""
+        from scipy.spatial import cKDTree
+
+        if getattr(self, "_nodes_tree_", None) is None:
+            self._nodes_tree_ = cKDTree(self.nodes)
+        return self._nodes_tree_
 
     @property
     def _incident(self):

@@ -186,8 +186,8 @@ def walk(delaunay, points, start, steps=32, *, transform=None):
     """The simplex of a scipy Delaunay holding each of ``points`` (P, 2), -1 beyond its hull: walked from ``start``
     (P,; -1 leaves a point out, as known to lie outside), each step across the edge opposite the most negative
     barycentric coordinate (from a flat simplex, to its neighbour nearest the point); a few steps from a simplex
-    beside the point, and those still walking after ``steps`` are found by :func:`search`. ``transform``:
-    :func:`barycentric`'s, if known."""
+    beside the point, and those still walking after ``steps`` are found by :func:`search` (by scipy's search when
+    there are many). ``transform``: :func:`barycentric`'s, if known."""
     transform = barycentric(delaunay) if transform is None else transform
     simplex = np.asarray(start, np.int64).copy()
     todo = np.flatnonzero(simplex >= 0)
@@ -208,7 +208,7 @@ def walk(delaunay, points, start, steps=32, *, transform=None):
         todo = todo[out]
         simplex[todo] = delaunay.neighbors[simplex[todo], worst[out]]
         todo = todo[simplex[todo] >= 0]
-    simplex[todo] = search(transform, points[todo])
+    simplex[todo] = search(transform, points[todo]) if len(todo) <= 256 else delaunay.find_simplex(points[todo])
     return simplex
 
 
