@@ -203,32 +203,51 @@ def texture_child(pictures, frames):
     pics = [read_picture(p) for p in pictures]
     frames_ = plan.frames(0, plan.t)
     covers = [rasterize(f, canvas) for f in frames_]
-    start = time.perf_counter()
-    tex = Texture(plan, pics)
-    for k, (f, cov) in enumerate(zip(frames_, covers)):
-        tex.draw(k, 0, f, cov, canvas)
-    ours = time.perf_counter() - start
+    from concurrent.futures import ThreadPoolExecutor
+
+    from pipeline.harmonic import DiskMaps
+    from pipeline.stream import DRAWING
+    from pipeline.texture import TIMES, textured
+
+    def timed(setup, draw, threads):  # seconds of setup() and of draw(k, made) for every frame, in order
+        start = time.perf_counter()
+        made = setup()
+        if threads == 1:
+            for k in range(len(frames_)):
+                draw(k, made)
+        else:  # as the command draws them (pipeline.stream.draw)
+            with ThreadPoolExecutor(threads) as pool:
+                list(pool.map(lambda k: draw(k, made), range(len(frames_))))
+        return time.perf_counter() - start
+
+    def texture():
+        tex = Texture(plan, pics)
+        tex.prepare(0, 1)
+        return tex
+
+    def disk():  # the same frames through the disk, as a transition whose composed maps fold goes
+        keys = plan.level_views(plan.frames(0, TIMES))[0]
+        return DiskMaps(keys[[0, -1]], TIMES[[0, -1]]), Texture(plan, pics).pictures
+
+    tex = texture()
     maps = [frame_maps(tex.maps(0, 0), f, t, (0, 0, canvas.width, canvas.height), canvas.affine)
             for f, t in zip(frames_[:: max(1, len(frames_) // 8)], plan.t[:: max(1, len(frames_) // 8)])]
     rgb = tex.pictures
-    start = time.perf_counter()
-    for k in range(len(frames_)):
+
+    def floor(k, _):  # OpenCV alone, the maps given
         s, g = maps[k % len(maps)]
         t = float(plan.t[k])
         a = cv2.remap(rgb[0], s, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         b = cv2.remap(rgb[1], g, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         cv2.merge([cv2.addWeighted(a, 1 - t, b, t, 0.0), covers[k]])
-    floor = time.perf_counter() - start
-    from pipeline.harmonic import DiskMaps
-    from pipeline.texture import TIMES, textured
 
-    start = time.perf_counter()  # the same frames through the disk, as a transition whose composed maps fold goes
-    keys = plan.level_views(plan.frames(0, TIMES))[0]
-    disk = DiskMaps(keys[[0, -1]], TIMES[[0, -1]])
-    for f, t, cov in zip(frames_, plan.t, covers):
-        textured(disk, f, float(t), tex.pictures, cov, canvas.affine)
-    disk_time = time.perf_counter() - start
-    print(json.dumps({"ours": ours, "floor": floor, "disk": disk_time, "frames": len(frames_)}))
+    out = {"frames": len(frames_), "threads": DRAWING}
+    for n in (1, DRAWING):
+        out[f"ours{n}"] = timed(texture, lambda k, tex: tex.draw(k, 0, frames_[k], covers[k], canvas), n)
+        out[f"floor{n}"] = timed(lambda: None, floor, n)
+        out[f"disk{n}"] = timed(disk, lambda k, d: textured(d[0], frames_[k], float(plan.t[k]), d[1], covers[k],
+                                                           canvas.affine), n)
+    print(json.dumps(out))
 
 
 def texture(frames, memory_frames, repeat):
@@ -242,14 +261,16 @@ def texture(frames, memory_frames, repeat):
             p = subprocess.run([sys.executable, __file__, "--texture-child", *pictures, str(frames)], capture_output=True,
                                text=True, check=True)
             runs.append(json.loads(p.stdout.strip().splitlines()[-1]))
-        r = min(runs, key=lambda x: x["ours"])
-        n = r["frames"]
-        print("| the warp of every frame | ms a frame (set-up included) | OpenCV alone, maps given (ms a frame) | ratio |")
-        print("|---|---:|---:|---:|")
-        print(f"| pipeline.texture.Texture | {1000 * r['ours'] / n:.1f} | {1000 * r['floor'] / n:.1f} "
-              f"| {r['ours'] / r['floor']:.1f} |")
-        print(f"| the same frames through the disk (pipeline.harmonic.DiskMaps) | {1000 * r['disk'] / n:.1f} "
-              f"| {1000 * r['floor'] / n:.1f} | {r['disk'] / r['floor']:.1f} |")
+        r = {key: min(run[key] for run in runs) for key in runs[0]}  # each figure's best run
+        n, two = r["frames"], r["threads"]
+        print(f"| the warp of every frame (ms a frame, set-up included) | one thread | {two} threads, as the command "
+              f"draws | OpenCV alone, maps given: one thread | {two} threads | ratio, {two} threads |")
+        print("|---|---:|---:|---:|---:|---:|")
+        for name, key in (("pipeline.texture.Texture", "ours"),
+                          ("the same frames through the disk (pipeline.harmonic.DiskMaps)", "disk")):
+            print(f"| {name} | {1000 * r[key + '1'] / n:.1f} | {1000 * r[f'{key}{two}'] / n:.1f} "
+                  f"| {1000 * r['floor1'] / n:.1f} | {1000 * r[f'floor{two}'] / n:.1f} "
+                  f"| {r[f'{key}{two}'] / r[f'floor{two}']:.1f} |")
         print("\n| output | untextured command (s) | textured command (s) | ratio |")
         print("|---|---:|---:|---:|")
         for fmt in ("mp4", "gif"):
