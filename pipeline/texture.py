@@ -418,8 +418,8 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
 
 #: A transition of one ring whose composed maps fold in more than this share of a key frame's grid goes through the
 #: disk. In scripts/texture_trial.py: spiral to circle 85% and spring to frog 27%, where the composed maps fold over
-#: 1.3 to 1.6% seen; camel to horse 15% (0.22% seen, 0.05 through the disk, but README's camel-to-horse command
-#: took 10.6 s and 498 MB through it against 2.9 s and 148 MB), France to Germany 3%, star to circle 2%.
+#: 1.3 to 1.6% seen; camel to horse 15% (0.22% seen, 0.01 through the disk, but README's camel-to-horse command
+#: takes 3.5 s and 540 to 680 MB through it against 0.76 s and 170 MB), France to Germany 3%, star to circle 2%.
 FOLDS = 0.2
 
 
