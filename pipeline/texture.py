@@ -387,8 +387,7 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
     >>> sq = np.array([[3.5, 3.5], [27.5, 3.5], [27.5, 27.5], [3.5, 27.5]])
     >>> cov = np.zeros((32, 32), np.uint8); cov[4:28, 4:28] = 255
     >>> maps = TransitionMaps(np.stack([sq, sq]), np.array([0.0, 1.0]))
-    >>> rgb = np.ascontiguousarray(pic[..., :3])
-    >>> out = textured(maps, sq, 0.0, (rgb, rgb), cov, np.array([[1., 0., 0.], [0., 1., 0.]]))
+    >>> out = textured(maps, sq, 0.0, (pic, pic), cov, np.array([[1., 0., 0.], [0., 1., 0.]]))
     >>> out[10, 10].tolist(), out[1, 1].tolist()
     ([200, 50, 10, 255], [0, 0, 0, 0])
     """
@@ -397,8 +396,7 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
     from .writers import colour_over, solid
 
     coverage = np.asarray(coverage, np.uint8)
-    h, w = coverage.shape
-    out = np.zeros((h, w, 4), np.uint8) if background is None else solid((h, w), background)
+    out = np.zeros(coverage.shape + (4,), np.uint8) if background is None else solid(coverage.shape, background)
     x, y, bw, bh = cv2.boundingRect(coverage)
     if bw == 0:
         return out
@@ -406,8 +404,7 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
         grid = 2 * GRID if max(bw, bh) >= LARGE else GRID
     rgb = _mix(maps, frame, t, pictures, (x, y, x + bw, y + bh), to_pixels, grid)
     alpha = np.ascontiguousarray(coverage[y : y + bh, x : x + bw])
-    if rgb.shape[2] == 4:
-        rgb = cv2.cvtColor(rgb, cv2.COLOR_RGBA2RGB)
+    rgb = cv2.cvtColor(rgb, cv2.COLOR_RGBA2RGB) if rgb.shape[2] == 4 else rgb
     if background is None:
         rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn
         out[y : y + bh, x : x + bw] = cv2.merge([rgb, alpha])
