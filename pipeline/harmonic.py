@@ -242,6 +242,10 @@ class DiskMaps:
         self.step = step
         from concurrent.futures import ThreadPoolExecutor
 
+        import matplotlib.path  # noqa: F401 - loaded here, not by both threads at once (matplotlib then raised
+        import scipy.sparse.linalg  # noqa: F401 - "partially initialized module", as packages importing each
+        import scipy.spatial  # noqa: F401 - other's parts can when two threads import them first)
+
         with ThreadPoolExecutor(1, thread_name_prefix="pipeline-disk") as pool:  # the two tables side by side
             target = pool.submit(self._table, keys[-1])
             self.tables = [self._table(keys[0]), target.result()]

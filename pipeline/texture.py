@@ -162,6 +162,8 @@ class TransitionMaps:
         self.folds = 0.0  # the largest share of a key frame's grid points inside it that touch a folded cell
         from concurrent.futures import ThreadPoolExecutor
 
+        import scipy.spatial  # noqa: F401 - loaded here, not by both chains at once (see pipeline.harmonic.DiskMaps)
+
         with ThreadPoolExecutor(1, thread_name_prefix="pipeline-texture") as pool:  # the two chains side by side
             target = pool.submit(self._compose, range(last - 1, -1, -1), +1)  # key j's plane to the target picture
             self.to_source = self._compose(range(1, last + 1), -1)  # and to the source's

@@ -113,16 +113,18 @@ def jacobian(m):
             - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
 
 
-def cell_pieces(mapping, inside, cell=14):
-    """For each cell of a checkerboard warped by ``mapping``, the pieces of 4 px or more it is seen in within ``inside``
-    (pieces: pixels of one cell joined through their 8 neighbours, by scipy's connected components): a dict."""
+def cell_pieces(mapping, inside, cell=14, domain=None):
+    """For each cell of a checkerboard warped by ``mapping``, the pieces it is seen in with 4 px or more within
+    ``inside`` (pieces: pixels of one cell joined through their 8 neighbours within ``domain``, by default
+    ``inside``, by scipy's connected components): a dict."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     ids = (np.floor(mapping[..., 1] / cell).astype(np.int64) * 100_003 + np.floor(mapping[..., 0] / cell).astype(np.int64))
+    domain = inside if domain is None else domain | inside
     h, w = inside.shape
     index = np.full((h, w), -1)
-    index[inside] = np.arange(inside.sum())
+    index[domain] = np.arange(domain.sum())
     rows, cols = [], []
     for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):
         a = index[max(0, -dy) : h - max(0, dy), max(0, -dx) : w - max(0, dx)]
@@ -132,12 +134,12 @@ def cell_pieces(mapping, inside, cell=14):
         join = (a >= 0) & (b >= 0) & (ia == ib)
         rows.append(a[join])
         cols.append(b[join])
-    n = int(inside.sum())
+    n = int(domain.sum())
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
     _, piece = connected_components(graph, directed=False)
-    size = np.bincount(piece)
-    cell_of = ids[inside]
+    size = np.bincount(piece, weights=inside[domain], minlength=piece.max() + 1)  # its pixels within inside
+    cell_of = ids[domain]
     big = np.flatnonzero(size >= 4)
     first = np.zeros(len(size), np.int64)
     first[piece] = cell_of  # the cell of each piece (all its pixels share it)
@@ -145,9 +147,9 @@ def cell_pieces(mapping, inside, cell=14):
     return dict(zip(cells.tolist(), counts.tolist()))
 
 
-def torn_cells(mapping, inside, baseline):
+def torn_cells(mapping, inside, baseline, domain=None):
     """How many cells are seen in more pieces than in their own picture (``baseline``, :func:`cell_pieces`)."""
-    return sum(count > baseline.get(c, 1) for c, count in cell_pieces(mapping, inside).items())
+    return sum(count > baseline.get(c, 1) for c, count in cell_pieces(mapping, inside, domain=domain).items())
 
 
 def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
@@ -157,11 +159,14 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     maps = kind(pipeline.morph(src, tgt, TIMES))
     h, w = a.shape
     canvas = Canvas(w, h)
-    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0}
+    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0}
     identity = np.stack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)), axis=-1)
     erode = np.ones((5, 5), np.uint8)
-    baseline = cell_pieces(identity, cv2.erode(a.astype(np.uint8), erode).astype(bool))  # cells cut by the outline
-    baseline.update(cell_pieces(identity + 1e5, cv2.erode(b.astype(np.uint8), erode).astype(bool)))
+    baseline, joined = {}, {}  # the cells the pictures' own outlines cut, seen within them or joined beyond them
+    for shift, m in ((0, a), (1e5, b)):
+        m = m.astype(np.uint8)
+        baseline.update(cell_pieces(identity + shift, cv2.erode(m, erode).astype(bool)))
+        joined.update(cell_pieces(identity + shift, cv2.erode(m, erode).astype(bool), domain=cv2.dilate(m, erode) > 0))
     for t, f in zip(np.linspace(0, 1, frames), pipeline.morph(src, tgt, np.linspace(0, 1, frames))):
         cov = rasterize(f, canvas)
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
@@ -178,9 +183,12 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
         worst["seen"] = max(worst["seen"], 100 * float(seen[inside].mean()))
         dominant = np.where((weight >= 0.5)[..., None], s, g + 1e5)  # the target's cells apart from the source's
         worst["torn"] = max(worst["torn"], torn_cells(dominant, inside, baseline))
+        beyond = cv2.dilate((cov > 0).astype(np.uint8), erode) > 0  # the silhouette and 2 px beyond it
+        worst["joined"] = max(worst["joined"], torn_cells(dominant, inside, joined, beyond))
     m = worst["map"]
     kind_name = "disk" if isinstance(maps, DiskMaps) else "composed"
-    print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} |", flush=True)
+    print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} "
+          f"| {worst['joined']} |", flush=True)
 
 
 KINDS = {"auto": choose_maps, "disk": lambda keys: DiskMaps(keys[[0, -1]], TIMES[[0, -1]]),
@@ -196,8 +204,9 @@ def main():
                     help="the interior map: as the command chooses it (pipeline.texture.choose_maps, the default), "
                          "through the disk (pipeline.harmonic) or the composed mean value maps")
     args = ap.parse_args()
-    print("| pair | --match | map | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells |")
-    print("|---|---|---|---:|---:|---:|---:|")
+    print("| pair | --match | map | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells "
+          "| torn, joined beyond the edge |")
+    print("|---|---|---|---:|---:|---:|---:|---:|")
     for name, (a, b) in pairs().items():
         if args.only is None or args.only.lower() in name.lower():
             trial(name, a, b, args.frames, match=MATCH.get(name, "minx"),
