@@ -212,7 +212,7 @@ def walk(delaunay, points, start, steps=32, *, transform=None):
     return simplex
 
 
-def search(transform, points, chunk=64):
+def search(transform, points, chunk=16):
     """The first simplex holding each of ``points`` (P, 2) by their barycentric coordinates in every simplex
     (:func:`barycentric`'s ``transform``; flat ones hold none), -1 where none does: for the few a walk leaves."""
     found = np.full(len(points), -1, np.int64)
