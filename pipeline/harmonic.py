@@ -120,8 +120,8 @@ class _Shape:
 
     def linear(self, points, start=None):
         """The map to the disk at ``points``, linear in each triangle, and which points lie inside the ring.
-        ``start``: a simplex of the Delaunay near each point, walked from (:func:`pipeline.triangulation.walk`;
-        scipy's search otherwise)."""
+        ``start``: a simplex of the Delaunay near each point, walked from (:func:`pipeline.triangulation.walk`; by
+        default one at the point's nearest node)."""
         if start is None:  # from a simplex at the nearest node
             start = self._incident[self._nodes_tree.query(points)[1]]
         simplex = walk(self.delaunay, points, start, transform=self._transform)
