@@ -80,6 +80,33 @@ def _circle_mask(side=320):
     return mask.astype(bool)
 
 
+def _limb_mask(angle, side=320):
+    """A disc with a limb 7 px wide and 145 px long at ``angle`` degrees (scripts/texture_trial.py's, at 320 px)."""
+    mask = np.zeros((side, side), np.uint8)
+    cv2.circle(mask, (125, 190), 56, 1, -1)
+    a = np.radians(angle)
+    cv2.line(mask, (125, 190), (int(125 + 145 * np.cos(a)), int(190 - 145 * np.sin(a))), 1, thickness=7)
+    return mask.astype(bool)
+
+
+def test_the_map_does_not_fold_on_a_thin_limb_turning_by_90_degrees():
+    """The limb turns about its disc (--match shift): the Jacobian of both maps is positive inside every frame eroded
+    by 2 px, the limb's thin part too."""
+    from pipeline.contour import largest_contour
+
+    src = pipeline.resample(largest_contour(_limb_mask(0)), 768)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(_limb_mask(90)), 768), match="shift")
+    times = np.linspace(0, 1, KEYS + 1)
+    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
+    canvas = Canvas(320, 320)
+    ts = np.linspace(0, 1, 9)
+    for t, f in zip(ts, pipeline.morph(src, tgt, ts)):
+        inside = _eroded(rasterize(f, canvas) > 127)
+        assert inside.sum() > 5000
+        for m in frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine):
+            assert (jacobian(m)[inside] > 0).all(), t
+
+
 @pytest.mark.parametrize("shape", [_star_mask, _c_mask])
 def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle(shape):
     """The Jacobian of both maps is positive inside every frame eroded by 2 px (where the source, or the target, is
