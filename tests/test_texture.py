@@ -89,13 +89,17 @@ def _limb_mask(angle, side=320):
     return mask.astype(bool)
 
 
-def test_the_map_does_not_fold_on_a_thin_limb_turning_by_90_degrees():
-    """The limb turns about its disc (--match shift): the Jacobian of both maps is positive inside every frame eroded
-    by 2 px, the limb's thin part too."""
+@pytest.mark.parametrize("pair", ["star", "C", "limb"])
+def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle_or_on_a_turning_limb(pair):
+    """The Jacobian of both maps is positive inside every frame eroded by 2 px (where the source, or the target, is
+    seen at all): a star and a C to a circle, and a thin limb turning about its disc (``--match shift``), its thin
+    part too; scripts/texture_trial.py measures where it does fold."""
     from pipeline.contour import largest_contour
 
-    src = pipeline.resample(largest_contour(_limb_mask(0)), 768)
-    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(_limb_mask(90)), 768), match="shift")
+    masks, match = {"star": ((_star_mask(), _circle_mask()), "minx"), "C": ((_c_mask(), _circle_mask()), "minx"),
+                    "limb": ((_limb_mask(0), _limb_mask(90)), "shift")}[pair]
+    src = pipeline.resample(largest_contour(masks[0]), 768)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 768), match=match)
     times = np.linspace(0, 1, KEYS + 1)
     maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
     canvas = Canvas(320, 320)
@@ -103,24 +107,6 @@ def test_the_map_does_not_fold_on_a_thin_limb_turning_by_90_degrees():
     for t, f in zip(ts, pipeline.morph(src, tgt, ts)):
         inside = _eroded(rasterize(f, canvas) > 127)
         assert inside.sum() > 5000
-        for m in frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine):
-            assert (jacobian(m)[inside] > 0).all(), t
-
-
-@pytest.mark.parametrize("shape", [_star_mask, _c_mask])
-def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle(shape):
-    """The Jacobian of both maps is positive inside every frame eroded by 2 px (where the source, or the target, is
-    seen at all); scripts/texture_trial.py measures where it does fold."""
-    from pipeline.contour import largest_contour
-
-    src = pipeline.resample(largest_contour(shape()), 768)
-    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(_circle_mask()), 768))
-    times = np.linspace(0, 1, KEYS + 1)
-    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
-    canvas = Canvas(320, 320)
-    ts = np.linspace(0, 1, 9)
-    for t, f in zip(ts, pipeline.morph(src, tgt, ts)):
-        inside = _eroded(rasterize(f, canvas) > 127)
         for m, weight in zip(frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine), (1 - t, t)):
             if weight > 0:
                 assert (jacobian(m)[inside] > 0).all(), t
