@@ -26,6 +26,8 @@ Polygons follow the package's convention (``(n, 2)`` float64, closed, last verte
 the pictures' pixel coordinates, pixel (r, c) centred at (c, r)), one ring here.
 """
 
+from functools import cached_property
+
 import numpy as np
 
 from .geometry import signed_area
@@ -123,7 +125,7 @@ class _Shape:
         ``start``: a simplex of the Delaunay near each point, walked from (:func:`pipeline.triangulation.walk`; by
         default one at the point's nearest node)."""
         if start is None:  # from a simplex at the nearest node
-            start = self._incident[self._nodes_tree.query(points)[1]]
+            start = self.delaunay.vertex_to_simplex[self._nodes_tree.query(points)[1]]
         simplex = walk(self.delaunay, points, start, transform=self._transform)
         ok = simplex >= 0
         ok[ok] = self.kept[simplex[ok]]
@@ -134,41 +136,26 @@ class _Shape:
             out[ok] = p[:, :1] * a[:, 0] + p[:, 1:] * a[:, 1] + a[:, 2]
         return out, ok
 
-    @property
+    @cached_property
     def _transform(self):
-        """The Delaunay's barycentric transforms (:func:`pipeline.triangulation.barycentric`), once."""
-        if getattr(self, "_transform_", None) is None:
-            self._transform_ = barycentric(self.delaunay)
-        return self._transform_
+        """The Delaunay's barycentric transforms (:func:`pipeline.triangulation.barycentric`)."""
+        return barycentric(self.delaunay)
 
-    @property
+    @cached_property
     def _nodes_tree(self):
-        """A k-d tree of the nodes, once."""
+        """A k-d tree of the nodes."""
         from scipy.spatial import cKDTree
 
-        if getattr(self, "_nodes_tree_", None) is None:
-            self._nodes_tree_ = cKDTree(self.nodes)
-        return self._nodes_tree_
+        return cKDTree(self.nodes)
 
-    @property
-    def _incident(self):
-        """A simplex at each node, once."""
-        if getattr(self, "_incident_", None) is None:
-            self._incident_ = np.full(len(self.nodes), -1, np.int64)
-            self._incident_[self.delaunay.simplices.ravel()] = np.repeat(np.arange(len(self.delaunay.simplices)), 3)
-        return self._incident_
-
-    @property
+    @cached_property
     def _affine(self):
         """Each simplex's map to the disk as (S, 3, 2): a point p goes to p_x a[0] + p_y a[1] + a[2] (the barycentric
         coordinates folded in once: three numbers a point to gather instead of fifteen)."""
-        if getattr(self, "_affine_", None) is None:
-            d = self.delaunay
-            m, r = self._transform[:, :2], self._transform[:, 2]  # lam_i = m_i . (p - r), i = 0, 1; lam_2 = 1 - ...
-            u = self.uv[d.simplices]
-            c = np.einsum("sik,sij->sjk", u[:, :2] - u[:, 2:], m)  # the linear part: uv = u_2 + c (p - r)
-            self._affine_ = np.concatenate([c, (u[:, 2] - np.einsum("sjk,sj->sk", c, r))[:, None]], axis=1)
-        return self._affine_
+        m, r = self._transform[:, :2], self._transform[:, 2]  # lam_i = m_i . (p - r), i = 0, 1; lam_2 = 1 - lam_0 - lam_1
+        u = self.uv[self.delaunay.simplices]
+        c = np.einsum("sik,sij->sjk", u[:, :2] - u[:, 2:], m)  # the linear part: uv = u_2 + c (p - r)
+        return np.concatenate([c, (u[:, 2] - np.einsum("sjk,sj->sk", c, r))[:, None]], axis=1)
 
     def pixels(self, box, to_pixels, cells=None):
         """The simplex of the Delaunay inside the ring at each output pixel of ``box`` (x0, y0, x1, y1), -1 where there
