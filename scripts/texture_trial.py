@@ -12,8 +12,13 @@ silhouette eroded by 2 px:
   :func:`pipeline.texture.fold_weights` gave the other picture the places where one map folds;
 * torn cells: checkerboard cells (14 px, one colour each) of the picture seen most at each pixel
   that show in more pieces (8-connected, of 4 px and up) than in their own picture, where the
-  outline may cut a cell already -- a folded map shows a cell twice. All figures are the worst
-  frame's.
+  outline may cut a cell already -- a folded map shows a cell twice;
+* torn, joined beyond the edge: the same, a cell's pieces in the frame joined through pixels up
+  to 2 px beyond its silhouette (the frame's outline cuts a cell where the picture's does not, and
+  the piece beyond comes back), against its pieces within its own picture (two parts of a shape
+  close in the picture part in the frames, and a cell across the gap between them was in two
+  pieces already). All figures are the worst frame's, on a canvas a quarter larger on each side
+  than the pictures (a cell the canvas cut would count as torn).
 
 Run: ``python scripts/texture_trial.py [--frames 21] [--map auto|disk|mvc] [--only spiral]``.
 """
@@ -97,12 +102,14 @@ def pairs():
 
 
 def _common(a, b):
-    """Both masks on one canvas (the larger of each side), top left."""
+    """Both masks on one canvas (the larger of each side, and a quarter of it on each side: a frame between them may
+    reach beyond both, and a cell the canvas cut would count as torn), at the same place."""
     h, w = max(a.shape[0], b.shape[0]), max(a.shape[1], b.shape[1])
+    pad = max(h, w) // 4
     out = []
     for m in (a, b):
-        big = np.zeros((h, w), bool)
-        big[: m.shape[0], : m.shape[1]] = m
+        big = np.zeros((h + 2 * pad, w + 2 * pad), bool)
+        big[pad : pad + m.shape[0], pad : pad + m.shape[1]] = m
         out.append(big)
     return out
 
@@ -162,11 +169,9 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0}
     identity = np.stack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)), axis=-1)
     erode = np.ones((5, 5), np.uint8)
-    baseline, joined = {}, {}  # the cells the pictures' own outlines cut, seen within them or joined beyond them
+    baseline = {}  # the pieces the pictures' own outlines cut the cells into
     for shift, m in ((0, a), (1e5, b)):
-        m = m.astype(np.uint8)
-        baseline.update(cell_pieces(identity + shift, cv2.erode(m, erode).astype(bool)))
-        joined.update(cell_pieces(identity + shift, cv2.erode(m, erode).astype(bool), domain=cv2.dilate(m, erode) > 0))
+        baseline.update(cell_pieces(identity + shift, cv2.erode(m.astype(np.uint8), erode).astype(bool)))
     for t, f in zip(np.linspace(0, 1, frames), pipeline.morph(src, tgt, np.linspace(0, 1, frames))):
         cov = rasterize(f, canvas)
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
@@ -184,7 +189,7 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
         dominant = np.where((weight >= 0.5)[..., None], s, g + 1e5)  # the target's cells apart from the source's
         worst["torn"] = max(worst["torn"], torn_cells(dominant, inside, baseline))
         beyond = cv2.dilate((cov > 0).astype(np.uint8), erode) > 0  # the silhouette and 2 px beyond it
-        worst["joined"] = max(worst["joined"], torn_cells(dominant, inside, joined, beyond))
+        worst["joined"] = max(worst["joined"], torn_cells(dominant, inside, baseline, beyond))
     m = worst["map"]
     kind_name = "disk" if isinstance(maps, DiskMaps) else "composed"
     print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} "
