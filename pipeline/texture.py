@@ -32,7 +32,7 @@ from .validity import ring_areas
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
            "warp", "textured",
-           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS"]
+           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS", "SMOOTH"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
 MAP_VERTICES = 128
@@ -43,6 +43,15 @@ GRID = 8
 #: of France to Germany at 1024x1024, 31 ms against 57; in scripts/texture_trial.py the share seen
 #: folded stayed 0.02%).
 LARGE = 768
+#: The maps through the disk are smoothed by a Gaussian of this many output pixels (its sigma). Where a shape is thin
+#: and long, its picture's map to the disk crowds it into slivers finer than a pixel of the frame, and the map read
+#: pixel by pixel jumps from one to the next. In scripts/texture_trial.py (through the disk, 768 / 1536 / 3072
+#: points), the worst frame's source map folded in 0.37 / 0.47 / 0.52% of the spring to frog, 0.12 / 0.11 / 0.14
+#: smoothed, and in 0.04 / 0.22 / 0.59% of the spiral to circle, 0.10 / 0.10 / 0.09; its torn cells (joined beyond
+#: the edge) went from 6 / 10 / 9 to 3 / 3 / 1. The cost: where the gaps between coils are narrower than the
+#: Gaussian, the map mixes across them (the spring's first frames, 0.01% folded, 0.08 smoothed). Wider, it folds
+#: more (1.5: 0.14 and 0.18% at 1536).
+SMOOTH = 1.0
 #: Pixels of the pictures between the grid points of the key frames' maps, at most (a 32nd of the
 #: shapes' extent, at least 8: in scripts/texture_trial.py finer grids folded more, through more
 #: resamplings, and 16 took a quarter of the set-up of 8).
@@ -326,8 +335,15 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
     if shape is not None:
         sharpened(fine_uv, shape, smooth.reshape(ny, nx), (inside | band).reshape(ny, nx), grid, (x0, y0), to_pixels)
     identity = points.astype(np.float32)  # a picture's own map at its end
-    return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1) else maps.lookup(side, fine_uv)
+    return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1) else _smoothed(maps.lookup(side, fine_uv))
             for side in (0, 1)]
+
+
+def _smoothed(mapping):
+    """A map (h, w, 2) float32 smoothed by OpenCV's Gaussian of :data:`SMOOTH` pixels (an affine map stays as it is)."""
+    import cv2
+
+    return cv2.GaussianBlur(mapping, (0, 0), SMOOTH, borderType=cv2.BORDER_REPLICATE)
 
 
 def warp(picture, mapping):

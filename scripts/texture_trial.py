@@ -20,7 +20,7 @@ silhouette eroded by 2 px:
   pieces already). All figures are the worst frame's, on a canvas a quarter larger on each side
   than the pictures (a cell the canvas cut would count as torn).
 
-Run: ``python scripts/texture_trial.py [--frames 21] [--map auto|disk|mvc] [--only spiral]``.
+Run: ``python scripts/texture_trial.py [--frames 21] [--points 1536] [--map auto|disk|mvc] [--only spiral]``.
 """
 
 import argparse
@@ -205,6 +205,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=21)
     ap.add_argument("--only", help="run the pairs whose name holds this")
+    ap.add_argument("--points", type=int, default=1536, help="the contours' points (default 1536)")
     ap.add_argument("--map", choices=("auto", "disk", "mvc"), default="auto",
                     help="the interior map: as the command chooses it (pipeline.texture.choose_maps, the default), "
                          "through the disk (pipeline.harmonic) or the composed mean value maps")
@@ -214,8 +215,7 @@ def main():
     print("|---|---|---|---:|---:|---:|---:|---:|")
     for name, (a, b) in pairs().items():
         if args.only is None or args.only.lower() in name.lower():
-            trial(name, a, b, args.frames, match=MATCH.get(name, "minx"),
-                  kind=KINDS[args.map])
+            trial(name, a, b, args.frames, match=MATCH.get(name, "minx"), points=args.points, kind=KINDS[args.map])
 
 
 if __name__ == "__main__":

@@ -92,21 +92,38 @@ def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle
     assert off[cover].mean() < 0.03  # (from the coarse grid instead, 16%)
 
 
-def test_the_thin_coils_of_a_spring_are_mapped_pixel_by_pixel():
+@pytest.fixture(scope="module")
+def spring_frog():
+    """Spring to frog at 1536 points through the disk, and a canvas that holds both."""
+    src = archive_contour("spring-1", 1536)
+    tgt = pipeline.correspond(src, archive_contour("frog-1", 1536))
+    w, h = (np.ceil(np.maximum(src.max(axis=0), tgt.max(axis=0))) + 8).astype(int)
+    return src, tgt, DiskMaps(np.stack([src, tgt]), np.array([0.0, 1.0])), Canvas(int(w), int(h))
+
+
+def _spring_maps(spring_frog, t):
+    src, tgt, maps, canvas = spring_frog
+    f = pipeline.morph(src, tgt, np.array([t]))[0]
+    inside = cv2.erode((rasterize(f, canvas) > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    return frame_maps(maps, f, t, (0, 0, canvas.width, canvas.height), canvas.affine), inside
+
+
+def test_the_thin_coils_of_a_spring_are_mapped_pixel_by_pixel(spring_frog):
     """Spring to frog at t = 0.05, the frame nearly the spring: a cell of the output grid spans coils far apart on the
     disk, so there each pixel takes the frame's triangulation itself (pipeline.harmonic.sharpened), and the two maps
     fold together (where neither picture can stand in for the other) in at most 0.05% of the frame, eroded by 2 px
     (upsampled from the grid alone: 0.45%)."""
-    src = archive_contour("spring-1", 1536)
-    tgt = pipeline.correspond(src, archive_contour("frog-1", 1536))
-    maps = DiskMaps(np.stack([src, tgt]), np.array([0.0, 1.0]))
-    w, h = (np.ceil(np.maximum(src.max(axis=0), tgt.max(axis=0))) + 8).astype(int)
-    canvas = Canvas(int(w), int(h))
-    f = pipeline.morph(src, tgt, np.array([0.05]))[0]
-    inside = cv2.erode((rasterize(f, canvas) > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
-    s, g = frame_maps(maps, f, 0.05, (0, 0, int(w), int(h)), canvas.affine)
+    (s, g), inside = _spring_maps(spring_frog, 0.05)
     both = (jacobian(s) <= 0) & (jacobian(g) <= 0)
     assert both[inside].mean() <= 0.0005
+
+
+def test_a_picture_squeezed_into_slivers_is_read_through_a_smoothed_map(spring_frog):
+    """Spring to frog at t = 0.95, the frame nearly the frog: the spring's picture is crowded into slivers finer than a
+    pixel, and its map read pixel by pixel folds in 0.48% of the frame; smoothed (pipeline.texture.SMOOTH), in at
+    most 0.2% (0.11)."""
+    (s, _), inside = _spring_maps(spring_frog, 0.95)
+    assert (jacobian(s)[inside] <= 0).mean() <= 0.002
 
 
 @pytest.mark.parametrize("n", [768, 30, -768])  # 30: a coarse level's long edges; -768: the ring clockwise
