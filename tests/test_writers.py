@@ -241,3 +241,17 @@ def test_textured_gif_colours_are_the_nearest_of_the_palette():
     d = ((centres[:, None, :] - colours[None].astype(np.int64)) ** 2).sum(-1)
     assert table.shape == (32768,) and table.dtype == np.uint8
     assert np.array_equal(d[np.arange(len(d)), table], d.min(axis=1))
+
+
+@pytest.mark.parametrize("background", [(0, 0, 0), (255, 255, 255), (10, 200, 37)])
+def test_colours_over_a_background_are_each_share_rounded_then_added(background):
+    """Every alpha from 0 to 255 at random colours: each pixel is round(c a / 255) + round(b (255 - a) / 255), the
+    colour where the alpha is 255 and the background where it is 0 (computed here in float64)."""
+    from pipeline.writers import colour_over
+
+    rng = np.random.default_rng(3)
+    rgb = rng.integers(0, 256, (64, 256, 3), dtype=np.uint8)
+    alpha = np.tile(np.arange(256, dtype=np.uint8), (64, 1))
+    a = alpha[..., None].astype(np.float64)
+    expected = np.rint(rgb * a / 255) + np.rint(np.asarray(background, np.float64) * (255 - a) / 255)
+    np.testing.assert_array_equal(colour_over(rgb, alpha, background), np.minimum(expected, 255).astype(np.uint8))
