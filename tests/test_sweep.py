@@ -327,7 +327,9 @@ def test_two_quick_ctrl_c_stop_the_sweep(tmp_path, to_group, wait):
 
 
 def test_killed_at_random_moments_and_rerun_it_ends_with_the_rows_of_one_run(tmp_path):
-    """The durability check of the issue: 60 MPEG-7 images, SIGKILL at 10 random moments, rerun each time."""
+    """The durability check of the issue: 60 MPEG-7 images, SIGKILL at 10 random moments, rerun each time (and at more
+    moments while fewer than 3 kills landed in the middle of writing rows: on a loaded machine a run may finish its
+    rows before the kill, and the suite once saw 2)."""
     import tarfile
 
     import numpy as np
@@ -346,7 +348,9 @@ def test_killed_at_random_moments_and_rerun_it_ends_with_the_rows_of_one_run(tmp
     out, cut = tmp_path / "killed", 0
     rng = np.random.default_rng(5)
     count = lambda: len(_rows(out / "results.csv")) if (out / "results.csv").exists() else 0  # noqa: E731
-    for k in range(10):
+    for k in range(20):  # 10 kills, and more (up to 20) until 3 have landed while rows were written
+        if k >= 10 and cut >= 3:
+            break
         before = count()
         with subprocess.Popen(command + [str(out)]) as run:
             if k % 4 == 3:  # now and then a moment during start-up, before any row
