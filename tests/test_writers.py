@@ -255,3 +255,5 @@ def test_colours_over_a_background_are_each_share_rounded_then_added(background)
     a = alpha[..., None].astype(np.float64)
     expected = np.rint(rgb * a / 255) + np.rint(np.asarray(background, np.float64) * (255 - a) / 255)
     np.testing.assert_array_equal(colour_over(rgb, alpha, background), np.minimum(expected, 255).astype(np.uint8))
+    one = colour_over(rgb[:1, 128:129], alpha[:1, 128:129], background)  # a single pixel, as a tiny shape's box
+    np.testing.assert_array_equal(one, np.minimum(expected[:1, 128:129], 255).astype(np.uint8))

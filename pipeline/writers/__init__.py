@@ -107,21 +107,15 @@ def solid(shape, colour):
 
 
 def colour_over(rgb, alpha, background):
-    """:func:`over_background` of colours (H, W, 3) and their alpha (H, W), both uint8, apart: the background, the
-    colours copied where the alpha is 255 (OpenCV), and blended only at the pixels partly covered (numpy; the same
-    roundings as OpenCV's, 0.4 ms at 1024x1024 where multiplying every pixel took 1.5)."""
+    """:func:`over_background` of colours (H, W, 3) and their alpha (H, W), both uint8, apart."""
     import cv2
 
-    out = solid(rgb.shape, background) if any(background) else np.zeros(rgb.shape, np.uint8)
-    out = cv2.copyTo(rgb, cv2.compare(alpha, 255, cv2.CMP_EQ), out)
-    edge = cv2.findNonZero(cv2.inRange(alpha, 1, 254))  # x, y of each, or None
-    if edge is not None:
-        x, y = edge.reshape(-1, 2).T
-        a = alpha[y, x].astype(np.float64)[:, None]
-        front = np.rint(rgb[y, x] * a / 255)
-        back = np.rint(np.asarray(background, np.float64) * (255 - a) / 255)
-        out[y, x] = np.minimum(front + back, 255).astype(np.uint8)
-    return out
+    front = cv2.multiply(rgb, cv2.merge([alpha, alpha, alpha]), scale=1 / 255)
+    if not any(background):
+        return front
+    inverse = cv2.bitwise_not(alpha)
+    back = cv2.multiply(solid(rgb.shape, background), cv2.merge([inverse] * 3), scale=1 / 255)
+    return cv2.add(front, back)
 
 
 def widen_pipe(stream, size=1 << 20):
