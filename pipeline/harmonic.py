@@ -16,7 +16,9 @@ is solved at grid points (the inside nodes of a triangulation of the frame's rin
 :data:`RING` vertices) and upsampled where a grid cell lies inside, away from the ring; in the cells
 along the ring, where a cell may span parts of a thin shape far apart on the disk, each pixel takes
 the triangulation's own map (:func:`sharpened`). The part that varies fast (the disk's thin slivers
-where a shape is thin and long) is read from the tables pixel by pixel. Beyond the outline, in the
+where a shape is thin and long) is read from the tables pixel by pixel, then smoothed by a Gaussian
+of a pixel (:func:`smoothed`: read so, a map jumps between slivers finer than a pixel of the frame,
+and its Jacobian's sign with it). Beyond the outline, in the
 frames and in the tables, each map is reflected through the outline (``2 uv(foot) - uv(mirror
 image)``), so that the pixels beside it interpolate a map that goes on as it does inside (with the
 rim's own point beyond the outline instead, the spiral of scripts/texture_trial.py showed twice the
@@ -45,7 +47,7 @@ from .triangulation import (
     walk,
 )
 
-__all__ = ["DiskMaps", "disk_map", "sharpened", "TABLE", "END_NODES", "RING"]
+__all__ = ["DiskMaps", "disk_map", "sharpened", "smoothed", "TABLE", "END_NODES", "RING", "SMOOTH"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
 #: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
@@ -58,6 +60,15 @@ END_NODES = 30_000
 RING = 1024
 #: Half the side of the square the tables cover (the disk is radius 1).
 REACH = 1.05
+#: The maps through the disk are smoothed by a Gaussian of this many output pixels (its sigma; 0: not smoothed). Where
+#: a shape is thin and long, its picture's map to the disk crowds it into slivers finer than a pixel of the frame, and
+#: the map read pixel by pixel jumps from one to the next. In scripts/texture_trial.py (through the disk, 768 / 1536 /
+#: 3072 points), the worst frame's source map folded in 0.37 / 0.47 / 0.52% of the spring to frog, 0.11 / 0.11 / 0.13
+#: smoothed, and in 0.04 / 0.22 / 0.59% of the spiral to circle, 0.10 / 0.09 / 0.09; the spiral's torn cells (joined
+#: beyond the edge) went from 6 / 10 / 9 to 3 / 3 / 1. The cost: where the gaps between coils are narrower than the
+#: Gaussian, the map mixes across them (the spring's target map at 3072 points, 0.01% folded, 0.10 smoothed). A
+#: wider Gaussian folded more (sigma 1.5 with 9 taps: 0.14 and 0.18% at 1536); 5 taps hold a sigma up to about 1.
+SMOOTH = 1.0
 
 
 def disk_map(nodes, tri, boundary):
@@ -351,6 +362,29 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     uv, inside = shape.linear(points, ids[rows, cols])
     fine[rows[inside], cols[inside]] = uv[inside]
     return fine
+
+
+def smoothed(mapping):
+    """A map (h, w, 2) float32 smoothed by OpenCV's Gaussian of :data:`SMOOTH` pixels, 5 taps (0.8 ms at 1024 x 1024),
+    as if the map went on beyond its box by odd reflection (``2 edge - mirror``, numpy's, on the strips along the
+    edges), so that an affine map stays as it is up to the box's edge; as it is if SMOOTH is 0."""
+    import cv2
+
+    if SMOOTH <= 0:
+        return mapping
+
+    def blurred(part, pads):
+        return cv2.GaussianBlur(np.pad(part, pads + ((0, 0),), mode="reflect", reflect_type="odd"), (5, 5), SMOOTH)
+
+    h, w = mapping.shape[:2]
+    if min(h, w) < 8:
+        return np.ascontiguousarray(blurred(mapping, ((2, 2), (2, 2)))[2:-2, 2:-2])
+    out = cv2.GaussianBlur(mapping, (5, 5), SMOOTH, borderType=cv2.BORDER_REPLICATE)  # right 2 px inside the edge
+    out[:2] = blurred(mapping[:4], ((2, 0), (2, 2)))[2:4, 2:-2]
+    out[-2:] = blurred(mapping[-4:], ((0, 2), (2, 2)))[2:4, 2:-2]
+    out[:, :2] = blurred(mapping[:, :4], ((2, 2), (2, 0)))[2:-2, 2:4]
+    out[:, -2:] = blurred(mapping[:, -4:], ((2, 2), (0, 2)))[2:-2, 2:4]
+    return out
 
 
 def _filled(shape, corners, tri, labels):

@@ -24,7 +24,7 @@ import numpy as np
 
 from .folds import fold_weights, pixel_fold_weights
 from .folds import folded_cells as _folded
-from .harmonic import DiskMaps, sharpened
+from .harmonic import DiskMaps, sharpened, smoothed
 from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
 from .triangulation import nearest_edges
@@ -32,7 +32,7 @@ from .validity import ring_areas
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
            "warp", "textured",
-           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS", "SMOOTH"]
+           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
 MAP_VERTICES = 128
@@ -43,15 +43,6 @@ GRID = 8
 #: of France to Germany at 1024x1024, 31 ms against 57; in scripts/texture_trial.py the share seen
 #: folded stayed 0.02%).
 LARGE = 768
-#: The maps through the disk are smoothed by a Gaussian of this many output pixels (its sigma; 0: not smoothed). Where
-#: a shape is thin and long, its picture's map to the disk crowds it into slivers finer than a pixel of the frame, and
-#: the map read pixel by pixel jumps from one to the next. In scripts/texture_trial.py (through the disk, 768 / 1536 /
-#: 3072 points), the worst frame's source map folded in 0.37 / 0.47 / 0.52% of the spring to frog, 0.11 / 0.11 / 0.13
-#: smoothed, and in 0.04 / 0.22 / 0.59% of the spiral to circle, 0.10 / 0.09 / 0.09; the spiral's torn cells (joined
-#: beyond the edge) went from 6 / 10 / 9 to 3 / 3 / 1. The cost: where the gaps between coils are narrower than the
-#: Gaussian, the map mixes across them (the spring's target map at 3072 points, 0.01% folded, 0.10 smoothed). A
-#: wider Gaussian folded more (sigma 1.5 with 9 taps: 0.14 and 0.18% at 1536); 5 taps hold a sigma up to about 1.
-SMOOTH = 1.0
 #: Pixels of the pictures between the grid points of the key frames' maps, at most (a 32nd of the
 #: shapes' extent, at least 8: in scripts/texture_trial.py finer grids folded more, through more
 #: resamplings, and 16 took a quarter of the set-up of 8).
@@ -325,7 +316,7 @@ def _upsampled(coarse, grid, w, h):
 def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
     """:func:`frame_maps` through the disk, from its grid ``points`` (ny, nx, 2) and which of them lie inside and
     beside the frame (``near``): the disk points upsampled (exact along the ring, :func:`pipeline.harmonic.sharpened`),
-    each picture's table read at every pixel."""
+    each picture's table read at every pixel and smoothed (:func:`pipeline.harmonic.smoothed`)."""
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
     ny, nx = points.shape[:2]
@@ -335,31 +326,9 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
     if shape is not None:
         sharpened(fine_uv, shape, smooth.reshape(ny, nx), (inside | band).reshape(ny, nx), grid, (x0, y0), to_pixels)
     identity = points.astype(np.float32)  # a picture's own map at its end
-    return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1) else _smoothed(maps.lookup(side, fine_uv))
-            for side in (0, 1)]
+    return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1)
+            else smoothed(maps.lookup(side, fine_uv)) for side in (0, 1)]
 
-
-def _smoothed(mapping):
-    """A map (h, w, 2) float32 smoothed by OpenCV's Gaussian of :data:`SMOOTH` pixels, 5 taps (0.8 ms at 1024 x 1024),
-    as if the map went on beyond its box by odd reflection (``2 edge - mirror``, numpy's, on the strips along the
-    edges), so that an affine map stays as it is up to the box's edge; as it is if SMOOTH is 0."""
-    import cv2
-
-    if SMOOTH <= 0:
-        return mapping
-
-    def blurred(part, pads):
-        return cv2.GaussianBlur(np.pad(part, pads + ((0, 0),), mode="reflect", reflect_type="odd"), (5, 5), SMOOTH)
-
-    h, w = mapping.shape[:2]
-    if min(h, w) < 8:
-        return np.ascontiguousarray(blurred(mapping, ((2, 2), (2, 2)))[2:-2, 2:-2])
-    out = cv2.GaussianBlur(mapping, (5, 5), SMOOTH, borderType=cv2.BORDER_REPLICATE)  # right 2 px inside the edge
-    out[:2] = blurred(mapping[:4], ((2, 0), (2, 2)))[2:4, 2:-2]
-    out[-2:] = blurred(mapping[-4:], ((0, 2), (2, 2)))[2:4, 2:-2]
-    out[:, :2] = blurred(mapping[:, :4], ((2, 2), (2, 0)))[2:-2, 2:4]
-    out[:, -2:] = blurred(mapping[:, -4:], ((2, 2), (0, 2)))[2:-2, 2:4]
-    return out
 
 
 def warp(picture, mapping):

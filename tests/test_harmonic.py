@@ -120,7 +120,7 @@ def test_the_thin_coils_of_a_spring_are_mapped_pixel_by_pixel(spring_frog):
 
 def test_a_picture_squeezed_into_slivers_is_read_through_a_smoothed_map(spring_frog):
     """Spring to frog at t = 0.95, the frame nearly the frog: the spring's picture is crowded into slivers finer than a
-    pixel, and its map read pixel by pixel folds in 0.48% of the frame; smoothed (pipeline.texture.SMOOTH), in at
+    pixel, and its map read pixel by pixel folds in 0.48% of the frame; smoothed (pipeline.harmonic.SMOOTH), in at
     most 0.2% (0.10)."""
     (s, _), inside = _spring_maps(spring_frog, 0.95)
     assert (jacobian(s)[inside] <= 0).mean() <= 0.002
@@ -130,11 +130,11 @@ def test_a_picture_squeezed_into_slivers_is_read_through_a_smoothed_map(spring_f
 def test_the_smoothing_keeps_an_affine_map_to_the_edge_of_its_box(shape):
     """An affine map (a turn, a shear and a shift) comes out of the smoothing as it went in, at every pixel up to the
     box's edge, where the silhouette touches it, and in boxes smaller than the Gaussian."""
-    from pipeline.texture import _smoothed
+    from pipeline.harmonic import smoothed
 
     ys, xs = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
     affine = np.dstack([2 * xs + 0.5 * ys + 3, -xs + 1.5 * ys - 7]).astype(np.float32)
-    np.testing.assert_allclose(_smoothed(affine), affine, atol=1e-3)
+    np.testing.assert_allclose(smoothed(affine), affine, atol=1e-3)
 
 
 @pytest.mark.parametrize("n", [768, 30, -768])  # 30: a coarse level's long edges; -768: the ring clockwise
