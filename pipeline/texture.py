@@ -330,7 +330,6 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
             else smoothed(maps.lookup(side, fine_uv)) for side in (0, 1)]
 
 
-
 def warp(picture, mapping):
     """The colours of ``picture`` (H', W', C) uint8 at ``mapping`` (h, w, 2) float32: (h, w, C) uint8, bilinear
     (OpenCV's remap, in steps of 1/32 of a pixel), the edge colours beyond the picture. OpenCV warps four
