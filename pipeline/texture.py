@@ -10,7 +10,7 @@ those after it); a frame takes one more mean value step to its neighbouring key 
 (:func:`frame_maps`, on a grid every :data:`GRID` output pixels). At t = 0 the source's map is the
 identity, at t = 1 the target's. A transition of one ring whose composed maps fold much
 (:data:`FOLDS`) is mapped through the disk instead (:mod:`pipeline.harmonic`: one to one, slower;
-:func:`choose_maps`). Where one map still folds, the other picture takes the place
+:func:`choose_maps`). Where one map still folds at a pixel drawn, the other picture takes the place
 (:func:`pipeline.folds.fold_weights`). :func:`textured` warps both pictures (``cv2.remap``, their colours spread
 beyond their masks first by :func:`bleed`, so no dark fringe) and cross-dissolves them, the frame's
 own (untextured) silhouette its alpha; :class:`Texture` draws a plan's frames so.
@@ -22,8 +22,7 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 
 import numpy as np
 
-from .folds import fold_weights, pixel_fold_weights
-from .folds import folded_cells as _folded
+from .folds import cross_dissolve, fold_weights, folded_cells, jacobian_folds, pixel_fold_weights
 from .harmonic import DiskMaps, sharpened, smoothed
 from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
@@ -207,7 +206,7 @@ class TransitionMaps:
             (values,) = self._carry(points, inside, band, frame, [(j + toward, grids, end)])
             grids[j] = _Grid(origin, self.step, values.reshape(shape + (2,)))
             if inside.any():
-                folded = _folded(grids[j].values, inside.reshape(shape))
+                folded = folded_cells(grids[j].values, inside.reshape(shape))
                 self.folds = max(self.folds, float(folded.sum() / inside.sum()))
         return [grids[j] for j in sorted(grids)]
 
@@ -256,7 +255,7 @@ def bleed(picture):
     return out.reshape(pic.shape)
 
 
-def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
+def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, drawn=None):
     """For every output pixel of ``box``, where it comes from in the source and the target pictures.
 
     The map is computed on grid points every ``grid`` pixels and interpolated bilinearly between
@@ -277,6 +276,10 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
     weights : bool, keyword-only
         Also return the source's weight at every pixel (:func:`fold_weights`), or None where neither
         map folds (the weight is then ``1 - t`` everywhere).
+    drawn : ndarray of shape (y1 - y0, x1 - x0), bool, optional, keyword-only
+        The pixels drawn (the frame's coverage above 0): only folds there change the weights (a grid
+        cell counts where its bilinear map folds at a pixel drawn, :func:`pipeline.folds.folded_cells`).
+        By default every pixel (and every grid cell turned over) counts.
 
     Returns
     -------
@@ -296,12 +299,16 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False):
 
     if isinstance(maps, DiskMaps):  # its fold weights from the pixels: the coarse grid samples it too sparsely
         out = _disk_maps(maps, frame, t, points.reshape(ny, nx, 2), (inside, band), grid, box, to_pixels)
-        return out + [pixel_fold_weights(*out, t)] if weights else out
+        if not weights:
+            return out
+        folded = [jacobian_folds(m) if drawn is None else jacobian_folds(m) & drawn for m in out]
+        return out + [pixel_fold_weights(*out, t, folded=folded)]
     coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
     out = [_upsampled(c, grid, w, h) for c in coarse]
     if not weights:
         return out
-    a = fold_weights(*coarse, used.reshape(ny, nx), t)
+    folded = [folded_cells(c, used.reshape(ny, nx), drawn=drawn, grid=grid) for c in coarse]
+    a = fold_weights(*coarse, None, t, folded=folded)
     return out + [None if a is None else _upsampled(a, grid, w, h)]
 
 
@@ -339,18 +346,15 @@ def warp(picture, mapping):
     return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
-def _mix(maps, frame, t, pictures, box, to_pixels, grid):
-    """The colours of ``box``: both pictures warped and cross-dissolved, by :func:`fold_weights` where a map folds."""
-    import cv2
-
+def _mix(maps, frame, t, pictures, box, to_pixels, grid, alpha):
+    """The colours of ``box``: both pictures warped and cross-dissolved, by :func:`fold_weights` where a map folds
+    at a pixel drawn (``alpha``, the box's coverage, above 0)."""
     if t <= 0 or t >= 1:  # one picture, its own map the identity
         src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
         return warp(pictures[0], src) if t <= 0 else warp(pictures[1], tgt)
-    src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True)
+    src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True, drawn=alpha > 0)
     first, second = warp(pictures[0], src), warp(pictures[1], tgt)
-    if a is None:
-        return cv2.addWeighted(first, 1.0 - t, second, t, 0.0)
-    return cv2.blendLinear(first, second, a, 1.0 - a)
+    return cross_dissolve(first, second, t, a)
 
 
 def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, background=None):
@@ -404,8 +408,8 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
         return out
     if grid is None:
         grid = 2 * GRID if max(bw, bh) >= LARGE else GRID
-    rgb = _mix(maps, frame, t, pictures, (x, y, x + bw, y + bh), to_pixels, grid)
     alpha = np.ascontiguousarray(coverage[y : y + bh, x : x + bw])
+    rgb = _mix(maps, frame, t, pictures, (x, y, x + bw, y + bh), to_pixels, grid, alpha)
     rgb = cv2.cvtColor(rgb, cv2.COLOR_RGBA2RGB) if rgb.shape[2] == 4 else rgb
     if background is None:
         rgb = cv2.bitwise_and(rgb, rgb, mask=alpha)  # no colour where nothing is drawn

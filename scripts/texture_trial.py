@@ -177,7 +177,7 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         box = cv2.boundingRect(cov)
         grid = 2 * GRID if max(box[2], box[3]) >= LARGE else GRID  # as pipeline.texture.textured chooses it
-        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True, grid=grid)
+        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True, grid=grid, drawn=cov > 0)
         weight = np.full((h, w), 1 - t, np.float32) if weight is None else weight
         seen = np.zeros((h, w), bool)
         for side, (m, wt) in enumerate(((s, weight), (g, 1 - weight))):

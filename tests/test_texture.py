@@ -112,6 +112,70 @@ def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle_or_on_a_turning_li
                 assert (jacobian(m)[inside] > 0).all(), t
 
 
+def test_only_folds_where_the_frame_is_drawn_change_the_weights_and_there_the_other_picture_is_whole():
+    """Camel to horse, whose composed maps fold: with the pixels drawn given (the frame's coverage), the weights move
+    off 1 - t only within 5 grid cells of a pixel drawn where a map (nearly) folds (central differences), and at a
+    pixel where one map folds and the other does not, the folded picture has no weight; with nothing drawn, nothing
+    changes."""
+    from pipeline.contour import largest_contour
+
+    masks = [np.pad(read_mask(DATA / "mpeg7" / n), 80) for n in ("camel-1.png", "horse-1.png")]
+    h, w = max(m.shape[0] for m in masks), max(m.shape[1] for m in masks)
+    src = pipeline.resample(largest_contour(masks[0]), 768)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 768))
+    times = np.linspace(0, 1, KEYS + 1)
+    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
+    canvas, grid = Canvas(w, h), 8
+    changed_somewhere = False
+    for t, f in zip((0.3, 0.5, 0.7), pipeline.morph(src, tgt, [0.3, 0.5, 0.7])):
+        drawn = rasterize(f, canvas) > 0
+        s, g, a = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, grid=grid, weights=True, drawn=drawn)
+        assert frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, grid=grid, weights=True,
+                          drawn=np.zeros((h, w), bool))[2] is None
+        folds = [(jacobian(m) <= 0) & drawn for m in (s, g)]
+        if a is None:
+            assert not (folds[0] | folds[1]).any()
+            continue
+        changed_somewhere = True
+        nearly = [(jacobian(m) <= 0.1) & drawn for m in (s, g)]  # a pixel at a cell's edge takes both cells' slopes
+        near = cv2.dilate((nearly[0] | nearly[1]).astype(np.uint8), np.ones((10 * grid + 1,) * 2, np.uint8)) > 0
+        assert not (np.abs(a - (1 - t)) > 1e-4)[~near].any(), t
+        inner = [cv2.erode(fold.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0 for fold in folds]  # folded around too
+        only_source, only_target = inner[0] & ~(folds[1]), inner[1] & ~(folds[0])
+        assert only_source.any() or only_target.any()
+        assert (a[only_source] < 0.02).all() and (a[only_target] > 0.98).all(), t
+    assert changed_somewhere
+
+
+def test_the_cross_dissolve_by_the_fold_weights_is_the_blend_at_every_pixel(camel_horse):
+    """textured blends by the fold weights only in strips where they are not 1 - t: the result is the blend of both
+    warped pictures by the weights at every pixel (within a level where the weights are 1 - t, OpenCV's two blends
+    rounding apart)."""
+    from pipeline.contour import largest_contour
+    from pipeline.texture import textured, warp
+
+    _, pics = camel_horse
+    masks = [p[..., 3] > 0 for p in pics]
+    h, w = masks[0].shape
+    src = pipeline.resample(largest_contour(masks[0]), 768)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 768))
+    times = np.linspace(0, 1, KEYS + 1)
+    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
+    canvas, t = Canvas(w, h), 0.6
+    f = pipeline.morph(src, tgt, [t])[0]
+    cov = rasterize(f, canvas)
+    x, y, bw, bh = cv2.boundingRect(cov)
+    box = (x, y, x + bw, y + bh)
+    s, g, a = frame_maps(maps, f, t, box, canvas.affine, weights=True, drawn=cov[y : y + bh, x : x + bw] > 0)
+    assert a is not None and (np.abs(a - (1 - t)) > 0.1).any()  # the weights move somewhere
+    blend = cv2.blendLinear(warp(pics[0], s), warp(pics[1], g), a, 1 - a)[..., :3]
+    got = textured(maps, f, t, pics, cov, canvas.affine)[y : y + bh, x : x + bw]
+    inside = cov[y : y + bh, x : x + bw] > 0
+    diff = np.abs(got[..., :3].astype(int) - blend)[inside]
+    moved = (np.abs(a - (1 - t)) > 1e-4)[inside]
+    assert diff[moved].max() == 0 and diff.max() <= 1
+
+
 # ---- the command: --texture --------------------------------------------------------------------------------------
 def _checkered(mask, cell=14, seed=1):
     """A picture of ``mask``: a checkerboard of ``cell``-pixel cells, one colour per cell (30 to 225), alpha the mask."""
