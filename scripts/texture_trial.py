@@ -17,8 +17,14 @@ silhouette eroded by 2 px:
   to 2 px beyond its silhouette (the frame's outline cuts a cell where the picture's does not, and
   the piece beyond comes back), against its pieces within its own picture (two parts of a shape
   close in the picture part in the frames, and a cell across the gap between them was in two
-  pieces already). All figures are the worst frame's, on a canvas a quarter larger on each side
-  than the pictures (a cell the canvas cut would count as torn).
+  pieces already);
+* torn in either picture where it weighs 1/4 or more: each picture's cells under its own map, in
+  the frames where its weight (1 - t, t) is at least 1/4 (a picture faint in the cross-dissolve is
+  seen too), joined beyond the edge likewise, the source's and the target's worst frames apart
+  ("source / target"); the fold weights do not enter (the column before counts their patches).
+
+All figures are the worst frame's, on a canvas a quarter larger on each side than the pictures (a
+cell the canvas cut would count as torn).
 
 Run: ``python scripts/texture_trial.py [--frames 21] [--points 1536] [--map auto|disk|mvc] [--only spiral]``.
 """
@@ -166,12 +172,12 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     maps = kind(pipeline.morph(src, tgt, TIMES))
     h, w = a.shape
     canvas = Canvas(w, h)
-    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0}
+    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0, "each": [0, 0]}
     identity = np.stack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)), axis=-1)
     erode = np.ones((5, 5), np.uint8)
-    baseline = {}  # the pieces the pictures' own outlines cut the cells into
-    for shift, m in ((0, a), (1e5, b)):
-        baseline.update(cell_pieces(identity + shift, cv2.erode(m.astype(np.uint8), erode).astype(bool)))
+    own = [cell_pieces(identity, cv2.erode(m.astype(np.uint8), erode).astype(bool)) for m in (a, b)]
+    baseline = {**own[0], **cell_pieces(identity + 1e5, cv2.erode(b.astype(np.uint8), erode).astype(bool))}
+    # the pieces the pictures' own outlines cut the cells into (the target's cells apart, 1e5 px away)
     for t, f in zip(np.linspace(0, 1, frames), pipeline.morph(src, tgt, np.linspace(0, 1, frames))):
         cov = rasterize(f, canvas)
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
@@ -190,10 +196,13 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
         worst["torn"] = max(worst["torn"], torn_cells(dominant, inside, baseline))
         beyond = cv2.dilate((cov > 0).astype(np.uint8), erode) > 0  # the silhouette and 2 px beyond it
         worst["joined"] = max(worst["joined"], torn_cells(dominant, inside, baseline, beyond))
+        for side, m in enumerate((s, g)):
+            if (1 - t if side == 0 else t) >= 0.25:
+                worst["each"][side] = max(worst["each"][side], torn_cells(m, inside, own[side], beyond))
     m = worst["map"]
     kind_name = "disk" if isinstance(maps, DiskMaps) else "composed"
     print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} "
-          f"| {worst['joined']} |", flush=True)
+          f"| {worst['joined']} | {worst['each'][0]} / {worst['each'][1]} |", flush=True)
 
 
 KINDS = {"auto": choose_maps, "disk": lambda keys: DiskMaps(keys[[0, -1]], TIMES[[0, -1]]),
@@ -211,8 +220,8 @@ def main():
                          "through the disk (pipeline.harmonic) or the composed mean value maps")
     args = ap.parse_args()
     print("| pair | --match | map | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells "
-          "| torn, joined beyond the edge |")
-    print("|---|---|---|---:|---:|---:|---:|---:|")
+          "| torn, joined beyond the edge | torn in either picture where it weighs 1/4 or more |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|")
     for name, (a, b) in pairs().items():
         if args.only is None or args.only.lower() in name.lower():
             trial(name, a, b, args.frames, match=MATCH.get(name, "minx"), points=args.points, kind=KINDS[args.map])
