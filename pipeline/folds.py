@@ -53,6 +53,8 @@ def folded_cells(coarse, used, *, drawn=None, grid=None):
     """
     bad = _turned(coarse, used)
     if drawn is not None:
+        if grid is None:
+            raise ValueError("folded_cells: the pixels drawn need the grid's spacing in pixels (grid=...)")
         bad = _folded_where_drawn(np.asarray(coarse, np.float64), bad, drawn, grid)
     out = np.zeros(used.shape, bool)
     out[:-1, :-1] |= bad
@@ -89,11 +91,12 @@ def _folded_where_drawn(coarse, bad, drawn, grid):
     def cross(p, q):
         return (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0])[:, None, None]
 
-    f = (np.arange(grid) + 0.5) / grid  # the pixels' places within a cell
+    half = grid // 2  # cell (i, j) starts at pixel grid * i + grid // 2 of the padded map
+    f = (np.arange(grid) + half + 0.5 - grid / 2) / grid  # the pixels' places within a cell: (k + 1/2) / grid, or k /
+    # grid for an odd grid (OpenCV's resize puts output pixel p at input (p + 1/2) / grid - 1/2)
     det = cross(bb, cc) + cross(bb, ee) * f[None, None, :] + cross(ee, cc) * f[:, None]  # (cells, v, u)
     padded = np.zeros((grid * ny, grid * nx), bool)  # the upsampled map's pixels, the box from (grid, grid)
     padded[grid : grid + h, grid : grid + w] = drawn
-    half = grid // 2  # cell (i, j) starts at pixel grid * i + grid / 2 of the padded map
     cells = padded[half : half + grid * (ny - 1), half : half + grid * (nx - 1)].reshape(ny - 1, grid, nx - 1, grid)
     out[iy, ix] = ((det <= 0) & cells[iy, :, ix, :]).any(axis=(1, 2))
     return out
@@ -107,7 +110,7 @@ def fold_weights(source, target, used, t, *, folded=None):
     so that what is seen there is never a folded picture while the other is whole. Where both fold,
     the weights stay ``1 - t`` and ``t``. The places are widened by a grid point and the change is
     spread over one more on each side (a 3 x 3 mean), so that no seam shows and a folded place keeps
-    its whole weight.
+    its whole weight (unless the other map folds within a point of it).
 
     Parameters
     ----------

@@ -275,7 +275,7 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
 
     weights : bool, keyword-only
         Also return the source's weight at every pixel (:func:`fold_weights`), or None where neither
-        map folds (the weight is then ``1 - t`` everywhere).
+        map folds (at a pixel drawn, with ``drawn``; the weight is then ``1 - t`` everywhere).
     drawn : ndarray of shape (y1 - y0, x1 - x0), bool, optional, keyword-only
         The pixels drawn (the frame's coverage above 0): only folds there change the weights (a grid
         cell counts where its bilinear map folds at a pixel drawn, :func:`pipeline.folds.folded_cells`).
@@ -288,6 +288,8 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
     """
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
+    if drawn is not None and np.shape(drawn) != (h, w):
+        raise ValueError(f"frame_maps: drawn must be the box's {h} x {w} pixels, got {np.shape(drawn)}")
     nx, ny = -(-w // grid) + 2, -(-h // grid) + 2  # one grid point before the box and enough after it
     first = np.array([x0, y0]) - grid + (grid - 1) / 2
     gx, gy = np.meshgrid(first[0] + grid * np.arange(nx, dtype=np.float64), first[1] + grid * np.arange(ny, dtype=np.float64))

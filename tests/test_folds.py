@@ -36,7 +36,8 @@ def test_at_pixels_a_folded_pixel_shows_the_other_picture_alone():
     assert b[10, 10] == 1.0 and b[19, 19] == pytest.approx(0.6)
 
 
-def test_a_cell_counts_where_its_upsampled_map_folds_at_a_pixel_drawn():
+@pytest.mark.parametrize("g", [5, 8, 16])
+def test_a_cell_counts_where_its_upsampled_map_folds_at_a_pixel_drawn(g):
     """folded_cells with the pixels drawn: a cell turned over counts just where the map as OpenCV's resize upsamples
     it folds at a pixel drawn. Checked one pixel at a time against that map's own Jacobian (central differences,
     exact for a bilinear map away from a cell's first and last rows and columns)."""
@@ -44,7 +45,7 @@ def test_a_cell_counts_where_its_upsampled_map_folds_at_a_pixel_drawn():
 
     from pipeline.folds import folded_cells
 
-    g, ny, nx = 8, 9, 10
+    ny, nx = 9, 10
     ys, xs = np.mgrid[0:ny, 0:nx].astype(np.float64)
     coarse = np.stack([xs + 0.9 * np.sin(2.1 * ys + xs), ys + 0.9 * np.cos(1.7 * xs - ys)], -1) * g
     coarse = coarse.astype(np.float32)
@@ -53,7 +54,8 @@ def test_a_cell_counts_where_its_upsampled_map_folds_at_a_pixel_drawn():
     up = cv2.resize(coarse, (nx * g, ny * g), interpolation=cv2.INTER_LINEAR)[g : g + h, g : g + w]
     dx, dy = (cv2.Sobel(up, cv2.CV_64F, i, 1 - i, ksize=1) for i in (1, 0))
     det = dx[..., 0] * dy[..., 1] - dy[..., 0] * dx[..., 1]
-    local = (np.arange(h)[:, None] + g // 2) % g, (np.arange(w)[None, :] + g // 2) % g  # a pixel's place in its cell
+    off = g - g // 2  # cell i starts at pixel g i + g // 2 of the upsampled map, at box pixel g i + g // 2 - g
+    local = (np.arange(h)[:, None] + off) % g, (np.arange(w)[None, :] + off) % g  # a pixel's place in its cell
     interior = (local[0] > 0) & (local[0] < g - 1) & (local[1] > 0) & (local[1] < g - 1) & (np.abs(det) > 1e-2)
     folds, whole = np.argwhere(interior & (det < 0)), np.argwhere(interior & (det > 0))
     assert len(folds) > 20 and len(whole) > 20  # the map folds in places, and not everywhere
@@ -62,8 +64,10 @@ def test_a_cell_counts_where_its_upsampled_map_folds_at_a_pixel_drawn():
         for y, x in pixels[rng.choice(len(pixels), 40, replace=False)]:
             drawn = np.zeros((h, w), bool)
             drawn[y, x] = True
-            cy, cx = (y + g // 2) // g, (x + g // 2) // g  # the cell's top left grid point
+            cy, cx = (y + off) // g, (x + off) // g  # the cell's top left grid point
             found = folded_cells(coarse, used, drawn=drawn, grid=g)
             assert found[cy : cy + 2, cx : cx + 2].all() == expect and found.sum() == 4 * expect, (y, x)
     assert not folded_cells(coarse, used, drawn=np.zeros((h, w), bool), grid=g).any()
     assert folded_cells(coarse, used).any()
+    with pytest.raises(ValueError, match="grid"):
+        folded_cells(coarse, used, drawn=np.zeros((h, w), bool))

@@ -90,6 +90,14 @@ def test_the_spiral_unrolls_without_the_folds_of_the_composed_maps(spiral_circle
     cover = rasterize(f, canvas) > 127
     off = np.zeros(cover.shape, bool) if a is None else np.abs(a - 0.5) > 0.1
     assert off[cover].mean() < 0.03  # (from the coarse grid instead, 16%)
+    box = (0, 0, 512, 512)  # only the folds at pixels drawn count: none with nothing drawn, and the weights move
+    assert a is not None and frame_maps(disk, f, 0.5, box, canvas.affine, weights=True,  # only beside those
+                                        drawn=np.zeros((512, 512), bool))[2] is None
+    drawn = rasterize(f, canvas) > 0
+    b = frame_maps(disk, f, 0.5, box, canvas.affine, weights=True, drawn=drawn)[2]
+    folds = ((jacobian(s) <= 0) | (jacobian(g) <= 0)) & drawn
+    near = cv2.dilate(folds.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    assert b is not None and not (np.abs(b - 0.5) > 1e-4)[~near].any()
 
 
 @pytest.fixture(scope="module")

@@ -132,6 +132,8 @@ def test_only_folds_where_the_frame_is_drawn_change_the_weights_and_there_the_ot
         s, g, a = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, grid=grid, weights=True, drawn=drawn)
         assert frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, grid=grid, weights=True,
                           drawn=np.zeros((h, w), bool))[2] is None
+        with pytest.raises(ValueError, match="drawn must be the box's"):
+            frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, grid=grid, weights=True, drawn=drawn[:-1])
         folds = [(jacobian(m) <= 0) & drawn for m in (s, g)]
         if a is None:
             assert not (folds[0] | folds[1]).any()
@@ -166,10 +168,10 @@ def test_the_cross_dissolve_by_the_fold_weights_is_the_blend_at_every_pixel(came
     cov = rasterize(f, canvas)
     x, y, bw, bh = cv2.boundingRect(cov)
     box = (x, y, x + bw, y + bh)
-    s, g, a = frame_maps(maps, f, t, box, canvas.affine, weights=True, drawn=cov[y : y + bh, x : x + bw] > 0)
+    s, g, a = frame_maps(maps, f, t, box, canvas.affine, grid=8, weights=True, drawn=cov[y : y + bh, x : x + bw] > 0)
     assert a is not None and (np.abs(a - (1 - t)) > 0.1).any()  # the weights move somewhere
     blend = cv2.blendLinear(warp(pics[0], s), warp(pics[1], g), a, 1 - a)[..., :3]
-    got = textured(maps, f, t, pics, cov, canvas.affine)[y : y + bh, x : x + bw]
+    got = textured(maps, f, t, pics, cov, canvas.affine, grid=8)[y : y + bh, x : x + bw]
     inside = cov[y : y + bh, x : x + bw] > 0
     diff = np.abs(got[..., :3].astype(int) - blend)[inside]
     moved = (np.abs(a - (1 - t)) > 1e-4)[inside]
