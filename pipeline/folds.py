@@ -121,7 +121,7 @@ def fold_weights(source, target, used, t, *, folded=None):
     t : float
     folded : (ndarray, ndarray), optional, keyword-only
         Where each map folds, (ny, nx) bool each, if known (:func:`folded_cells` with the pixels drawn,
-        :func:`pixel_fold_weights`; the maps and ``used`` unused then).
+        :func:`jacobian_folds` at every pixel; the maps and ``used`` unused then).
 
     Returns
     -------
@@ -151,15 +151,11 @@ def jacobian_folds(mapping):
     return dx[..., 0] * dy[..., 1] - dy[..., 0] * dx[..., 1] <= 0
 
 
-def pixel_fold_weights(source, target, t, *, folded=None):
+def pixel_fold_weights(source, target, t):
     """:func:`fold_weights` from the maps at every pixel (h, w, 2) each, a map folded where its Jacobian
     (:func:`jacobian_folds`) is not positive: the maps through the disk are one to one, but squeeze a picture into
-    stripes thinner than a pixel in places, and there the other picture is shown. (h, w) float32, or None.
-
-    ``folded`` (keyword-only): where each map folds, (h, w) bool each, if known (the maps unused then)."""
-    if folded is None:
-        folded = [jacobian_folds(m) for m in (source, target)]
-    return fold_weights(None, None, None, t, folded=folded)
+    stripes thinner than a pixel in places, and there the other picture is shown. (h, w) float32, or None."""
+    return fold_weights(None, None, None, t, folded=[jacobian_folds(m) for m in (source, target)])
 
 
 def cross_dissolve(first, second, t, weights=None):

@@ -304,13 +304,13 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
         if not weights:
             return out
         folded = [jacobian_folds(m) if drawn is None else jacobian_folds(m) & drawn for m in out]
-        return out + [pixel_fold_weights(*out, t, folded=folded)]
+        return out + [fold_weights(None, None, None, t, folded=folded)]
     coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
     out = [_upsampled(c, grid, w, h) for c in coarse]
     if not weights:
         return out
     folded = [folded_cells(c, used.reshape(ny, nx), drawn=drawn, grid=grid) for c in coarse]
-    a = fold_weights(*coarse, None, t, folded=folded)
+    a = fold_weights(None, None, None, t, folded=folded)
     return out + [None if a is None else _upsampled(a, grid, w, h)]
 
 

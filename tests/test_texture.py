@@ -112,20 +112,26 @@ def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle_or_on_a_turning_li
                 assert (jacobian(m)[inside] > 0).all(), t
 
 
-def test_only_folds_where_the_frame_is_drawn_change_the_weights_and_there_the_other_picture_is_whole():
+@pytest.fixture(scope="module")
+def camel_horse_maps(camel_horse):
+    """The composed maps of camel to horse (768 points, which fold in places), the curves, and the pictures' canvas."""
+    from pipeline.contour import largest_contour
+
+    _, pics = camel_horse
+    masks = [p[..., 3] > 0 for p in pics]
+    src = pipeline.resample(largest_contour(masks[0]), 768)
+    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 768))
+    times = np.linspace(0, 1, KEYS + 1)
+    return TransitionMaps(pipeline.morph(src, tgt, times), times), src, tgt, Canvas(*masks[0].shape[::-1])
+
+
+def test_only_folds_where_the_frame_is_drawn_change_the_weights_and_there_the_other_picture_is_whole(camel_horse_maps):
     """Camel to horse, whose composed maps fold: with the pixels drawn given (the frame's coverage), the weights move
     off 1 - t only within 5 grid cells of a pixel drawn where a map (nearly) folds (central differences), and at a
     pixel where one map folds and the other does not, the folded picture has no weight; with nothing drawn, nothing
     changes."""
-    from pipeline.contour import largest_contour
-
-    masks = [np.pad(read_mask(DATA / "mpeg7" / n), 80) for n in ("camel-1.png", "horse-1.png")]
-    h, w = max(m.shape[0] for m in masks), max(m.shape[1] for m in masks)
-    src = pipeline.resample(largest_contour(masks[0]), 768)
-    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 768))
-    times = np.linspace(0, 1, KEYS + 1)
-    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
-    canvas, grid = Canvas(w, h), 8
+    maps, src, tgt, canvas = camel_horse_maps
+    h, w, grid = canvas.height, canvas.width, 8
     changed_somewhere = False
     for t, f in zip((0.3, 0.5, 0.7), pipeline.morph(src, tgt, [0.3, 0.5, 0.7])):
         drawn = rasterize(f, canvas) > 0
@@ -149,21 +155,15 @@ def test_only_folds_where_the_frame_is_drawn_change_the_weights_and_there_the_ot
     assert changed_somewhere
 
 
-def test_the_cross_dissolve_by_the_fold_weights_is_the_blend_at_every_pixel(camel_horse):
+def test_the_cross_dissolve_by_the_fold_weights_is_the_blend_at_every_pixel(camel_horse, camel_horse_maps):
     """textured blends by the fold weights only in strips where they are not 1 - t: the result is the blend of both
     warped pictures by the weights at every pixel (within a level where the weights are 1 - t, OpenCV's two blends
     rounding apart)."""
-    from pipeline.contour import largest_contour
     from pipeline.texture import textured, warp
 
     _, pics = camel_horse
-    masks = [p[..., 3] > 0 for p in pics]
-    h, w = masks[0].shape
-    src = pipeline.resample(largest_contour(masks[0]), 768)
-    tgt = pipeline.correspond(src, pipeline.resample(largest_contour(masks[1]), 768))
-    times = np.linspace(0, 1, KEYS + 1)
-    maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
-    canvas, t = Canvas(w, h), 0.6
+    maps, src, tgt, canvas = camel_horse_maps
+    t = 0.6
     f = pipeline.morph(src, tgt, [t])[0]
     cov = rasterize(f, canvas)
     x, y, bw, bh = cv2.boundingRect(cov)
