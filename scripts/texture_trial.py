@@ -22,6 +22,12 @@ silhouette eroded by 2 px:
   the frames where its weight (1 - t, t) is at least 1/4 (a picture faint in the cross-dissolve is
   seen too), joined beyond the edge likewise, the source's and the target's worst frames apart
   ("source / target"); the fold weights do not enter (the column before counts their patches).
+* the morph's path and its crushed runs: ``mr`` or ``flow`` (:attr:`pipeline.MRMorph.path`: the robust
+  morph sends a pair whose multiresolution morph would cross itself through curve-shortening flow,
+  whose vertices gather where coils and thin parts retract, :mod:`pipeline.flow`), and the longest
+  run of consecutive edges of a frame shorter than a tenth of the shorter of the two pictures' own
+  (the worst frame's): a stretch of both pictures' outlines that the frame holds in a spot, where
+  a map exact at the outline must crush what lies along it.
 
 All figures are the worst frame's, on a canvas a quarter larger on each side than the pictures (a
 cell the canvas cut would count as torn).
@@ -46,6 +52,7 @@ import pipeline  # noqa: E402
 from pipeline.contour import largest_contour  # noqa: E402
 from pipeline.harmonic import DiskMaps  # noqa: E402
 from pipeline.images import mask_from_pixels, read_mask  # noqa: E402
+from pipeline.methods import morpher  # noqa: E402
 from pipeline.render import Canvas, rasterize  # noqa: E402
 from pipeline.texture import GRID, LARGE, TIMES, TransitionMaps, choose_maps, frame_maps  # noqa: E402
 
@@ -165,6 +172,17 @@ def torn_cells(mapping, inside, baseline, domain=None):
     return sum(count > baseline.get(c, 1) for c, count in cell_pieces(mapping, inside, domain=domain).items())
 
 
+def crushed_run(frame, shortest):
+    """The longest run of consecutive edges of ``frame`` shorter than a tenth of ``shortest`` (the shorter of the two
+    pictures' edges, edge by edge), around the ring."""
+    short = np.linalg.norm(np.roll(frame, -1, axis=0) - frame, axis=1) < 0.1 * shortest
+    if short.all():
+        return len(short)
+    short = np.roll(short, -int(np.flatnonzero(~short)[0]))  # starts with a long edge: no run wraps round
+    ends = np.flatnonzero(np.diff(np.r_[0, short.astype(np.int8), 0]))
+    return int((ends[1::2] - ends[::2]).max()) if len(ends) else 0
+
+
 def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     a, b = _common(a, b)
     src = pipeline.resample(largest_contour(a), points)
@@ -172,13 +190,15 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     maps = kind(pipeline.morph(src, tgt, TIMES))
     h, w = a.shape
     canvas = Canvas(w, h)
-    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0, "each": [0, 0]}
+    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0, "each": [0, 0], "run": 0}
+    shortest = np.minimum(*(np.linalg.norm(np.roll(c, -1, axis=0) - c, axis=1) for c in (src, tgt)))
     identity = np.stack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)), axis=-1)
     erode = np.ones((5, 5), np.uint8)
     own = [cell_pieces(identity, cv2.erode(m.astype(np.uint8), erode).astype(bool)) for m in (a, b)]
     baseline = {**own[0], **cell_pieces(identity + 1e5, cv2.erode(b.astype(np.uint8), erode).astype(bool))}
     # the pieces the pictures' own outlines cut the cells into (the target's cells apart, 1e5 px away)
     for t, f in zip(np.linspace(0, 1, frames), pipeline.morph(src, tgt, np.linspace(0, 1, frames))):
+        worst["run"] = max(worst["run"], crushed_run(f, shortest))
         cov = rasterize(f, canvas)
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         box = cv2.boundingRect(cov)
@@ -202,7 +222,8 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     m = worst["map"]
     kind_name = "disk" if isinstance(maps, DiskMaps) else "composed"
     print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} "
-          f"| {worst['joined']} | {worst['each'][0]} / {worst['each'][1]} |", flush=True)
+          f"| {worst['joined']} | {worst['each'][0]} / {worst['each'][1]} | {morpher('mr', src, tgt).path} "
+          f"| {worst['run']} |", flush=True)
 
 
 KINDS = {"auto": choose_maps, "disk": lambda keys: DiskMaps(keys[[0, -1]], TIMES[[0, -1]]),
@@ -220,8 +241,8 @@ def main():
                          "through the disk (pipeline.harmonic) or the composed mean value maps")
     args = ap.parse_args()
     print("| pair | --match | map | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells "
-          "| torn, joined beyond the edge | torn in either picture where it weighs 1/4 or more |")
-    print("|---|---|---|---:|---:|---:|---:|---:|---:|")
+          "| torn, joined beyond the edge | torn in either picture where it weighs 1/4 or more | path | longest crushed run |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---|---:|")
     for name, (a, b) in pairs().items():
         if args.only is None or args.only.lower() in name.lower():
             trial(name, a, b, args.frames, match=MATCH.get(name, "minx"), points=args.points, kind=KINDS[args.map])
