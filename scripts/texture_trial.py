@@ -187,7 +187,8 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     a, b = _common(a, b)
     src = pipeline.resample(largest_contour(a), points)
     tgt = pipeline.correspond(src, pipeline.resample(largest_contour(b), points), match=match)
-    maps = kind(pipeline.morph(src, tgt, TIMES))
+    morph = morpher("mr", src, tgt)  # pipeline.morph's, kept: its frames, then its path
+    maps = kind(morph.frames(TIMES))
     h, w = a.shape
     canvas = Canvas(w, h)
     worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0, "each": [0, 0], "run": 0}
@@ -197,7 +198,8 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     own = [cell_pieces(identity, cv2.erode(m.astype(np.uint8), erode).astype(bool)) for m in (a, b)]
     baseline = {**own[0], **cell_pieces(identity + 1e5, cv2.erode(b.astype(np.uint8), erode).astype(bool))}
     # the pieces the pictures' own outlines cut the cells into (the target's cells apart, 1e5 px away)
-    for t, f in zip(np.linspace(0, 1, frames), pipeline.morph(src, tgt, np.linspace(0, 1, frames))):
+    times = np.linspace(0, 1, frames)
+    for t, f in zip(times, morph.frames(times)):
         worst["run"] = max(worst["run"], crushed_run(f, shortest))
         cov = rasterize(f, canvas)
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
@@ -222,7 +224,7 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     m = worst["map"]
     kind_name = "disk" if isinstance(maps, DiskMaps) else "composed"
     print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} "
-          f"| {worst['joined']} | {worst['each'][0]} / {worst['each'][1]} | {morpher('mr', src, tgt).path} "
+          f"| {worst['joined']} | {worst['each'][0]} / {worst['each'][1]} | {morph.path} "
           f"| {worst['run']} |", flush=True)
 
 
