@@ -50,6 +50,7 @@ import cv2  # noqa: E402
 
 import pipeline  # noqa: E402
 from pipeline.contour import largest_contour  # noqa: E402
+from pipeline.geometry import cyclic_next  # noqa: E402
 from pipeline.harmonic import DiskMaps  # noqa: E402
 from pipeline.images import mask_from_pixels, read_mask  # noqa: E402
 from pipeline.methods import morpher  # noqa: E402
@@ -172,10 +173,15 @@ def torn_cells(mapping, inside, baseline, domain=None):
     return sum(count > baseline.get(c, 1) for c, count in cell_pieces(mapping, inside, domain=domain).items())
 
 
+def edge_lengths(ring):
+    """The length of each edge of a ring (n, 2), edge k from vertex k to k + 1: (n,)."""
+    return np.linalg.norm(cyclic_next(ring) - ring, axis=-1)
+
+
 def crushed_run(frame, shortest):
     """The longest run of consecutive edges of ``frame`` shorter than a tenth of ``shortest`` (the shorter of the two
     pictures' edges, edge by edge), around the ring."""
-    short = np.linalg.norm(np.roll(frame, -1, axis=0) - frame, axis=1) < 0.1 * shortest
+    short = edge_lengths(frame) < 0.1 * shortest
     if short.all():
         return len(short)
     short = np.roll(short, -int(np.flatnonzero(~short)[0]))  # starts with a long edge: no run wraps round
@@ -192,7 +198,7 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     h, w = a.shape
     canvas = Canvas(w, h)
     worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0, "each": [0, 0], "run": 0}
-    shortest = np.minimum(*(np.linalg.norm(np.roll(c, -1, axis=0) - c, axis=1) for c in (src, tgt)))
+    shortest = np.minimum(edge_lengths(src), edge_lengths(tgt))
     identity = np.stack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)), axis=-1)
     erode = np.ones((5, 5), np.uint8)
     own = [cell_pieces(identity, cv2.erode(m.astype(np.uint8), erode).astype(bool)) for m in (a, b)]
