@@ -110,7 +110,8 @@ def fold_weights(source, target, used, t, *, folded=None):
     so that what is seen there is never a folded picture while the other is whole. Where both fold,
     the weights stay ``1 - t`` and ``t``. The places are widened by a grid point and the change is
     spread over one more on each side (a 3 x 3 mean), so that no seam shows and a folded place keeps
-    its whole weight (unless the other map folds within a point of it).
+    its whole weight; at a point where one map alone folds, the other has the whole weight whatever folds
+    beside it (the spring's and the frog's maps both fold in the outline's rim, and the frog's a pixel deeper).
 
     Parameters
     ----------
@@ -133,12 +134,14 @@ def fold_weights(source, target, used, t, *, folded=None):
     if not (folded[0].any() or folded[1].any()):
         return None
     kernel = np.ones((3, 3), np.uint8)
-    folded = [cv2.dilate(f.view(np.uint8), kernel).view(bool) for f in folded]
+    wide = [cv2.dilate(f.view(np.uint8), kernel).view(bool) for f in folded]
     a = np.full(folded[0].shape, 1.0 - t, np.float32)
-    a[folded[1] & ~folded[0]] = 1.0  # only the target's map folds there: the source alone
-    a[folded[0] & ~folded[1]] = 0.0
+    a[wide[1] & ~wide[0]] = 1.0  # only the target's map folds there: the source alone
+    a[wide[0] & ~wide[1]] = 0.0
     if 0.0 < t < 1.0:
         a = cv2.blur(a, (3, 3), borderType=cv2.BORDER_REPLICATE)
+    a[folded[1] & ~folded[0]] = 1.0  # and so, whatever folds beside it, at each point where one map alone folds
+    a[folded[0] & ~folded[1]] = 0.0
     return a
 
 

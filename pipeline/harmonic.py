@@ -283,7 +283,7 @@ class DiskMaps:
             ring = (1 - f) * polygon[k0] + f * polygon[k1]
             mirror = (2 * foot - uv) * scale + centre
             done.append(((row + beyond[:, 0]).astype(np.int32), beyond[:, 1].astype(np.int32),
-                         (2 * ring - _remap(table, mirror)).astype(np.float32)))
+                         (2 * ring - read_at(table, mirror)).astype(np.float32)))
         for rows, columns, values in done:
             table[rows, columns] = values
 
@@ -326,7 +326,7 @@ class DiskMaps:
         """Where the disk points ``uv`` (..., 2) float32 come from in picture ``side`` (0 source, 1 target), by
         OpenCV's remap of its table (bilinear): (..., 2) float32."""
         scale = TABLE / (2 * REACH)
-        return _remap(self.tables[side], (uv.reshape(-1, 2) + REACH) * scale - 0.5).reshape(uv.shape)
+        return read_at(self.tables[side], (uv.reshape(-1, 2) + REACH) * scale - 0.5).reshape(uv.shape)
 
     def at(self, frame, points):
         """Where ``points`` (P, 2) inside ``frame`` come from: (source, target), (P, 2) each (for tests and the docs;
@@ -364,14 +364,57 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     return fine
 
 
-def smoothed(mapping):
+def smoothed(mapping, *, coverage=None):
     """A map (h, w, 2) float32 smoothed by OpenCV's Gaussian of :data:`SMOOTH` pixels, 5 taps (0.8 ms at 1024 x 1024),
     as if the map went on beyond its box by odd reflection (``2 edge - mirror``, numpy's, on the strips along the
-    edges), so that an affine map stays as it is up to the box's edge; as it is if SMOOTH is 0."""
+    edges), so that an affine map stays as it is up to the box's edge; as it is if SMOOTH is 0.
+
+    With ``coverage`` (keyword-only; (h, w) uint8, the frame's silhouette), each pixel drawn whose 5 x 5 window holds
+    a pixel not wholly drawn takes instead the affine map that fits the pixels drawn in that window best, weighted by
+    the Gaussian and their coverage, at its centre (least squares: an affine map stays as it is). Beyond the outline
+    the maps are reflected through it (:meth:`DiskMaps._reflect`), which is not smooth where the outline turns fast,
+    and a mean over both sides folded both maps in the outline's rim (the spring to the frog at t = 0.05: 8 pixels of
+    the frame eroded by 2 px, where neither picture could stand in for the other; none so)."""
     import cv2
 
     if SMOOTH <= 0:
         return mapping
+    out = _smoothed(mapping)
+    if coverage is None:
+        return out
+    weight = np.asarray(coverage, np.float32) * np.float32(1 / 255)
+    whole = cv2.erode((weight >= 1).astype(np.uint8), np.ones((5, 5), np.uint8), borderType=cv2.BORDER_CONSTANT,
+                      borderValue=1)
+    rows, cols = np.nonzero((weight > 0) & (whole == 0))
+    if len(rows):
+        out[rows, cols] = _fitted(mapping, weight, rows, cols)
+    return out
+
+
+def _fitted(mapping, weight, rows, cols):
+    """At pixels (rows, cols), the value at the centre of the affine map that fits ``mapping`` (h, w, 2) best over
+    their 5 x 5 windows, weighted by :data:`SMOOTH`'s Gaussian times ``weight`` (h, w), nothing beyond the box; where
+    the pixels drawn lie nearly on a line, the slopes held near 0 (the weighted mean): (P, 2) float32."""
+    import cv2
+
+    g = cv2.getGaussianKernel(5, SMOOTH).astype(np.float64).ravel()
+    dy, dx = (d.ravel() for d in np.mgrid[-2:3, -2:3])
+    kernel = np.outer(g, g).ravel()
+    m = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge")
+    wt = np.pad(weight, 2)  # no weight beyond the box
+    r, c = rows[:, None] + 2 + dy, cols[:, None] + 2 + dx  # (P, 25)
+    w = kernel * wt[r, c]
+    basis = np.stack([np.ones_like(w), np.broadcast_to(dx, w.shape), np.broadcast_to(dy, w.shape)], axis=-1)
+    normal = np.einsum("pk,pki,pkj->pij", w, basis, basis)
+    normal[:, 1, 1] += 1e-3 * normal[:, 0, 0]
+    normal[:, 2, 2] += 1e-3 * normal[:, 0, 0]
+    right = np.einsum("pk,pki,pkc->pic", w, basis, m[r, c].astype(np.float64))
+    return np.linalg.solve(normal, right)[:, 0].astype(np.float32)
+
+
+def _smoothed(mapping):
+    """:func:`smoothed` without the coverage."""
+    import cv2
 
     def blurred(part, pads):
         return cv2.GaussianBlur(np.pad(part, pads + ((0, 0),), mode="reflect", reflect_type="odd"), (5, 5), SMOOTH)
@@ -427,13 +470,13 @@ def _rasterised(nodes, tri, corners):
     return out
 
 
-def _remap(table, at):
-    """``table`` (H, W, 2) float32 read bilinearly at pixel coordinates ``at`` (P, 2) by OpenCV's remap (its maps at
-    most 32767 a side, so in rows of 1024), the edge's values beyond it: (P, 2) float32."""
+def read_at(table, at):
+    """``table`` (H, W, C) read bilinearly at pixel coordinates ``at`` (P, 2) float32 by OpenCV's remap (its maps at
+    most 32767 a side, so in rows of 1024), the edge's values beyond it: (P, C), the table's type."""
     import cv2
 
     width = 1024
     m = np.zeros((-(-len(at) // width) * width, 2), np.float32)
     m[: len(at)] = at
     out = cv2.remap(table, m.reshape(-1, width, 2), None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return out.reshape(-1, 2)[: len(at)]
+    return out.reshape(len(m), -1)[: len(at)]

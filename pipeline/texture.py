@@ -23,15 +23,15 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 import numpy as np
 
 from .folds import cross_dissolve, fold_weights, folded_cells, jacobian_folds, pixel_fold_weights
-from .harmonic import DiskMaps, sharpened, smoothed
+from .harmonic import DiskMaps, read_at, sharpened, smoothed
 from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
 from .triangulation import nearest_edges
 from .validity import ring_areas
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
-           "warp", "textured",
-           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS"]
+           "warp", "pyramid", "footprint", "sample", "textured",
+           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS", "FOOTPRINT"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
 MAP_VERTICES = 128
@@ -255,7 +255,7 @@ def bleed(picture):
     return out.reshape(pic.shape)
 
 
-def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, drawn=None):
+def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, drawn=None, coverage=None):
     """For every output pixel of ``box``, where it comes from in the source and the target pictures.
 
     The map is computed on grid points every ``grid`` pixels and interpolated bilinearly between
@@ -280,6 +280,9 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
         The pixels drawn (the frame's coverage above 0): only folds there change the weights (a grid
         cell counts where its bilinear map folds at a pixel drawn, :func:`pipeline.folds.folded_cells`).
         By default every pixel (and every grid cell turned over) counts.
+    coverage : ndarray of shape (y1 - y0, x1 - x0), uint8, optional, keyword-only
+        The frame's silhouette over the box: the maps through the disk are smoothed within it near the outline
+        (:func:`pipeline.harmonic.smoothed`), and ``drawn`` is ``coverage > 0`` unless given.
 
     Returns
     -------
@@ -288,8 +291,11 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
     """
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
-    if drawn is not None and np.shape(drawn) != (h, w):
-        raise ValueError(f"frame_maps: drawn must be the box's {h} x {w} pixels, got {np.shape(drawn)}")
+    for name, given in (("drawn", drawn), ("coverage", coverage)):
+        if given is not None and np.shape(given) != (h, w):
+            raise ValueError(f"frame_maps: {name} must be the box's {h} x {w} pixels, got {np.shape(given)}")
+    if drawn is None and coverage is not None:
+        drawn = np.asarray(coverage) > 0
     nx, ny = -(-w // grid) + 2, -(-h // grid) + 2  # one grid point before the box and enough after it
     first = np.array([x0, y0]) - grid + (grid - 1) / 2
     gx, gy = np.meshgrid(first[0] + grid * np.arange(nx, dtype=np.float64), first[1] + grid * np.arange(ny, dtype=np.float64))
@@ -300,7 +306,7 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
     used = inside | band
 
     if isinstance(maps, DiskMaps):  # its fold weights from the pixels: the coarse grid samples it too sparsely
-        out = _disk_maps(maps, frame, t, points.reshape(ny, nx, 2), (inside, band), grid, box, to_pixels)
+        out = _disk_maps(maps, frame, t, points.reshape(ny, nx, 2), (inside, band), grid, box, to_pixels, coverage)
         if not weights:
             return out
         folded = [jacobian_folds(m) if drawn is None else jacobian_folds(m) & drawn for m in out]
@@ -322,10 +328,11 @@ def _upsampled(coarse, grid, w, h):
     return cv2.resize(coarse, (nx * grid, ny * grid), interpolation=cv2.INTER_LINEAR)[grid : grid + h, grid : grid + w]
 
 
-def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
+def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels, coverage=None):
     """:func:`frame_maps` through the disk, from its grid ``points`` (ny, nx, 2) and which of them lie inside and
     beside the frame (``near``): the disk points upsampled (exact along the ring, :func:`pipeline.harmonic.sharpened`),
-    each picture's table read at every pixel and smoothed (:func:`pipeline.harmonic.smoothed`)."""
+    each picture's table read at every pixel and smoothed (:func:`pipeline.harmonic.smoothed`, within ``coverage``
+    near the outline)."""
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
     ny, nx = points.shape[:2]
@@ -336,7 +343,7 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels):
         sharpened(fine_uv, shape, smooth.reshape(ny, nx), (inside | band).reshape(ny, nx), grid, (x0, y0), to_pixels)
     identity = points.astype(np.float32)  # a picture's own map at its end
     return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1)
-            else smoothed(maps.lookup(side, fine_uv)) for side in (0, 1)]
+            else smoothed(maps.lookup(side, fine_uv), coverage=coverage) for side in (0, 1)]
 
 
 def warp(picture, mapping):
@@ -348,15 +355,124 @@ def warp(picture, mapping):
     return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
+#: A pixel whose map spans more pixels of a picture than this (:func:`footprint`) reads the picture's
+#: :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the mean of
+#: what each pixel covers, not by one of its pixels (which would break the squeezed part into scattered specks).
+FOOTPRINT = 2.0
+
+
+def pyramid(picture):
+    """A picture (H, W, C) uint8 and its halvings by OpenCV's pyrDown (a Gaussian of 5 taps, then every other
+    pixel: pixel i of level l lies at the picture's ``2**l * i``), down to 8 to 15 pixels on the shorter side.
+
+    Examples
+    --------
+    >>> [level.shape for level in pyramid(np.zeros((40, 64, 4), np.uint8))]
+    [(40, 64, 4), (20, 32, 4), (10, 16, 4)]
+    """
+    import cv2
+
+    levels = [np.ascontiguousarray(picture)]
+    while min(levels[-1].shape[:2]) >= 16:
+        levels.append(cv2.pyrDown(levels[-1]))
+    return levels
+
+
+def footprint(mapping):
+    """How many pixels of a picture each pixel of a map (h, w, 2) float32 spans: the longer column of the map's
+    Jacobian (central differences, the edge replicated), (h, w) float32.
+
+    Examples
+    --------
+    >>> ys, xs = np.mgrid[0:4, 0:5].astype(np.float32)
+    >>> float(footprint(np.stack([3 * xs, ys], -1))[1, 2])
+    3.0
+    """
+    import cv2
+
+    dx, dy = (cv2.Sobel(mapping, cv2.CV_32F, i, 1 - i, ksize=1, borderType=cv2.BORDER_REPLICATE) for i in (1, 0))
+    return cv2.max(cv2.magnitude(dx[..., 0], dx[..., 1]), cv2.magnitude(dy[..., 0], dy[..., 1])) * 0.5
+
+
+def sample(picture, mapping, *, drawn=None, grid=None):
+    """The colours of ``picture`` at ``mapping`` (h, w, 2) float32, as :func:`warp`, and where a pixel drawn spans
+    more than :data:`FOOTPRINT` pixels of the picture (:func:`footprint`), the mean over its span: level
+    ``log2(span / FOOTPRINT)`` of the picture's :func:`pyramid`, linear between the two levels beside it.
+
+    Parameters
+    ----------
+    picture : ndarray of shape (H', W', C), uint8, or its pyramid (a list of them, :func:`pyramid`)
+        A picture alone is only warped.
+    mapping : ndarray of shape (h, w, 2), float32
+    drawn : ndarray of shape (h, w), bool, optional, keyword-only
+        The pixels whose colours matter (by default all).
+    grid : int, optional, keyword-only
+        For a map bilinear between points every ``grid`` pixels (:func:`frame_maps`): it is read at every pixel only
+        where the points a grid apart lie more than ``grid * FOOTPRINT / 2`` apart (a cell's slopes, averaged over
+        two, cannot hide one of more than ``FOOTPRINT``).
+
+    Returns
+    -------
+    ndarray of shape (h, w, C), uint8
+
+    Examples
+    --------
+    A checkerboard of 1 px squeezed four times shows its mean, not its squares:
+
+    >>> board = np.repeat((np.indices((32, 32)).sum(0) % 2 * 200).astype(np.uint8)[..., None], 4, axis=2)
+    >>> ys, xs = np.mgrid[0:8, 0:8].astype(np.float32)
+    >>> squeezed = np.stack([4 * xs, 4 * ys], -1)
+    >>> int(warp(board, squeezed)[4, 4, 0]), int(sample(pyramid(board), squeezed)[4, 4, 0])
+    (0, 100)
+    """
+    levels = picture if isinstance(picture, (list, tuple)) else [picture]
+    out = warp(levels[0], mapping)
+    if len(levels) == 1:
+        return out
+    if grid is not None:
+        far = FOOTPRINT * grid / 2
+        coarse = mapping[::grid, ::grid]
+        if not ((np.abs(np.diff(coarse, axis=0)).max(initial=0) > far)
+                or (np.abs(np.diff(coarse, axis=1)).max(initial=0) > far)):
+            return out
+    span = footprint(mapping)
+    wide = span > FOOTPRINT
+    if drawn is not None:
+        wide &= drawn
+    rows, cols = np.nonzero(wide)
+    if not len(rows):
+        return out
+    level = np.minimum(np.log2(span[rows, cols] / FOOTPRINT), len(levels) - 1)
+    low = np.minimum(np.floor(level).astype(np.int64), len(levels) - 2)
+    high = level - low  # the weight of level low + 1
+    at = mapping[rows, cols].astype(np.float64)
+    mean = np.zeros((len(rows), out.shape[2]), np.float32)
+    for k in range(int(low.max()) + 2):
+        weight = np.where(low == k, 1 - high, np.where(low + 1 == k, high, 0.0))
+        take = weight > 0
+        if take.any():
+            colours = read_at(levels[k], (at[take] / 2**k).astype(np.float32))
+            mean[take] += weight[take, None].astype(np.float32) * colours
+    out[rows, cols] = np.clip(np.rint(mean), 0, 255).astype(np.uint8)
+    return out
+
+
 def _mix(maps, frame, t, pictures, box, to_pixels, grid, alpha):
-    """The colours of ``box``: both pictures warped and cross-dissolved, by :func:`fold_weights` where a map folds
-    at a pixel drawn (``alpha``, the box's coverage, above 0)."""
+    """The colours of ``box``: both pictures (or their pyramids) sampled (:func:`sample`) and cross-dissolved, by
+    :func:`fold_weights` where a map folds at a pixel drawn (``alpha``, the box's coverage, above 0)."""
+    drawn = alpha > 0
+    step = None if isinstance(maps, DiskMaps) else grid  # the disk's maps are read at every pixel
     if t <= 0 or t >= 1:  # one picture, its own map the identity
         src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
-        return warp(pictures[0], src) if t <= 0 else warp(pictures[1], tgt)
-    src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True, drawn=alpha > 0)
-    first, second = warp(pictures[0], src), warp(pictures[1], tgt)
+        return warp(_level0(pictures[0]), src) if t <= 0 else warp(_level0(pictures[1]), tgt)
+    src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True, coverage=alpha)
+    first, second = (sample(p, m, drawn=drawn, grid=step) for p, m in zip(pictures, (src, tgt)))
     return cross_dissolve(first, second, t, a)
+
+
+def _level0(picture):
+    """A picture, or the first level of its pyramid."""
+    return picture[0] if isinstance(picture, (list, tuple)) else picture
 
 
 def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, background=None):
@@ -369,9 +485,10 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
     frame : ndarray of shape (n, 2)
         The frame at time ``t`` (the source's weight ``1 - t``, the target's ``t``), in the pictures' coordinates.
     t : float
-    pictures : (ndarray, ndarray)
+    pictures : (ndarray, ndarray), or their pyramids (:func:`pyramid`)
         The source and target pictures, (H', W', 4) uint8 RGBA (or RGB; contiguous), best :func:`bleed` first: their
-        colours are drawn, not their alpha.
+        colours are drawn, not their alpha. With their pyramids, a pixel that spans several of a picture's shows
+        their mean (:func:`sample`).
     coverage : ndarray of shape (H, W), uint8
         The frame's silhouette (:func:`pipeline.render.rasterize`): the result's alpha, the untextured one's.
     to_pixels : ndarray of shape (2, 3)
@@ -456,7 +573,8 @@ class Texture:
         from concurrent.futures import ThreadPoolExecutor
 
         with ThreadPoolExecutor(2, thread_name_prefix="pipeline-bleed") as pool:  # OpenCV lets go of the GIL
-            self.pictures = list(pool.map(bleed, pictures))  # the colours spread beyond the masks, RGBA (:func:`warp`)
+            self.pictures = list(pool.map(lambda p: pyramid(bleed(p)), pictures))
+            # the colours spread beyond the masks, RGBA (:func:`warp`), and halved (:func:`sample`)
         self._maps = {}
 
     def maps(self, transition, k):

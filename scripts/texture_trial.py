@@ -8,9 +8,10 @@ silhouette eroded by 2 px:
 
 * source (target) map folded: the share of pixels where that map's Jacobian is not positive, in
   the worst frame where that picture's weight is above 0 (the source's is 1 - t, the target's t);
-* folded and seen: the share of pixels where a folded map still has a weight above 0.02 once
-  :func:`pipeline.texture.fold_weights` gave the other picture the places where one map folds;
-* torn cells: checkerboard cells (14 px, one colour each) of the picture seen most at each pixel
+* folded and seen: the share of pixels (and their number) where a folded map still has a weight above 0.02
+  once :func:`pipeline.texture.fold_weights` gave the other picture the places where one map folds;
+* torn cells: checkerboard cells (14 px, one colour each, :func:`pipeline.testing.checkerboard`; cell k
+  from 14 k - 1/2 to 14 (k + 1) - 1/2, as pixel i covers i - 1/2 to i + 1/2) of the picture seen most at each pixel
   that show in more pieces (8-connected, of 4 px and up) than in their own picture, where the
   outline may cut a cell already -- a folded map shows a cell twice;
 * torn, joined beyond the edge: the same, a cell's pieces in the frame joined through pixels up
@@ -28,11 +29,19 @@ silhouette eroded by 2 px:
   run of consecutive edges of a frame shorter than a tenth of the shorter of the two pictures' own
   (the worst frame's): a stretch of both pictures' outlines that the frame holds in a spot, where
   a map exact at the outline must crush what lies along it.
+* torn as drawn: the checkerboards drawn as the frames are (:func:`pipeline.texture.sample`, where a
+  pixel spans more than 2 of a picture's, the mean of what it spans), each pixel showing the cell of
+  the picture seen most there (:func:`pipeline.testing.shows`) when its colour is that cell's own
+  (within 6 levels) or mostly that cell's (nearer to it than to its 8 neighbours'), joined beyond
+  the edge, three ways: the cells seen (4 px of their own colour in a piece), their pieces joined
+  through the cell's pixels; the same joined only through pixels mostly its colour (the reading
+  README takes); and any piece of 4 px mostly its colour, seen or not (a sliver thinner than a pixel,
+  its pixels a blend). ``--plain`` draws them without the pyramids, each pixel one bilinear read.
 
 All figures are the worst frame's, on a canvas a quarter larger on each side than the pictures (a
 cell the canvas cut would count as torn).
 
-Run: ``python scripts/texture_trial.py [--frames 21] [--points 1536] [--map auto|disk|mvc] [--only spiral]``.
+Run: ``python scripts/texture_trial.py [--frames 21] [--points 1536] [--map auto|disk|mvc] [--only spiral] [--plain]``.
 """
 
 import argparse
@@ -55,7 +64,8 @@ from pipeline.harmonic import DiskMaps  # noqa: E402
 from pipeline.images import mask_from_pixels, read_mask  # noqa: E402
 from pipeline.methods import morpher  # noqa: E402
 from pipeline.render import Canvas, rasterize  # noqa: E402
-from pipeline.texture import GRID, LARGE, TIMES, TransitionMaps, choose_maps, frame_maps  # noqa: E402
+from pipeline.testing import APART, cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells  # noqa: E402
+from pipeline.texture import GRID, LARGE, TIMES, TransitionMaps, choose_maps, frame_maps, pyramid  # noqa: E402
 
 SIDE = 512
 
@@ -134,43 +144,10 @@ def jacobian(m):
             - np.gradient(m[..., 0], axis=0) * np.gradient(m[..., 1], axis=1))
 
 
-def cell_pieces(mapping, inside, cell=14, domain=None):
-    """For each cell of a checkerboard warped by ``mapping``, the pieces it is seen in with 4 px or more within
-    ``inside`` (pieces: pixels of one cell joined through their 8 neighbours within ``domain``, by default
-    ``inside``, by scipy's connected components): a dict."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    ids = (np.floor(mapping[..., 1] / cell).astype(np.int64) * 100_003 + np.floor(mapping[..., 0] / cell).astype(np.int64))
-    domain = inside if domain is None else domain | inside
-    h, w = inside.shape
-    index = np.full((h, w), -1)
-    index[domain] = np.arange(domain.sum())
-    rows, cols = [], []
-    for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):
-        a = index[max(0, -dy) : h - max(0, dy), max(0, -dx) : w - max(0, dx)]
-        b = index[max(0, dy) :, max(0, dx) :][: a.shape[0], : a.shape[1]] if dx >= 0 else index[dy:, : w + dx][: a.shape[0]]
-        ia = ids[max(0, -dy) : h - max(0, dy), max(0, -dx) : w - max(0, dx)]
-        ib = ids[max(0, dy) :, max(0, dx) :][: a.shape[0], : a.shape[1]] if dx >= 0 else ids[dy:, : w + dx][: a.shape[0]]
-        join = (a >= 0) & (b >= 0) & (ia == ib)
-        rows.append(a[join])
-        cols.append(b[join])
-    n = int(domain.sum())
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-    _, piece = connected_components(graph, directed=False)
-    size = np.bincount(piece, weights=inside[domain], minlength=piece.max() + 1)  # its pixels within inside
-    cell_of = ids[domain]
-    big = np.flatnonzero(size >= 4)
-    first = np.zeros(len(size), np.int64)
-    first[piece] = cell_of  # the cell of each piece (all its pixels share it)
-    cells, counts = np.unique(first[big], return_counts=True)
-    return dict(zip(cells.tolist(), counts.tolist()))
-
-
-def torn_cells(mapping, inside, baseline, domain=None):
-    """How many cells are seen in more pieces than in their own picture (``baseline``, :func:`cell_pieces`)."""
-    return sum(count > baseline.get(c, 1) for c, count in cell_pieces(mapping, inside, domain=domain).items())
+def torn(mapping, inside, baseline, domain=None, joined=None, counted=None):
+    """How many cells are seen in more pieces than in their own picture (``baseline``,
+    :func:`pipeline.testing.cell_pieces`)."""
+    return len(torn_cells(cell_pieces(mapping, inside, domain=domain, joined=joined, counted=counted), baseline))
 
 
 def edge_lengths(ring):
@@ -189,7 +166,7 @@ def crushed_run(frame, shortest):
     return int((ends[1::2] - ends[::2]).max()) if len(ends) else 0
 
 
-def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
+def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps, plain=False):
     a, b = _common(a, b)
     src = pipeline.resample(largest_contour(a), points)
     tgt = pipeline.correspond(src, pipeline.resample(largest_contour(b), points), match=match)
@@ -197,13 +174,14 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
     maps = kind(morph.frames(TIMES))
     h, w = a.shape
     canvas = Canvas(w, h)
-    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0, "each": [0, 0], "run": 0}
+    worst = {"map": [0.0, 0.0], "seen": 0.0, "torn": 0, "joined": 0, "each": [0, 0], "run": 0, "drawn": [0, 0, 0], "seen px": 0}
+    boards = [checkerboard((h, w), seed=seed) for seed in (1, 2)]
+    boards = [([pic] if plain else pyramid(pic), colours) for pic, colours in boards]
     shortest = np.minimum(edge_lengths(src), edge_lengths(tgt))
     identity = np.stack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)), axis=-1)
     erode = np.ones((5, 5), np.uint8)
     own = [cell_pieces(identity, cv2.erode(m.astype(np.uint8), erode).astype(bool)) for m in (a, b)]
-    baseline = {**own[0], **cell_pieces(identity + 1e5, cv2.erode(b.astype(np.uint8), erode).astype(bool))}
-    # the pieces the pictures' own outlines cut the cells into (the target's cells apart, 1e5 px away)
+    baseline = picture_pieces(a, b)  # the pieces the pictures' own outlines cut the cells into
     times = np.linspace(0, 1, frames)
     for t, f in zip(times, morph.frames(times)):
         worst["run"] = max(worst["run"], crushed_run(f, shortest))
@@ -211,7 +189,7 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         box = cv2.boundingRect(cov)
         grid = 2 * GRID if max(box[2], box[3]) >= LARGE else GRID  # as pipeline.texture.textured chooses it
-        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True, grid=grid, drawn=cov > 0)
+        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True, grid=grid, coverage=cov)
         weight = np.full((h, w), 1 - t, np.float32) if weight is None else weight
         seen = np.zeros((h, w), bool)
         for side, (m, wt) in enumerate(((s, weight), (g, 1 - weight))):
@@ -220,18 +198,23 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps):
                 worst["map"][side] = max(worst["map"][side], 100 * float(bad[inside].mean()))
             seen |= bad & (wt > 0.02)
         worst["seen"] = max(worst["seen"], 100 * float(seen[inside].mean()))
-        dominant = np.where((weight >= 0.5)[..., None], s, g + 1e5)  # the target's cells apart from the source's
-        worst["torn"] = max(worst["torn"], torn_cells(dominant, inside, baseline))
+        worst["seen px"] = max(worst["seen px"], int(seen[inside].sum()))
+        dominant = np.where((weight >= 0.5)[..., None], s, g + APART)  # the target's cells apart from the source's
+        worst["torn"] = max(worst["torn"], torn(dominant, inside, baseline))
         beyond = cv2.dilate((cov > 0).astype(np.uint8), erode) > 0  # the silhouette and 2 px beyond it
-        worst["joined"] = max(worst["joined"], torn_cells(dominant, inside, baseline, beyond))
+        worst["joined"] = max(worst["joined"], torn(dominant, inside, baseline, beyond))
+        d = drawn_cells(s, g, weight, cov, boards, grid=None if isinstance(maps, DiskMaps) else grid)  # as _mix draws
+        for k, (joined, counted) in enumerate(((None, d.pure), (d.mostly, d.pure), (d.mostly, d.mostly))):
+            worst["drawn"][k] = max(worst["drawn"][k], torn(d.mapping, d.inside, baseline, d.beyond, joined, counted))
         for side, m in enumerate((s, g)):
             if (1 - t if side == 0 else t) >= 0.25:
-                worst["each"][side] = max(worst["each"][side], torn_cells(m, inside, own[side], beyond))
+                worst["each"][side] = max(worst["each"][side], torn(m, inside, own[side], beyond))
     m = worst["map"]
     kind_name = "disk" if isinstance(maps, DiskMaps) else "composed"
-    print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} | {worst['torn']} "
+    print(f"| {name} | {match} | {kind_name} | {m[0]:.2f} | {m[1]:.2f} | {worst['seen']:.2f} ({worst['seen px']} px) "
+          f"| {worst['torn']} "
           f"| {worst['joined']} | {worst['each'][0]} / {worst['each'][1]} | {morph.path} "
-          f"| {worst['run']} |", flush=True)
+          f"| {worst['run']} | {' / '.join(map(str, worst['drawn']))} |", flush=True)
 
 
 KINDS = {"auto": choose_maps, "disk": lambda keys: DiskMaps(keys[[0, -1]], TIMES[[0, -1]]),
@@ -247,13 +230,18 @@ def main():
     ap.add_argument("--map", choices=("auto", "disk", "mvc"), default="auto",
                     help="the interior map: as the command chooses it (pipeline.texture.choose_maps, the default), "
                          "through the disk (pipeline.harmonic) or the composed mean value maps")
+    ap.add_argument("--plain", action="store_true",
+                    help="draw the checkerboards without their pyramids (every pixel one bilinear read, as before)")
     args = ap.parse_args()
     print("| pair | --match | map | source map folded (%) | target map folded (%) | folded and seen (%) | torn cells "
-          "| torn, joined beyond the edge | torn in either picture where it weighs 1/4 or more | path | longest crushed run |")
-    print("|---|---|---|---:|---:|---:|---:|---:|---:|---|---:|")
+          "| torn, joined beyond the edge | torn in either picture where it weighs 1/4 or more | path | longest crushed run "
+          "| torn as drawn, joined beyond the edge (seen: through the cell's pixels / through pixels mostly its colour / "
+          "any piece mostly its colour) |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---|---:|---:|")
     for name, (a, b) in pairs().items():
         if args.only is None or args.only.lower() in name.lower():
-            trial(name, a, b, args.frames, match=MATCH.get(name, "minx"), points=args.points, kind=KINDS[args.map])
+            trial(name, a, b, args.frames, match=MATCH.get(name, "minx"), points=args.points, kind=KINDS[args.map],
+                  plain=args.plain)
 
 
 if __name__ == "__main__":

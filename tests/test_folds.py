@@ -36,6 +36,20 @@ def test_at_pixels_a_folded_pixel_shows_the_other_picture_alone():
     assert b[10, 10] == 1.0 and b[19, 19] == pytest.approx(0.6)
 
 
+def test_where_one_map_alone_folds_beside_folds_of_both_the_other_picture_has_the_whole_weight():
+    """Both maps fold in the outline's rim (two rows here) and the target's a row deeper, as on the spring to the frog
+    at t = 0.05: in that row only the source is shown, though the places widened and spread overlap."""
+    rim = np.zeros((12, 12), bool)
+    rim[:2] = True
+    deeper = rim.copy()
+    deeper[2, 3:9] = True
+    a = fold_weights(None, None, None, 0.05, folded=[rim, deeper])
+    assert (a[2, 3:9] == 1.0).all()  # (0.96 before: the source's widened place reached the row)
+    assert (a[:2] == pytest.approx(0.95)) and (a[8:] == pytest.approx(0.95))  # both, and neither: as they were
+    b = fold_weights(None, None, None, 0.95, folded=[deeper, rim])  # the other way round
+    assert (b[2, 3:9] == 0.0).all()
+
+
 @pytest.mark.parametrize("g", [5, 8, 16])
 def test_a_cell_counts_where_its_upsampled_map_folds_at_a_pixel_drawn(g):
     """folded_cells with the pixels drawn: a cell turned over counts just where the map as OpenCV's resize upsamples

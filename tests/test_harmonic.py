@@ -11,7 +11,8 @@ from pipeline.contour import largest_contour
 from pipeline.harmonic import DiskMaps, _Shape
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
-from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps
+from pipeline.testing import cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells
+from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps, pyramid
 from pipeline.triangulation import inside_points
 
 
@@ -116,6 +117,46 @@ def _spring_maps(spring_frog, t):
     return frame_maps(maps, f, t, (0, 0, canvas.width, canvas.height), canvas.affine), inside
 
 
+def _frame_cells(src, tgt, maps, masks, t, pad=32):
+    """Frame t of the morph drawn with a checkerboard for each picture (``masks``, their silhouettes), on a canvas
+    ``pad`` px larger on each side than the pictures (the spring's frames reach beyond its picture, and a cell the
+    canvas cut would count as torn): the cells torn as drawn (seen in pieces of 4 px of their own colour that pixels
+    mostly their colour do not join, beyond the pictures' own; joined beyond the edge, pipeline.testing), and the
+    pixels (inside eroded by 2 px) where a map folds with a weight above 0."""
+    f = pipeline.morph(src, tgt, np.array([t]))[0]
+    h, w = masks[0].shape
+    cov = rasterize(f + pad, Canvas(w + 2 * pad, h + 2 * pad))
+    to_pixels = np.array([[1.0, 0.0, pad], [0.0, 1.0, pad]])
+    s, g, a = frame_maps(maps, f, t, (0, 0, w + 2 * pad, h + 2 * pad), to_pixels, weights=True, coverage=cov)
+    a = np.full(cov.shape, 1 - t, np.float32) if a is None else a
+    boards = [(pyramid(picture), colours) for picture, colours in (checkerboard((h, w), seed=k) for k in (1, 2))]
+    d = drawn_cells(s, g, a, cov, boards)
+    pieces = cell_pieces(d.mapping, d.inside, domain=d.beyond, joined=d.mostly, counted=d.pure)
+    seen = ((jacobian(s) <= 0) & (a > 0)) | ((jacobian(g) <= 0) & (a < 1))
+    return torn_cells(pieces, picture_pieces(*masks)), int(seen[d.inside].sum())
+
+
+@pytest.mark.parametrize("t", [0.3, 0.35, 0.5])
+def test_the_spirals_cells_are_whole_as_drawn_and_no_folded_map_is_seen(spiral_circle, t):
+    """The spiral to the circle through the disk: every cell seen is one piece as drawn (read at one point a pixel, one
+    cell of each of these frames was in two: the pixels where the map squeezes a picture show the mean of what they
+    span, pipeline.texture.sample), and at every pixel inside, eroded by 2 px, a map whose Jacobian is not positive
+    has no weight."""
+    masks, src, tgt, keys = spiral_circle
+    torn, seen = _frame_cells(src, tgt, DiskMaps(keys[[0, -1]], TIMES[[0, -1]]), masks, t)
+    assert torn == [] and seen == 0
+
+
+@pytest.mark.parametrize("t", [0.05, 0.4, 0.45, 0.5])
+def test_the_springs_cells_are_whole_as_drawn_and_no_folded_map_is_seen(spring_frog, t):
+    """Spring to frog, likewise (read at one point a pixel, one cell tore at t = 0.4 to 0.5; at t = 0.05 both maps
+    folded in the outline's rim, mixed there with the reflections beyond it, pipeline.harmonic.smoothed)."""
+    src, tgt, maps, canvas = spring_frog
+    masks = [rasterize(p, canvas) > 127 for p in (src, tgt)]
+    torn, seen = _frame_cells(src, tgt, maps, masks, t)
+    assert torn == [] and seen == 0
+
+
 def test_the_thin_coils_of_a_spring_are_mapped_pixel_by_pixel(spring_frog):
     """Spring to frog at t = 0.05, the frame nearly the spring: a cell of the output grid spans coils far apart on the
     disk, so there each pixel takes the frame's triangulation itself (pipeline.harmonic.sharpened), and the two maps
@@ -143,6 +184,24 @@ def test_the_smoothing_keeps_an_affine_map_to_the_edge_of_its_box(shape):
     ys, xs = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
     affine = np.dstack([2 * xs + 0.5 * ys + 3, -xs + 1.5 * ys - 7]).astype(np.float32)
     np.testing.assert_allclose(smoothed(affine), affine, atol=1e-3)
+
+
+def test_near_the_outline_the_smoothing_takes_the_pixels_drawn_only():
+    """An affine map drawn in a disc and anything beyond it (the reflections through the outline, noise here): smoothed
+    with the disc's coverage, the pixels drawn keep the affine map (within 0.01 px; the mean over the pixels drawn
+    is corrected by the map's slope for its centre's shift), where the plain smoothing takes in what lies beyond."""
+    from pipeline.harmonic import smoothed
+
+    ys, xs = np.mgrid[0:80, 0:90].astype(np.float32)
+    affine = np.dstack([2 * xs + 0.5 * ys + 3, -xs + 1.5 * ys - 7]).astype(np.float32)
+    coverage = np.zeros((80, 90), np.uint8)
+    cv2.circle(coverage, (45, 40), 30, 255, -1, lineType=cv2.LINE_AA)
+    beyond = affine + np.random.default_rng(5).normal(0, 20, affine.shape).astype(np.float32)
+    noisy = np.where((coverage > 0)[..., None], affine, beyond)
+    drawn = coverage > 0
+    error = np.abs(smoothed(noisy, coverage=coverage) - affine).max(axis=-1)[drawn]
+    assert error.max() <= 0.01
+    assert np.abs(smoothed(noisy) - affine).max(axis=-1)[drawn].max() > 1.0
 
 
 @pytest.mark.parametrize("n", [768, 30, -768])  # 30: a coarse level's long edges; -768: the ring clockwise

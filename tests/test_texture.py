@@ -9,7 +9,7 @@ from shapes import DATA, jacobian, star
 import pipeline
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
-from pipeline.texture import KEYS, TransitionMaps, frame_maps
+from pipeline.texture import FOOTPRINT, GRID, KEYS, TransitionMaps, frame_maps, pyramid, sample, warp
 
 
 def _similar_keys(src, times, turn=1.0, grow=0.5, shift=(30.0, -12.0), centre=(100.0, 100.0)):
@@ -221,6 +221,59 @@ def camel_horse_run(camel_horse, tmp_path_factory):
     textured = pipeline.morph_images(paths, out / "textured", texture=True, frames=8, points=768)
     plain = pipeline.morph_images(paths, out / "plain", frames=8, points=768)
     return textured, plain, _frames(out / "textured"), _frames(out / "plain")
+
+
+def _squeezing(factor, shape=(24, 24), grid=None, start=(0.3, 0.7)):
+    """A map (h, w, 2) float32 that reads a picture ``factor`` times as wide and high, from ``start`` on (upsampled
+    from a grid every ``grid`` pixels, as frame_maps upsamples, with ``grid``)."""
+    ys, xs = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
+    m = np.stack([start[0] + factor * xs, start[1] + factor * ys], axis=-1)
+    if grid is None:
+        return m
+    coarse = m[::grid, ::grid]
+    return cv2.resize(coarse, (coarse.shape[1] * grid, coarse.shape[0] * grid), interpolation=cv2.INTER_LINEAR)[
+        : shape[0], : shape[1]]
+
+
+@pytest.mark.parametrize("factor", [4, 8, 16])
+def test_a_picture_squeezed_into_a_frame_shows_the_mean_of_what_each_pixel_spans(factor):
+    """A checkerboard of 1 px squares (0 and 200) read 4 to 16 times smaller: each pixel spans many squares, and shows
+    their mean, 100, within 3 levels (read at one point, each pixel is one square's, 0 or 200)."""
+    board = np.repeat((np.indices((400, 400)).sum(0) % 2 * 200).astype(np.uint8)[..., None], 4, axis=2)
+    m = _squeezing(factor, start=(0.0, 0.0))
+    filtered, plain = sample(pyramid(board), m)[..., 0].astype(int), warp(board, m)[..., 0].astype(int)
+    inner = (slice(2, -2), slice(2, -2))  # (the edge's slopes are one-sided)
+    assert np.abs(filtered[inner] - 100).max() <= 3
+    assert (np.abs(plain[inner] - 100) == 100).all()
+
+
+def test_a_map_that_squeezes_little_reads_the_picture_as_warp_does():
+    """Where no pixel spans more than FOOTPRINT pixels of the picture (1.5 here), or none drawn does, the picture is
+    read at one point a pixel, as warp reads it; a picture alone (no pyramid) is always."""
+    rng = np.random.default_rng(3)
+    picture = rng.integers(0, 256, (64, 64, 4), dtype=np.uint8)
+    little = _squeezing(1.5)
+    assert np.array_equal(sample(pyramid(picture), little), warp(picture, little))
+    much = _squeezing(FOOTPRINT * 2)
+    assert not np.array_equal(sample(pyramid(picture), much), warp(picture, much))
+    assert np.array_equal(sample(pyramid(picture), much, drawn=np.zeros(much.shape[:2], bool)), warp(picture, much))
+    assert np.array_equal(sample(picture, much), warp(picture, much))
+
+
+@pytest.mark.parametrize("grid", [GRID, 2 * GRID])
+def test_a_map_upsampled_from_a_grid_is_checked_from_its_grid_points(grid):
+    """A map bilinear between grid points (frame_maps's) is read at every pixel only where grid points lie far apart:
+    with the grid given, the same colours as without, for a squeezed map and for one squeezed only in a corner."""
+    rng = np.random.default_rng(4)
+    picture = rng.integers(0, 256, (256, 256, 4), dtype=np.uint8)
+    levels = pyramid(picture)
+    for factor in (1.0, 3.0):
+        m = _squeezing(factor, (48, 64), grid)
+        assert np.array_equal(sample(levels, m, grid=grid), sample(levels, m))
+    corner = _squeezing(1.0, (48, 64), grid)
+    corner[: grid + 1, : grid + 1] *= 3.0  # one cell's grid points spread three times as far
+    assert np.array_equal(sample(levels, corner, grid=grid), sample(levels, corner))
+    assert not np.array_equal(sample(levels, corner), warp(picture, corner))
 
 
 def test_the_first_and_last_frames_are_the_pictures_themselves(camel_horse, camel_horse_run):
