@@ -9,6 +9,7 @@ from shapes import DATA, jacobian, star
 import pipeline
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
+from pipeline.testing import cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells
 from pipeline.texture import FOOTPRINT, GRID, KEYS, TransitionMaps, frame_maps, pyramid, sample, warp
 
 
@@ -93,7 +94,8 @@ def _limb_mask(angle, side=320):
 def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle_or_on_a_turning_limb(pair):
     """The Jacobian of both maps is positive inside every frame eroded by 2 px (where the source, or the target, is
     seen at all): a star and a C to a circle, and a thin limb turning about its disc (``--match shift``), its thin
-    part too; scripts/texture_trial.py measures where it does fold."""
+    part too; and a checkerboard on each picture keeps every cell seen one piece as drawn (pipeline.testing, joined
+    beyond the edge). scripts/texture_trial.py measures where it does fold."""
     from pipeline.contour import largest_contour
 
     masks, match = {"star": ((_star_mask(), _circle_mask()), "minx"), "C": ((_c_mask(), _circle_mask()), "minx"),
@@ -103,13 +105,20 @@ def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle_or_on_a_turning_li
     times = np.linspace(0, 1, KEYS + 1)
     maps = TransitionMaps(pipeline.morph(src, tgt, times), times)
     canvas = Canvas(320, 320)
+    boards = [(pyramid(picture), colours) for picture, colours in (checkerboard((320, 320), seed=k) for k in (1, 2))]
+    baseline = picture_pieces(*masks)
     ts = np.linspace(0, 1, 9)
     for t, f in zip(ts, pipeline.morph(src, tgt, ts)):
-        inside = _eroded(rasterize(f, canvas) > 127)
+        cov = rasterize(f, canvas)
+        inside = _eroded(cov > 127)
         assert inside.sum() > 5000
-        for m, weight in zip(frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine), (1 - t, t)):
+        s, g, a = frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine, weights=True, coverage=cov)
+        for m, weight in zip((s, g), (1 - t, t)):
             if weight > 0:
                 assert (jacobian(m)[inside] > 0).all(), t
+        d = drawn_cells(s, g, np.full(cov.shape, 1 - t, np.float32) if a is None else a, cov, boards, grid=GRID)
+        pieces = cell_pieces(d.mapping, d.inside, domain=d.beyond, joined=d.mostly, counted=d.pure)
+        assert torn_cells(pieces, baseline) == [], t
 
 
 @pytest.fixture(scope="module")
