@@ -15,7 +15,7 @@ order; a cell's corners are a b / c d.
 
 import numpy as np
 
-__all__ = ["folded_cells", "jacobian_folds", "fold_weights", "pixel_fold_weights", "cross_dissolve", "STRIP"]
+__all__ = ["folded_cells", "differences", "jacobian_folds", "fold_weights", "pixel_fold_weights", "cross_dissolve", "STRIP"]
 
 #: Rows of the strips in which :func:`cross_dissolve` blends by the fold weights, each strip over the columns where
 #: they are not 1 - t (a blend by weights at every pixel took 2.2 ms at 760 x 1000, against 0.35 at 1 - t).
@@ -145,12 +145,18 @@ def fold_weights(source, target, used, t, *, folded=None):
     return a
 
 
-def jacobian_folds(mapping):
-    """Where a map at every pixel (h, w, 2) float32 folds: its Jacobian (central differences, the edge
-    replicated) not positive, (h, w) bool."""
+def differences(mapping):
+    """A map at every pixel (h, w, 2) float32's central differences along x and along y (twice its slopes; OpenCV's
+    Sobel of 3 taps, the edge replicated): (h, w, 2) float32 each."""
     import cv2
 
-    dx, dy = (cv2.Sobel(mapping, cv2.CV_32F, i, 1 - i, ksize=1, borderType=cv2.BORDER_REPLICATE) for i in (1, 0))
+    return tuple(cv2.Sobel(mapping, cv2.CV_32F, i, 1 - i, ksize=1, borderType=cv2.BORDER_REPLICATE) for i in (1, 0))
+
+
+def jacobian_folds(mapping, *, diffs=None):
+    """Where a map at every pixel (h, w, 2) float32 folds: its Jacobian (central differences, the edge
+    replicated; ``diffs``, keyword-only: :func:`differences` if known) not positive, (h, w) bool."""
+    dx, dy = differences(mapping) if diffs is None else diffs
     return dx[..., 0] * dy[..., 1] - dy[..., 0] * dx[..., 1] <= 0
 
 

@@ -399,17 +399,22 @@ def _fitted(mapping, weight, rows, cols):
 
     g = cv2.getGaussianKernel(5, SMOOTH).astype(np.float64).ravel()
     dy, dx = (d.ravel() for d in np.mgrid[-2:3, -2:3])
-    kernel = np.outer(g, g).ravel()
+    basis = np.c_[np.ones(25), dx, dy]  # (25, 3): an affine map's terms at each place of the window
     m = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge")
     wt = np.pad(weight, 2)  # no weight beyond the box
     r, c = rows[:, None] + 2 + dy, cols[:, None] + 2 + dx  # (P, 25)
-    w = kernel * wt[r, c]
-    basis = np.stack([np.ones_like(w), np.broadcast_to(dx, w.shape), np.broadcast_to(dy, w.shape)], axis=-1)
-    normal = np.einsum("pk,pki,pkj->pij", w, basis, basis)
+    w = np.outer(g, g).ravel() * wt[r, c]
+    normal = (w @ (basis[:, :, None] * basis[:, None, :]).reshape(25, 9)).reshape(-1, 3, 3)
     normal[:, 1, 1] += 1e-3 * normal[:, 0, 0]
     normal[:, 2, 2] += 1e-3 * normal[:, 0, 0]
-    right = np.einsum("pk,pki,pkc->pic", w, basis, m[r, c].astype(np.float64))
-    return np.linalg.solve(normal, right)[:, 0].astype(np.float32)
+    values = m[r, c].astype(np.float64)  # (P, 25, 2)
+    right = np.stack([(w * values[..., k]) @ basis for k in (0, 1)], axis=-1)  # (P, 3, 2)
+    # the fit's value at the centre: the first row of the inverse of the (symmetric) normal matrix, by its cofactors
+    a, b, cc = normal[:, 0, 0], normal[:, 0, 1], normal[:, 0, 2]
+    e, f, i = normal[:, 1, 1], normal[:, 1, 2], normal[:, 2, 2]
+    first = np.stack([e * i - f * f, cc * f - b * i, b * f - cc * e], axis=-1)
+    det = a * first[:, 0] + b * first[:, 1] + cc * first[:, 2]
+    return (np.einsum("pi,pic->pc", first, right) / det[:, None]).astype(np.float32)
 
 
 def _smoothed(mapping):

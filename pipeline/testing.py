@@ -220,7 +220,7 @@ class DrawnCells(NamedTuple):
     pure: np.ndarray  #: (h, w) bool: the pixels of their cell's own colour
 
 
-def drawn_cells(source, target, weight, coverage, boards, *, grid=None):
+def drawn_cells(source, target, weight, coverage, boards, *, wide=None):
     """Two checkerboards warped into a textured frame as its pictures are (:func:`pipeline.texture.sample`).
 
     Parameters
@@ -233,8 +233,9 @@ def drawn_cells(source, target, weight, coverage, boards, *, grid=None):
     boards : ((list, ndarray), (list, ndarray))
         Each picture's checkerboard, as its :func:`pipeline.texture.pyramid` (or a list of the picture
         alone) and its colours (:func:`checkerboard`).
-    grid : int, optional, keyword-only
-        The maps' grid, for maps upsampled from one (:func:`pipeline.texture.sample`).
+    wide : list, optional, keyword-only
+        The maps' wide pixels as :func:`pipeline.texture.frame_maps` gives them (``wide=True``), each map drawn so (None:
+        read at one point a pixel, :func:`pipeline.texture.warp`). By default they are found at every pixel.
 
     Returns
     -------
@@ -242,14 +243,18 @@ def drawn_cells(source, target, weight, coverage, boards, *, grid=None):
     """
     import cv2
 
-    from .texture import sample
+    from .texture import sample, warp
 
     if weight is None:
         raise ValueError("drawn_cells: give the source's weight (1 - t everywhere when frame_maps gave None)")
     drawn = coverage > 0
     first = np.asarray(weight) >= 0.5
     mapping = np.where(first[..., None], source, target + APART)
-    colours = [sample(levels, m, drawn=drawn, grid=grid) for (levels, _), m in zip(boards, (source, target))]
+    if wide is None:
+        colours = [sample(levels, m, drawn=drawn) for (levels, _), m in zip(boards, (source, target))]
+    else:
+        colours = [warp(levels[0], m) if pixels is None else sample(levels, m, wide=pixels)
+                   for (levels, _), m, pixels in zip(boards, (source, target), wide)]
     mostly, pure = (np.where(first, *(shows(c, m, b[1], pure=p) for c, b, m in zip(colours, boards, (source, target))))
                     for p in (False, True))
     beyond = cv2.dilate(drawn.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0

@@ -22,7 +22,7 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 
 import numpy as np
 
-from .folds import cross_dissolve, fold_weights, folded_cells, jacobian_folds, pixel_fold_weights
+from .folds import cross_dissolve, differences, fold_weights, folded_cells, jacobian_folds, pixel_fold_weights
 from .harmonic import DiskMaps, read_at, sharpened, smoothed
 from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
@@ -30,7 +30,7 @@ from .triangulation import nearest_edges
 from .validity import ring_areas
 
 __all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
-           "warp", "pyramid", "footprint", "sample", "textured",
+           "warp", "pyramid", "footprint", "wide_pixels", "sample", "textured",
            "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS", "FOOTPRINT"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
@@ -255,7 +255,7 @@ def bleed(picture):
     return out.reshape(pic.shape)
 
 
-def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, drawn=None, coverage=None):
+def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, drawn=None, coverage=None, wide=False):
     """For every output pixel of ``box``, where it comes from in the source and the target pictures.
 
     The map is computed on grid points every ``grid`` pixels and interpolated bilinearly between
@@ -283,11 +283,16 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
     coverage : ndarray of shape (y1 - y0, x1 - x0), uint8, optional, keyword-only
         The frame's silhouette over the box: the maps through the disk are smoothed within it near the outline
         (:func:`pipeline.harmonic.smoothed`), and ``drawn`` is ``coverage > 0`` unless given.
+    wide : bool, keyword-only
+        Also return, for each map, its pixels (drawn, with ``drawn``) that span more than :data:`FOOTPRINT` of its
+        picture's (:func:`wide_pixels`), or None where none does or the map is read at one point a pixel all the same
+        (the composed maps: see FOOTPRINT).
 
     Returns
     -------
-    (ndarray, ndarray)
-        (y1 - y0, x1 - x0, 2) float32 each: the source's and the target's picture coordinates.
+    list
+        The source's and the target's picture coordinates, (y1 - y0, x1 - x0, 2) float32 each; then, with ``weights``,
+        the source's weight, and with ``wide``, the two maps' wide pixels (a list).
     """
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
@@ -307,17 +312,22 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
 
     if isinstance(maps, DiskMaps):  # its fold weights from the pixels: the coarse grid samples it too sparsely
         out = _disk_maps(maps, frame, t, points.reshape(ny, nx, 2), (inside, band), grid, box, to_pixels, coverage)
-        if not weights:
-            return out
-        folded = [jacobian_folds(m) if drawn is None else jacobian_folds(m) & drawn for m in out]
-        return out + [fold_weights(None, None, None, t, folded=folded)]
+        diffs = [differences(m) for m in out] if weights or wide else None
+        if weights:
+            folded = [jacobian_folds(m, diffs=d) for m, d in zip(out, diffs)]
+            out.append(fold_weights(None, None, None, t, folded=folded if drawn is None else [f & drawn for f in folded]))
+        if wide:
+            out.append([wide_pixels(m, drawn=drawn, diffs=d) for m, d in zip(out, diffs)])
+        return out
     coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
     out = [_upsampled(c, grid, w, h) for c in coarse]
-    if not weights:
-        return out
-    folded = [folded_cells(c, used.reshape(ny, nx), drawn=drawn, grid=grid) for c in coarse]
-    a = fold_weights(None, None, None, t, folded=folded)
-    return out + [None if a is None else _upsampled(a, grid, w, h)]
+    if weights:
+        folded = [folded_cells(c, used.reshape(ny, nx), drawn=drawn, grid=grid) for c in coarse]
+        a = fold_weights(None, None, None, t, folded=folded)
+        out.append(None if a is None else _upsampled(a, grid, w, h))
+    if wide:  # the composed maps are read at one point a pixel (FOOTPRINT)
+        out.append([None, None])
+    return out
 
 
 def _upsampled(coarse, grid, w, h):
@@ -355,9 +365,12 @@ def warp(picture, mapping):
     return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
-#: A pixel whose map spans more pixels of a picture than this (:func:`footprint`) reads the picture's
-#: :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the mean of
-#: what each pixel covers, not by one of its pixels (which would break the squeezed part into scattered specks).
+#: A pixel whose map through the disk spans more pixels of a picture than this (:func:`footprint`) reads the
+#: picture's :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the
+#: mean of what each pixel covers, not by one of its pixels (which broke a sliver of the spiral's or the spring's
+#: picture into pieces; scripts/texture_trial.py). The composed maps are read at one point a pixel: they squeeze less
+#: (France to Germany: 2 to 5 px over 1 to 7% of a frame), and reading those pixels so took a frame from 21 to 28-45
+#: ms on one thread, where the textured GIF command is at its limit of 4 times the untextured one already.
 FOOTPRINT = 2.0
 
 
@@ -378,9 +391,10 @@ def pyramid(picture):
     return levels
 
 
-def footprint(mapping):
+def footprint(mapping, *, diffs=None):
     """How many pixels of a picture each pixel of a map (h, w, 2) float32 spans: the longer column of the map's
-    Jacobian (central differences, the edge replicated), (h, w) float32.
+    Jacobian (central differences, the edge replicated; ``diffs``, keyword-only:
+    :func:`pipeline.folds.differences` if known), (h, w) float32.
 
     Examples
     --------
@@ -390,11 +404,45 @@ def footprint(mapping):
     """
     import cv2
 
-    dx, dy = (cv2.Sobel(mapping, cv2.CV_32F, i, 1 - i, ksize=1, borderType=cv2.BORDER_REPLICATE) for i in (1, 0))
+    dx, dy = differences(mapping) if diffs is None else diffs
     return cv2.max(cv2.magnitude(dx[..., 0], dx[..., 1]), cv2.magnitude(dy[..., 0], dy[..., 1])) * 0.5
 
 
-def sample(picture, mapping, *, drawn=None, grid=None):
+def wide_pixels(mapping, *, drawn=None, diffs=None):
+    """The pixels of a map (h, w, 2) float32 that span more than :data:`FOOTPRINT` pixels of its picture
+    (:func:`footprint`), and how many they span.
+
+    Parameters
+    ----------
+    drawn : ndarray of shape (h, w), bool, optional, keyword-only
+        Only these pixels count (by default all).
+    diffs : (ndarray, ndarray), optional, keyword-only
+        The map's :func:`pipeline.folds.differences`, if known.
+
+    Returns
+    -------
+    (ndarray, ndarray, ndarray) or None
+        Their rows, columns and spans (P,) each, or None where there are none.
+
+    Examples
+    --------
+    A map that reads three times as wide: every pixel spans 3, but at the left and right edges, where the
+    differences are one-sided (half of that):
+
+    >>> ys, xs = np.mgrid[0:4, 0:6].astype(np.float32)
+    >>> rows, cols, spans = wide_pixels(np.stack([3 * xs, ys], -1))
+    >>> sorted(set(cols.tolist())), float(spans[0])
+    ([1, 2, 3, 4], 3.0)
+    """
+    span = footprint(mapping, diffs=diffs)
+    wide = span > FOOTPRINT if drawn is None else (span > FOOTPRINT) & drawn
+    if not wide.any():
+        return None
+    rows, cols = np.nonzero(wide)
+    return rows, cols, span[rows, cols]
+
+
+def sample(picture, mapping, *, drawn=None, wide=None):
     """The colours of ``picture`` at ``mapping`` (h, w, 2) float32, as :func:`warp`, and where a pixel drawn spans
     more than :data:`FOOTPRINT` pixels of the picture (:func:`footprint`), the mean over its span: level
     ``log2(span / FOOTPRINT)`` of the picture's :func:`pyramid`, linear between the two levels beside it.
@@ -406,10 +454,8 @@ def sample(picture, mapping, *, drawn=None, grid=None):
     mapping : ndarray of shape (h, w, 2), float32
     drawn : ndarray of shape (h, w), bool, optional, keyword-only
         The pixels whose colours matter (by default all).
-    grid : int, optional, keyword-only
-        For a map bilinear between points every ``grid`` pixels (:func:`frame_maps`): it is read at every pixel only
-        where the points a grid apart lie more than ``grid * FOOTPRINT / 2`` apart (a cell's slopes, averaged over
-        two, cannot hide one of more than ``FOOTPRINT``).
+    wide : tuple, optional, keyword-only
+        The map's :func:`wide_pixels`, if known (:func:`frame_maps` with ``wide``).
 
     Returns
     -------
@@ -429,20 +475,11 @@ def sample(picture, mapping, *, drawn=None, grid=None):
     out = warp(levels[0], mapping)
     if len(levels) == 1:
         return out
-    if grid is not None:
-        far = FOOTPRINT * grid / 2
-        coarse = mapping[::grid, ::grid]
-        if not ((np.abs(np.diff(coarse, axis=0)).max(initial=0) > far)
-                or (np.abs(np.diff(coarse, axis=1)).max(initial=0) > far)):
-            return out
-    span = footprint(mapping)
-    wide = span > FOOTPRINT
-    if drawn is not None:
-        wide &= drawn
-    rows, cols = np.nonzero(wide)
-    if not len(rows):
+    wide = wide_pixels(mapping, drawn=drawn) if wide is None else wide
+    if wide is None:
         return out
-    level = np.minimum(np.log2(span[rows, cols] / FOOTPRINT), len(levels) - 1)
+    rows, cols, span = wide
+    level = np.minimum(np.log2(span / FOOTPRINT), len(levels) - 1)
     low = np.minimum(np.floor(level).astype(np.int64), len(levels) - 2)
     high = level - low  # the weight of level low + 1
     at = mapping[rows, cols].astype(np.float64)
@@ -460,13 +497,12 @@ def sample(picture, mapping, *, drawn=None, grid=None):
 def _mix(maps, frame, t, pictures, box, to_pixels, grid, alpha):
     """The colours of ``box``: both pictures (or their pyramids) sampled (:func:`sample`) and cross-dissolved, by
     :func:`fold_weights` where a map folds at a pixel drawn (``alpha``, the box's coverage, above 0)."""
-    drawn = alpha > 0
-    step = None if isinstance(maps, DiskMaps) else grid  # the disk's maps are read at every pixel
     if t <= 0 or t >= 1:  # one picture, its own map the identity
         src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
         return warp(_level0(pictures[0]), src) if t <= 0 else warp(_level0(pictures[1]), tgt)
-    src, tgt, a = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True, coverage=alpha)
-    first, second = (sample(p, m, drawn=drawn, grid=step) for p, m in zip(pictures, (src, tgt)))
+    src, tgt, a, wide = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True, coverage=alpha, wide=True)
+    first, second = (warp(_level0(p), m) if pixels is None else sample(p, m, wide=pixels)
+                     for p, m, pixels in zip(pictures, (src, tgt), wide))
     return cross_dissolve(first, second, t, a)
 
 

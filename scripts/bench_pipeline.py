@@ -232,7 +232,7 @@ def texture_child(pictures, frames):
     tex = texture()
     maps = [frame_maps(tex.maps(0, 0), f, t, (0, 0, canvas.width, canvas.height), canvas.affine)
             for f, t in zip(frames_[:: max(1, len(frames_) // 8)], plan.t[:: max(1, len(frames_) // 8)])]
-    rgb = tex.pictures
+    rgb = [levels[0] for levels in tex.pictures]  # the pictures themselves (Texture keeps their pyramids)
 
     def floor(k, _):  # OpenCV alone, the maps given
         s, g = maps[k % len(maps)]

@@ -189,7 +189,8 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps, pl
         inside = cv2.erode((cov > 127).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         box = cv2.boundingRect(cov)
         grid = 2 * GRID if max(box[2], box[3]) >= LARGE else GRID  # as pipeline.texture.textured chooses it
-        s, g, weight = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True, grid=grid, coverage=cov)
+        s, g, weight, wide = frame_maps(maps, f, t, (0, 0, w, h), canvas.affine, weights=True, grid=grid,
+                                        coverage=cov, wide=True)
         weight = np.full((h, w), 1 - t, np.float32) if weight is None else weight
         seen = np.zeros((h, w), bool)
         for side, (m, wt) in enumerate(((s, weight), (g, 1 - weight))):
@@ -203,7 +204,7 @@ def trial(name, a, b, frames, *, match="minx", points=1536, kind=choose_maps, pl
         worst["torn"] = max(worst["torn"], torn(dominant, inside, baseline))
         beyond = cv2.dilate((cov > 0).astype(np.uint8), erode) > 0  # the silhouette and 2 px beyond it
         worst["joined"] = max(worst["joined"], torn(dominant, inside, baseline, beyond))
-        d = drawn_cells(s, g, weight, cov, boards, grid=None if isinstance(maps, DiskMaps) else grid)  # as _mix draws
+        d = drawn_cells(s, g, weight, cov, boards, wide=wide)  # as pipeline.texture's _mix draws them
         for k, (joined, counted) in enumerate(((None, d.pure), (d.mostly, d.pure), (d.mostly, d.mostly))):
             worst["drawn"][k] = max(worst["drawn"][k], torn(d.mapping, d.inside, baseline, d.beyond, joined, counted))
         for side, m in enumerate((s, g)):

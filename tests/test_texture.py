@@ -10,7 +10,7 @@ import pipeline
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
 from pipeline.testing import cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells
-from pipeline.texture import FOOTPRINT, GRID, KEYS, TransitionMaps, frame_maps, pyramid, sample, warp
+from pipeline.texture import FOOTPRINT, KEYS, TransitionMaps, frame_maps, pyramid, sample, warp
 
 
 def _similar_keys(src, times, turn=1.0, grow=0.5, shift=(30.0, -12.0), centre=(100.0, 100.0)):
@@ -112,11 +112,11 @@ def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle_or_on_a_turning_li
         cov = rasterize(f, canvas)
         inside = _eroded(cov > 127)
         assert inside.sum() > 5000
-        s, g, a = frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine, weights=True, coverage=cov)
+        s, g, a, wide = frame_maps(maps, f, t, (0, 0, 320, 320), canvas.affine, weights=True, coverage=cov, wide=True)
         for m, weight in zip((s, g), (1 - t, t)):
             if weight > 0:
                 assert (jacobian(m)[inside] > 0).all(), t
-        d = drawn_cells(s, g, np.full(cov.shape, 1 - t, np.float32) if a is None else a, cov, boards, grid=GRID)
+        d = drawn_cells(s, g, np.full(cov.shape, 1 - t, np.float32) if a is None else a, cov, boards, wide=wide)
         pieces = cell_pieces(d.mapping, d.inside, domain=d.beyond, joined=d.mostly, counted=d.pure)
         assert torn_cells(pieces, baseline) == [], t
 
@@ -267,22 +267,6 @@ def test_a_map_that_squeezes_little_reads_the_picture_as_warp_does():
     assert not np.array_equal(sample(pyramid(picture), much), warp(picture, much))
     assert np.array_equal(sample(pyramid(picture), much, drawn=np.zeros(much.shape[:2], bool)), warp(picture, much))
     assert np.array_equal(sample(picture, much), warp(picture, much))
-
-
-@pytest.mark.parametrize("grid", [GRID, 2 * GRID])
-def test_a_map_upsampled_from_a_grid_is_checked_from_its_grid_points(grid):
-    """A map bilinear between grid points (frame_maps's) is read at every pixel only where grid points lie far apart:
-    with the grid given, the same colours as without, for a squeezed map and for one squeezed only in a corner."""
-    rng = np.random.default_rng(4)
-    picture = rng.integers(0, 256, (256, 256, 4), dtype=np.uint8)
-    levels = pyramid(picture)
-    for factor in (1.0, 3.0):
-        m = _squeezing(factor, (48, 64), grid)
-        assert np.array_equal(sample(levels, m, grid=grid), sample(levels, m))
-    corner = _squeezing(1.0, (48, 64), grid)
-    corner[: grid + 1, : grid + 1] *= 3.0  # one cell's grid points spread three times as far
-    assert np.array_equal(sample(levels, corner, grid=grid), sample(levels, corner))
-    assert not np.array_equal(sample(levels, corner), warp(picture, corner))
 
 
 def test_the_first_and_last_frames_are_the_pictures_themselves(camel_horse, camel_horse_run):
