@@ -59,7 +59,7 @@ _SUBMODULES = ("arap", "atomic", "baselines", "choices", "cli", "compose", "cont
                "crossings", "errors", "flow", "folds", "geometry", "harmonic", "images", "methods", "metrics", "mr",
                "multires", "mvc", "options", "parsing", "parts", "partsfix", "plan", "regress", "render",
                "ringmatch", "rings", "sampling", "shapes", "signals", "sinks", "stopwatch", "stream", "svg", "sweep",
-               "testing", "text", "texture", "tracks", "triangulation", "validity", "writers")
+               "testing", "text", "texture", "tracks", "triangulation", "validity", "warp", "writers")
 
 __all__ = list(_PUBLIC)
 

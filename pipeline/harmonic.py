@@ -18,7 +18,8 @@ along the ring, where a cell may span parts of a thin shape far apart on the dis
 the triangulation's own map (:func:`sharpened`). The part that varies fast (the disk's thin slivers
 where a shape is thin and long) is read from the tables pixel by pixel, then smoothed by a Gaussian
 of a pixel (:func:`smoothed`: read so, a map jumps between slivers finer than a pixel of the frame,
-and its Jacobian's sign with it). Beyond the outline, in the
+and its Jacobian's sign with it; within 2 px of the outline, from the pixels drawn only, by a
+weighted affine fit). Beyond the outline, in the
 frames and in the tables, each map is reflected through the outline (``2 uv(foot) - uv(mirror
 image)``), so that the pixels beside it interpolate a map that goes on as it does inside (with the
 rim's own point beyond the outline instead, the spiral of scripts/texture_trial.py showed twice the
@@ -46,6 +47,7 @@ from .triangulation import (
     nearest_edges,
     walk,
 )
+from .warp import read_at
 
 __all__ = ["DiskMaps", "disk_map", "sharpened", "smoothed", "TABLE", "END_NODES", "RING", "SMOOTH"]
 
@@ -473,15 +475,3 @@ def _rasterised(nodes, tri, corners):
         m = affine[ids[row : row + 256]]
         out[row : row + 256] = m[..., 2] + m[..., 0] * xs[None, :, None] + m[..., 1] * xs[row : row + 256, None, None]
     return out
-
-
-def read_at(table, at):
-    """``table`` (H, W, C) read bilinearly at pixel coordinates ``at`` (P, 2) float32 by OpenCV's remap (its maps at
-    most 32767 a side, so in rows of 1024), the edge's values beyond it: (P, C), the table's type."""
-    import cv2
-
-    width = 1024
-    m = np.zeros((-(-len(at) // width) * width, 2), np.float32)
-    m[: len(at)] = at
-    out = cv2.remap(table, m.reshape(-1, width, 2), None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return out.reshape(len(m), -1)[: len(at)]

@@ -221,7 +221,7 @@ class DrawnCells(NamedTuple):
 
 
 def drawn_cells(source, target, weight, coverage, boards, *, wide=None):
-    """Two checkerboards warped into a textured frame as its pictures are (:func:`pipeline.texture.sample`).
+    """Two checkerboards warped into a textured frame as its pictures are (:func:`pipeline.warp.sample`).
 
     Parameters
     ----------
@@ -231,11 +231,11 @@ def drawn_cells(source, target, weight, coverage, boards, *, wide=None):
     coverage : ndarray of shape (h, w), uint8
         The frame's silhouette (:func:`pipeline.render.rasterize`).
     boards : ((list, ndarray), (list, ndarray))
-        Each picture's checkerboard, as its :func:`pipeline.texture.pyramid` (or a list of the picture
+        Each picture's checkerboard, as its :func:`pipeline.warp.pyramid` (or a list of the picture
         alone) and its colours (:func:`checkerboard`).
     wide : list, optional, keyword-only
         The maps' wide pixels as :func:`pipeline.texture.frame_maps` gives them (``wide=True``), each map drawn so (None:
-        read at one point a pixel, :func:`pipeline.texture.warp`). By default they are found at every pixel.
+        read at one point a pixel, :func:`pipeline.warp.warp`). By default they are found at every pixel.
 
     Returns
     -------
@@ -243,7 +243,7 @@ def drawn_cells(source, target, weight, coverage, boards, *, wide=None):
     """
     import cv2
 
-    from .texture import sample, warp
+    from .warp import sample, warp
 
     if weight is None:
         raise ValueError("drawn_cells: give the source's weight (1 - t everywhere when frame_maps gave None)")

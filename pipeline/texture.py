@@ -12,8 +12,10 @@ identity, at t = 1 the target's. A transition of one ring whose composed maps fo
 (:data:`FOLDS`) is mapped through the disk instead (:mod:`pipeline.harmonic`: one to one, slower;
 :func:`choose_maps`). Where one map still folds at a pixel drawn, the other picture takes the place
 (:func:`pipeline.folds.fold_weights`). :func:`textured` warps both pictures (``cv2.remap``, their colours spread
-beyond their masks first by :func:`bleed`, so no dark fringe) and cross-dissolves them, the frame's
-own (untextured) silhouette its alpha; :class:`Texture` draws a plan's frames so.
+beyond their masks first by :func:`pipeline.warp.bleed`, so no dark fringe; through the disk, a pixel that spans
+more than :data:`pipeline.warp.FOOTPRINT` pixels of a picture shows the mean of what it spans, read from the
+picture's :func:`pipeline.warp.pyramid` by :func:`pipeline.warp.sample`) and cross-dissolves them, the frame's own (untextured)
+silhouette its alpha; :class:`Texture` draws a plan's frames so.
 
 Polygons follow the package's convention (``(n, 2)`` float64, closed, last vertex not repeated, in
 the pictures' pixel coordinates, pixel (r, c) centred at (c, r)); a shape of several rings has its
@@ -23,15 +25,15 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 import numpy as np
 
 from .folds import cross_dissolve, differences, fold_weights, folded_cells, jacobian_folds, pixel_fold_weights
-from .harmonic import DiskMaps, read_at, sharpened, smoothed
+from .harmonic import DiskMaps, sharpened, smoothed
 from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
 from .triangulation import nearest_edges
 from .validity import ring_areas
+from .warp import bleed, pyramid, sample, warp, wide_pixels
 
-__all__ = ["TransitionMaps", "Texture", "bleed", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights",
-           "warp", "pyramid", "footprint", "wide_pixels", "sample", "textured",
-           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS", "FOOTPRINT"]
+__all__ = ["TransitionMaps", "Texture", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights", "textured",
+           "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS"]
 
 #: Vertices of the subsampled rings the map is computed for (all rings together).
 MAP_VERTICES = 128
@@ -237,30 +239,12 @@ def preload():
         threading.Thread(target=importlib.import_module, args=("scipy.spatial",), name="pipeline-preload").start()
 
 
-def bleed(picture):
-    """The picture with every pixel outside its mask (alpha 0) given the colour of the nearest pixel
-    inside, its alpha kept: a warp that samples just outside a shape's edge then finds the shape's
-    colour, not the background's (no fringe)."""
-    import cv2
-
-    pic = np.asarray(picture, np.uint8)
-    outside = (pic[..., 3] == 0).astype(np.uint8)
-    if not outside.any() or outside.all():
-        return pic.copy()
-    _, labels = cv2.distanceTransformWithLabels(outside, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
-    inside = np.flatnonzero(outside.ravel() == 0)  # labels number the zero pixels (inside) in scan order
-    nearest = inside[labels.ravel() - 1]
-    out = pic.reshape(-1, 4).copy()
-    out[:, :3] = out[nearest, :3]
-    return out.reshape(pic.shape)
-
-
 def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, drawn=None, coverage=None, wide=False):
     """For every output pixel of ``box``, where it comes from in the source and the target pictures.
 
-    The map is computed on grid points every ``grid`` pixels and interpolated bilinearly between
-    them by OpenCV's resize (grid point i at pixel ``(grid - 1) / 2 + grid * i`` of its row, where
-    resize puts the centre of input pixel i; a power of two keeps its weights exact).
+    The map is computed on grid points every ``grid`` pixels and interpolated bilinearly between them by OpenCV's
+    resize (grid point i at pixel ``(grid - 1) / 2 + grid * i`` of its row, where resize puts the centre of input
+    pixel i; a power of two keeps its weights exact), or read through the disk at every pixel (:class:`DiskMaps`).
 
     Parameters
     ----------
@@ -274,19 +258,18 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
         (:attr:`pipeline.render.Canvas.affine`).
 
     weights : bool, keyword-only
-        Also return the source's weight at every pixel (:func:`fold_weights`), or None where neither
-        map folds (at a pixel drawn, with ``drawn``; the weight is then ``1 - t`` everywhere).
+        Also return the source's weight at every pixel (:func:`fold_weights`), or None where neither map folds (at a
+        pixel drawn, with ``drawn``; the weight is then ``1 - t`` everywhere).
     drawn : ndarray of shape (y1 - y0, x1 - x0), bool, optional, keyword-only
-        The pixels drawn (the frame's coverage above 0): only folds there change the weights (a grid
-        cell counts where its bilinear map folds at a pixel drawn, :func:`pipeline.folds.folded_cells`).
-        By default every pixel (and every grid cell turned over) counts.
+        The pixels drawn (the frame's coverage above 0): only folds there change the weights (a grid cell counts where
+        its bilinear map folds at a pixel drawn, :func:`pipeline.folds.folded_cells`). By default every pixel counts.
     coverage : ndarray of shape (y1 - y0, x1 - x0), uint8, optional, keyword-only
         The frame's silhouette over the box: the maps through the disk are smoothed within it near the outline
         (:func:`pipeline.harmonic.smoothed`), and ``drawn`` is ``coverage > 0`` unless given.
     wide : bool, keyword-only
-        Also return, for each map, its pixels (drawn, with ``drawn``) that span more than :data:`FOOTPRINT` of its
-        picture's (:func:`wide_pixels`), or None where none does or the map is read at one point a pixel all the same
-        (the composed maps: see FOOTPRINT).
+        Also return, for each map, its pixels (drawn, with ``drawn``) that span more than
+        :data:`pipeline.warp.FOOTPRINT` of its picture's (:func:`pipeline.warp.wide_pixels`), or None where none does
+        or where the map is read at one point a pixel all the same (the composed maps).
 
     Returns
     -------
@@ -296,11 +279,7 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
     """
     x0, y0, x1, y1 = box
     w, h = x1 - x0, y1 - y0
-    for name, given in (("drawn", drawn), ("coverage", coverage)):
-        if given is not None and np.shape(given) != (h, w):
-            raise ValueError(f"frame_maps: {name} must be the box's {h} x {w} pixels, got {np.shape(given)}")
-    if drawn is None and coverage is not None:
-        drawn = np.asarray(coverage) > 0
+    drawn = _drawn((h, w), drawn, coverage)
     nx, ny = -(-w // grid) + 2, -(-h // grid) + 2  # one grid point before the box and enough after it
     first = np.array([x0, y0]) - grid + (grid - 1) / 2
     gx, gy = np.meshgrid(first[0] + grid * np.arange(nx, dtype=np.float64), first[1] + grid * np.arange(ny, dtype=np.float64))
@@ -310,23 +289,35 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
     inside, band = _inside((ny, nx), first, grid, frame * scale + shift, maps.rings)
     used = inside | band
 
-    if isinstance(maps, DiskMaps):  # its fold weights from the pixels: the coarse grid samples it too sparsely
+    if isinstance(maps, DiskMaps):
         out = _disk_maps(maps, frame, t, points.reshape(ny, nx, 2), (inside, band), grid, box, to_pixels, coverage)
-        diffs = [differences(m) for m in out] if weights or wide else None
-        if weights:
-            folded = [jacobian_folds(m, diffs=d) for m, d in zip(out, diffs)]
-            out.append(fold_weights(None, None, None, t, folded=folded if drawn is None else [f & drawn for f in folded]))
-        if wide:
-            out.append([wide_pixels(m, drawn=drawn, diffs=d) for m, d in zip(out, diffs)])
-        return out
+        return _pixel_checks(out, t, drawn, weights, wide)
     coarse = [there.reshape(ny, nx, 2).astype(np.float32) for there in maps.at(frame, t, points, used)]
     out = [_upsampled(c, grid, w, h) for c in coarse]
     if weights:
         folded = [folded_cells(c, used.reshape(ny, nx), drawn=drawn, grid=grid) for c in coarse]
         a = fold_weights(None, None, None, t, folded=folded)
         out.append(None if a is None else _upsampled(a, grid, w, h))
-    if wide:  # the composed maps are read at one point a pixel (FOOTPRINT)
-        out.append([None, None])
+    return out + [[None, None]] if wide else out  # the composed maps are read at one point a pixel
+
+
+def _drawn(shape, drawn, coverage):
+    """:func:`frame_maps`'s pixels drawn: ``drawn``, or ``coverage > 0``, or None, each checked to be the box's."""
+    for name, given in (("drawn", drawn), ("coverage", coverage)):
+        if given is not None and np.shape(given) != shape:
+            raise ValueError(f"frame_maps: {name} must be the box's {shape[0]} x {shape[1]} pixels, got {np.shape(given)}")
+    return np.asarray(coverage) > 0 if drawn is None and coverage is not None else drawn
+
+
+def _pixel_checks(out, t, drawn, weights, wide):
+    """:func:`frame_maps`'s maps through the disk ``out`` (two), with the fold weights from their pixels (the coarse grid
+    samples them too sparsely) and their wide pixels, as asked, both from the same central differences."""
+    diffs = [differences(m) for m in out] if weights or wide else None
+    if weights:
+        folded = [jacobian_folds(m, diffs=d) for m, d in zip(out, diffs)]
+        out.append(fold_weights(None, None, None, t, folded=folded if drawn is None else [f & drawn for f in folded]))
+    if wide:
+        out.append([wide_pixels(m, drawn=drawn, diffs=d) for m, d in zip(out[:2], diffs)])
     return out
 
 
@@ -356,146 +347,8 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels, coverage=None
             else smoothed(maps.lookup(side, fine_uv), coverage=coverage) for side in (0, 1)]
 
 
-def warp(picture, mapping):
-    """The colours of ``picture`` (H', W', C) uint8 at ``mapping`` (h, w, 2) float32: (h, w, C) uint8, bilinear
-    (OpenCV's remap, in steps of 1/32 of a pixel), the edge colours beyond the picture. OpenCV warps four
-    channels faster than three (1.5 ms against 2.8 at 1000 x 900 on one core), so pictures are kept RGBA."""
-    import cv2
-
-    return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-
-
-#: A pixel whose map through the disk spans more pixels of a picture than this (:func:`footprint`) reads the
-#: picture's :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the
-#: mean of what each pixel covers, not by one of its pixels (which broke a sliver of the spiral's or the spring's
-#: picture into pieces; scripts/texture_trial.py). The composed maps are read at one point a pixel: they squeeze less
-#: (France to Germany: 2 to 5 px over 1 to 7% of a frame), and reading those pixels so took a frame from 21 to 28-45
-#: ms on one thread, where the textured GIF command is at its limit of 4 times the untextured one already.
-FOOTPRINT = 2.0
-
-
-def pyramid(picture):
-    """A picture (H, W, C) uint8 and its halvings by OpenCV's pyrDown (a Gaussian of 5 taps, then every other
-    pixel: pixel i of level l lies at the picture's ``2**l * i``), down to 8 to 15 pixels on the shorter side.
-
-    Examples
-    --------
-    >>> [level.shape for level in pyramid(np.zeros((40, 64, 4), np.uint8))]
-    [(40, 64, 4), (20, 32, 4), (10, 16, 4)]
-    """
-    import cv2
-
-    levels = [np.ascontiguousarray(picture)]
-    while min(levels[-1].shape[:2]) >= 16:
-        levels.append(cv2.pyrDown(levels[-1]))
-    return levels
-
-
-def footprint(mapping, *, diffs=None):
-    """How many pixels of a picture each pixel of a map (h, w, 2) float32 spans: the longer column of the map's
-    Jacobian (central differences, the edge replicated; ``diffs``, keyword-only:
-    :func:`pipeline.folds.differences` if known), (h, w) float32.
-
-    Examples
-    --------
-    >>> ys, xs = np.mgrid[0:4, 0:5].astype(np.float32)
-    >>> float(footprint(np.stack([3 * xs, ys], -1))[1, 2])
-    3.0
-    """
-    import cv2
-
-    dx, dy = differences(mapping) if diffs is None else diffs
-    return cv2.max(cv2.magnitude(dx[..., 0], dx[..., 1]), cv2.magnitude(dy[..., 0], dy[..., 1])) * 0.5
-
-
-def wide_pixels(mapping, *, drawn=None, diffs=None):
-    """The pixels of a map (h, w, 2) float32 that span more than :data:`FOOTPRINT` pixels of its picture
-    (:func:`footprint`), and how many they span.
-
-    Parameters
-    ----------
-    drawn : ndarray of shape (h, w), bool, optional, keyword-only
-        Only these pixels count (by default all).
-    diffs : (ndarray, ndarray), optional, keyword-only
-        The map's :func:`pipeline.folds.differences`, if known.
-
-    Returns
-    -------
-    (ndarray, ndarray, ndarray) or None
-        Their rows, columns and spans (P,) each, or None where there are none.
-
-    Examples
-    --------
-    A map that reads three times as wide: every pixel spans 3, but at the left and right edges, where the
-    differences are one-sided (half of that):
-
-    >>> ys, xs = np.mgrid[0:4, 0:6].astype(np.float32)
-    >>> rows, cols, spans = wide_pixels(np.stack([3 * xs, ys], -1))
-    >>> sorted(set(cols.tolist())), float(spans[0])
-    ([1, 2, 3, 4], 3.0)
-    """
-    span = footprint(mapping, diffs=diffs)
-    wide = span > FOOTPRINT if drawn is None else (span > FOOTPRINT) & drawn
-    if not wide.any():
-        return None
-    rows, cols = np.nonzero(wide)
-    return rows, cols, span[rows, cols]
-
-
-def sample(picture, mapping, *, drawn=None, wide=None):
-    """The colours of ``picture`` at ``mapping`` (h, w, 2) float32, as :func:`warp`, and where a pixel drawn spans
-    more than :data:`FOOTPRINT` pixels of the picture (:func:`footprint`), the mean over its span: level
-    ``log2(span / FOOTPRINT)`` of the picture's :func:`pyramid`, linear between the two levels beside it.
-
-    Parameters
-    ----------
-    picture : ndarray of shape (H', W', C), uint8, or its pyramid (a list of them, :func:`pyramid`)
-        A picture alone is only warped.
-    mapping : ndarray of shape (h, w, 2), float32
-    drawn : ndarray of shape (h, w), bool, optional, keyword-only
-        The pixels whose colours matter (by default all).
-    wide : tuple, optional, keyword-only
-        The map's :func:`wide_pixels`, if known (:func:`frame_maps` with ``wide``).
-
-    Returns
-    -------
-    ndarray of shape (h, w, C), uint8
-
-    Examples
-    --------
-    A checkerboard of 1 px squeezed four times shows its mean, not its squares:
-
-    >>> board = np.repeat((np.indices((32, 32)).sum(0) % 2 * 200).astype(np.uint8)[..., None], 4, axis=2)
-    >>> ys, xs = np.mgrid[0:8, 0:8].astype(np.float32)
-    >>> squeezed = np.stack([4 * xs, 4 * ys], -1)
-    >>> int(warp(board, squeezed)[4, 4, 0]), int(sample(pyramid(board), squeezed)[4, 4, 0])
-    (0, 100)
-    """
-    levels = picture if isinstance(picture, (list, tuple)) else [picture]
-    out = warp(levels[0], mapping)
-    if len(levels) == 1:
-        return out
-    wide = wide_pixels(mapping, drawn=drawn) if wide is None else wide
-    if wide is None:
-        return out
-    rows, cols, span = wide
-    level = np.minimum(np.log2(span / FOOTPRINT), len(levels) - 1)
-    low = np.minimum(np.floor(level).astype(np.int64), len(levels) - 2)
-    high = level - low  # the weight of level low + 1
-    at = mapping[rows, cols].astype(np.float64)
-    mean = np.zeros((len(rows), out.shape[2]), np.float32)
-    for k in range(int(low.max()) + 2):
-        weight = np.where(low == k, 1 - high, np.where(low + 1 == k, high, 0.0))
-        take = weight > 0
-        if take.any():
-            colours = read_at(levels[k], (at[take] / 2**k).astype(np.float32))
-            mean[take] += weight[take, None].astype(np.float32) * colours
-    out[rows, cols] = np.clip(np.rint(mean), 0, 255).astype(np.uint8)
-    return out
-
-
 def _mix(maps, frame, t, pictures, box, to_pixels, grid, alpha):
-    """The colours of ``box``: both pictures (or their pyramids) sampled (:func:`sample`) and cross-dissolved, by
+    """The colours of ``box``: both pictures (or their pyramids) sampled (:func:`pipeline.warp.sample`) and cross-dissolved, by
     :func:`fold_weights` where a map folds at a pixel drawn (``alpha``, the box's coverage, above 0)."""
     if t <= 0 or t >= 1:  # one picture, its own map the identity
         src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
@@ -521,10 +374,9 @@ def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, backgr
     frame : ndarray of shape (n, 2)
         The frame at time ``t`` (the source's weight ``1 - t``, the target's ``t``), in the pictures' coordinates.
     t : float
-    pictures : (ndarray, ndarray), or their pyramids (:func:`pyramid`)
-        The source and target pictures, (H', W', 4) uint8 RGBA (or RGB; contiguous), best :func:`bleed` first: their
-        colours are drawn, not their alpha. With their pyramids, a pixel that spans several of a picture's shows
-        their mean (:func:`sample`).
+    pictures : (ndarray, ndarray), or their pyramids (:func:`pipeline.warp.pyramid`: squeezed pixels show means)
+        The source and target pictures, (H', W', 4) uint8 RGBA (or RGB; contiguous), best :func:`pipeline.warp.bleed`
+        first: their colours are drawn, not their alpha.
     coverage : ndarray of shape (H, W), uint8
         The frame's silhouette (:func:`pipeline.render.rasterize`): the result's alpha, the untextured one's.
     to_pixels : ndarray of shape (2, 3)
@@ -610,7 +462,7 @@ class Texture:
 
         with ThreadPoolExecutor(2, thread_name_prefix="pipeline-bleed") as pool:  # OpenCV lets go of the GIL
             self.pictures = list(pool.map(lambda p: pyramid(bleed(p)), pictures))
-            # the colours spread beyond the masks, RGBA (:func:`warp`), and halved (:func:`sample`)
+            # the colours spread beyond the masks, RGBA (:func:`pipeline.warp.warp`), and halved (:func:`pipeline.warp.sample`)
         self._maps = {}
 
     def maps(self, transition, k):

@@ -29,7 +29,7 @@ silhouette eroded by 2 px:
   run of consecutive edges of a frame shorter than a tenth of the shorter of the two pictures' own
   (the worst frame's): a stretch of both pictures' outlines that the frame holds in a spot, where
   a map exact at the outline must crush what lies along it.
-* torn as drawn: the checkerboards drawn as the frames are (:func:`pipeline.texture.sample`, where a
+* torn as drawn: the checkerboards drawn as the frames are (:func:`pipeline.warp.sample`, where a
   pixel spans more than 2 of a picture's, the mean of what it spans), each pixel showing the cell of
   the picture seen most there (:func:`pipeline.testing.shows`) when its colour is that cell's own
   (within 6 levels) or mostly that cell's (nearer to it than to its 8 neighbours'), joined beyond
@@ -65,7 +65,8 @@ from pipeline.images import mask_from_pixels, read_mask  # noqa: E402
 from pipeline.methods import morpher  # noqa: E402
 from pipeline.render import Canvas, rasterize  # noqa: E402
 from pipeline.testing import APART, cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells  # noqa: E402
-from pipeline.texture import GRID, LARGE, TIMES, TransitionMaps, choose_maps, frame_maps, pyramid  # noqa: E402
+from pipeline.texture import GRID, LARGE, TIMES, TransitionMaps, choose_maps, frame_maps  # noqa: E402
+from pipeline.warp import pyramid  # noqa: E402
 
 SIDE = 512
 

@@ -12,8 +12,9 @@ from pipeline.harmonic import DiskMaps, _Shape
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
 from pipeline.testing import cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells
-from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps, pyramid
+from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps
 from pipeline.triangulation import inside_points
+from pipeline.warp import pyramid
 
 
 def _turns(points, tri):
@@ -140,7 +141,7 @@ def _frame_cells(src, tgt, maps, masks, t, pad=32):
 def test_the_spirals_cells_are_whole_as_drawn_and_no_folded_map_is_seen(spiral_circle, t):
     """The spiral to the circle through the disk: every cell seen is one piece as drawn (read at one point a pixel, one
     cell of each of these frames was in two: the pixels where the map squeezes a picture show the mean of what they
-    span, pipeline.texture.sample), and at every pixel inside, eroded by 2 px, a map whose Jacobian is not positive
+    span, pipeline.warp.sample), and at every pixel inside, eroded by 2 px, a map whose Jacobian is not positive
     has no weight."""
     masks, src, tgt, keys = spiral_circle
     torn, seen = _frame_cells(src, tgt, DiskMaps(keys[[0, -1]], TIMES[[0, -1]]), masks, t)

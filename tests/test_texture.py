@@ -10,7 +10,8 @@ import pipeline
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
 from pipeline.testing import cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells
-from pipeline.texture import FOOTPRINT, KEYS, TransitionMaps, frame_maps, pyramid, sample, warp
+from pipeline.texture import KEYS, TransitionMaps, frame_maps
+from pipeline.warp import FOOTPRINT, pyramid, sample, warp
 
 
 def _similar_keys(src, times, turn=1.0, grow=0.5, shift=(30.0, -12.0), centre=(100.0, 100.0)):
@@ -168,7 +169,7 @@ def test_the_cross_dissolve_by_the_fold_weights_is_the_blend_at_every_pixel(came
     """textured blends by the fold weights only in strips where they are not 1 - t: the result is the blend of both
     warped pictures by the weights at every pixel (within a level where the weights are 1 - t, OpenCV's two blends
     rounding apart)."""
-    from pipeline.texture import textured, warp
+    from pipeline.texture import textured
 
     _, pics = camel_horse
     maps, src, tgt, canvas = camel_horse_maps

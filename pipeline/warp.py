@@ -1,0 +1,183 @@
+"""Reading a picture through a map: where each pixel of a frame takes its colour (numpy, OpenCV).
+
+A map is an array (h, w, 2) float32 of picture coordinates (x, y), one a pixel of the frame, in
+the pictures' pixel coordinates (pixel (r, c) centred at (c, r)). :func:`bleed` spreads a picture's
+colours beyond its mask, so that a read beside the edge finds the shape's colour; :func:`warp` reads
+one point a pixel (OpenCV's bilinear remap); :func:`sample` reads a pixel that spans more than
+:data:`FOOTPRINT` pixels of the picture (:func:`footprint`, :func:`wide_pixels`) from the picture's
+:func:`pyramid`, as the mean of what it spans (trilinear, as a GPU reads a mipmapped texture).
+"""
+
+import numpy as np
+
+from .folds import differences
+
+__all__ = ["bleed", "warp", "pyramid", "footprint", "wide_pixels", "sample", "read_at", "FOOTPRINT"]
+
+
+def bleed(picture):
+    """The picture with every pixel outside its mask (alpha 0) given the colour of the nearest pixel
+    inside, its alpha kept: a warp that samples just outside a shape's edge then finds the shape's
+    colour, not the background's (no fringe)."""
+    import cv2
+
+    pic = np.asarray(picture, np.uint8)
+    outside = (pic[..., 3] == 0).astype(np.uint8)
+    if not outside.any() or outside.all():
+        return pic.copy()
+    _, labels = cv2.distanceTransformWithLabels(outside, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
+    inside = np.flatnonzero(outside.ravel() == 0)  # labels number the zero pixels (inside) in scan order
+    nearest = inside[labels.ravel() - 1]
+    out = pic.reshape(-1, 4).copy()
+    out[:, :3] = out[nearest, :3]
+    return out.reshape(pic.shape)
+
+
+def warp(picture, mapping):
+    """The colours of ``picture`` (H', W', C) uint8 at ``mapping`` (h, w, 2) float32: (h, w, C) uint8, bilinear
+    (OpenCV's remap, in steps of 1/32 of a pixel), the edge colours beyond the picture. OpenCV warps four
+    channels faster than three (1.5 ms against 2.8 at 1000 x 900 on one core), so pictures are kept RGBA."""
+    import cv2
+
+    return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+#: A pixel whose map through the disk spans more pixels of a picture than this (:func:`footprint`) reads the
+#: picture's :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the
+#: mean of what each pixel covers, not by one of its pixels (which broke a sliver of the spiral's or the spring's
+#: picture into pieces; scripts/texture_trial.py). The composed maps are read at one point a pixel: they squeeze less
+#: (France to Germany: 2 to 5 px over 1 to 7% of a frame), and reading those pixels so took a frame from 21 to 28-45
+#: ms on one thread, where the textured GIF command is at its limit of 4 times the untextured one already.
+FOOTPRINT = 2.0
+
+
+def pyramid(picture):
+    """A picture (H, W, C) uint8 and its halvings by OpenCV's pyrDown (a Gaussian of 5 taps, then every other
+    pixel: pixel i of level l lies at the picture's ``2**l * i``), down to 8 to 15 pixels on the shorter side.
+
+    Examples
+    --------
+    >>> [level.shape for level in pyramid(np.zeros((40, 64, 4), np.uint8))]
+    [(40, 64, 4), (20, 32, 4), (10, 16, 4)]
+    """
+    import cv2
+
+    levels = [np.ascontiguousarray(picture)]
+    while min(levels[-1].shape[:2]) >= 16:
+        levels.append(cv2.pyrDown(levels[-1]))
+    return levels
+
+
+def footprint(mapping, *, diffs=None):
+    """How many pixels of a picture each pixel of a map (h, w, 2) float32 spans: the longer column of the map's
+    Jacobian (central differences, the edge replicated; ``diffs``, keyword-only:
+    :func:`pipeline.folds.differences` if known), (h, w) float32.
+
+    Examples
+    --------
+    >>> ys, xs = np.mgrid[0:4, 0:5].astype(np.float32)
+    >>> float(footprint(np.stack([3 * xs, ys], -1))[1, 2])
+    3.0
+    """
+    import cv2
+
+    dx, dy = differences(mapping) if diffs is None else diffs
+    return cv2.max(cv2.magnitude(dx[..., 0], dx[..., 1]), cv2.magnitude(dy[..., 0], dy[..., 1])) * 0.5
+
+
+def wide_pixels(mapping, *, drawn=None, diffs=None):
+    """The pixels of a map (h, w, 2) float32 that span more than :data:`FOOTPRINT` pixels of its picture
+    (:func:`footprint`), and how many they span.
+
+    Parameters
+    ----------
+    drawn : ndarray of shape (h, w), bool, optional, keyword-only
+        Only these pixels count (by default all).
+    diffs : (ndarray, ndarray), optional, keyword-only
+        The map's :func:`pipeline.folds.differences`, if known.
+
+    Returns
+    -------
+    (ndarray, ndarray, ndarray) or None
+        Their rows, columns and spans (P,) each, or None where there are none.
+
+    Examples
+    --------
+    A map that reads three times as wide: every pixel spans 3, but at the left and right edges, where the
+    differences are one-sided (half of that):
+
+    >>> ys, xs = np.mgrid[0:4, 0:6].astype(np.float32)
+    >>> rows, cols, spans = wide_pixels(np.stack([3 * xs, ys], -1))
+    >>> sorted(set(cols.tolist())), float(spans[0])
+    ([1, 2, 3, 4], 3.0)
+    """
+    span = footprint(mapping, diffs=diffs)
+    wide = span > FOOTPRINT if drawn is None else (span > FOOTPRINT) & drawn
+    if not wide.any():
+        return None
+    rows, cols = np.nonzero(wide)
+    return rows, cols, span[rows, cols]
+
+
+def sample(picture, mapping, *, drawn=None, wide=None):
+    """The colours of ``picture`` at ``mapping`` (h, w, 2) float32, as :func:`warp`, and where a pixel drawn spans
+    more than :data:`FOOTPRINT` pixels of the picture (:func:`footprint`), the mean over its span: level
+    ``log2(span / FOOTPRINT)`` of the picture's :func:`pyramid`, linear between the two levels beside it.
+
+    Parameters
+    ----------
+    picture : ndarray of shape (H', W', C), uint8, or its pyramid (a list of them, :func:`pyramid`)
+        A picture alone is only warped.
+    mapping : ndarray of shape (h, w, 2), float32
+    drawn : ndarray of shape (h, w), bool, optional, keyword-only
+        The pixels whose colours matter (by default all).
+    wide : tuple, optional, keyword-only
+        The map's :func:`wide_pixels`, if known (:func:`frame_maps` with ``wide``).
+
+    Returns
+    -------
+    ndarray of shape (h, w, C), uint8
+
+    Examples
+    --------
+    A checkerboard of 1 px squeezed four times shows its mean, not its squares:
+
+    >>> board = np.repeat((np.indices((32, 32)).sum(0) % 2 * 200).astype(np.uint8)[..., None], 4, axis=2)
+    >>> ys, xs = np.mgrid[0:8, 0:8].astype(np.float32)
+    >>> squeezed = np.stack([4 * xs, 4 * ys], -1)
+    >>> int(warp(board, squeezed)[4, 4, 0]), int(sample(pyramid(board), squeezed)[4, 4, 0])
+    (0, 100)
+    """
+    levels = picture if isinstance(picture, (list, tuple)) else [picture]
+    out = warp(levels[0], mapping)
+    if len(levels) == 1:
+        return out
+    wide = wide_pixels(mapping, drawn=drawn) if wide is None else wide
+    if wide is None:
+        return out
+    rows, cols, span = wide
+    level = np.minimum(np.log2(span / FOOTPRINT), len(levels) - 1)
+    low = np.minimum(np.floor(level).astype(np.int64), len(levels) - 2)
+    high = level - low  # the weight of level low + 1
+    at = mapping[rows, cols].astype(np.float64)
+    mean = np.zeros((len(rows), out.shape[2]), np.float32)
+    for k in range(int(low.max()) + 2):
+        weight = np.where(low == k, 1 - high, np.where(low + 1 == k, high, 0.0))
+        take = weight > 0
+        if take.any():
+            colours = read_at(levels[k], (at[take] / 2**k).astype(np.float32))
+            mean[take] += weight[take, None].astype(np.float32) * colours
+    out[rows, cols] = np.clip(np.rint(mean), 0, 255).astype(np.uint8)
+    return out
+
+
+def read_at(table, at):
+    """``table`` (H, W, C) read bilinearly at pixel coordinates ``at`` (P, 2) float32 by OpenCV's remap (its maps at
+    most 32767 a side, so in rows of 1024), the edge's values beyond it: (P, C), the table's type."""
+    import cv2
+
+    width = 1024
+    m = np.zeros((-(-len(at) // width) * width, 2), np.float32)
+    m[: len(at)] = at
+    out = cv2.remap(table, m.reshape(-1, width, 2), None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(len(m), -1)[: len(at)]
