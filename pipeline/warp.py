@@ -14,6 +14,14 @@ from .folds import differences
 
 __all__ = ["bleed", "warp", "pyramid", "footprint", "wide_pixels", "sample", "read_at", "FOOTPRINT"]
 
+#: A pixel whose map through the disk spans more pixels of a picture than this (:func:`footprint`) reads the
+#: picture's :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the
+#: mean of what each pixel covers, not by one of its pixels (which broke a sliver of the spiral's or the spring's
+#: picture into pieces; scripts/texture_trial.py). The composed maps are read at one point a pixel: they squeeze less
+#: (France to Germany: 2 to 5 px over 1 to 7% of a frame), and reading those pixels so took a frame from 21 to 28-45
+#: ms on one thread, where the textured GIF command is at its limit of 4 times the untextured one already.
+FOOTPRINT = 2.0
+
 
 def bleed(picture):
     """The picture with every pixel outside its mask (alpha 0) given the colour of the nearest pixel
@@ -40,15 +48,6 @@ def warp(picture, mapping):
     import cv2
 
     return cv2.remap(picture, mapping, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-
-
-#: A pixel whose map through the disk spans more pixels of a picture than this (:func:`footprint`) reads the
-#: picture's :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the
-#: mean of what each pixel covers, not by one of its pixels (which broke a sliver of the spiral's or the spring's
-#: picture into pieces; scripts/texture_trial.py). The composed maps are read at one point a pixel: they squeeze less
-#: (France to Germany: 2 to 5 px over 1 to 7% of a frame), and reading those pixels so took a frame from 21 to 28-45
-#: ms on one thread, where the textured GIF command is at its limit of 4 times the untextured one already.
-FOOTPRINT = 2.0
 
 
 def pyramid(picture):
