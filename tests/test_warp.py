@@ -1,22 +1,15 @@
 """Reading pictures through maps (pipeline.warp): one point a pixel, or the mean of what a squeezed pixel spans."""
 
-import cv2
 import numpy as np
 import pytest
 
 from pipeline.warp import FOOTPRINT, pyramid, sample, warp
 
 
-def _squeezing(factor, shape=(24, 24), grid=None, start=(0.3, 0.7)):
-    """A map (h, w, 2) float32 that reads a picture ``factor`` times as wide and high, from ``start`` on (upsampled
-    from a grid every ``grid`` pixels, as frame_maps upsamples, with ``grid``)."""
+def _squeezing(factor, shape=(24, 24), start=(0.3, 0.7)):
+    """A map (h, w, 2) float32 that reads a picture ``factor`` times as wide and high, from ``start`` on."""
     ys, xs = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
-    m = np.stack([start[0] + factor * xs, start[1] + factor * ys], axis=-1)
-    if grid is None:
-        return m
-    coarse = m[::grid, ::grid]
-    return cv2.resize(coarse, (coarse.shape[1] * grid, coarse.shape[0] * grid), interpolation=cv2.INTER_LINEAR)[
-        : shape[0], : shape[1]]
+    return np.stack([start[0] + factor * xs, start[1] + factor * ys], axis=-1)
 
 
 @pytest.mark.parametrize("factor", [4, 8, 16])
@@ -42,3 +35,20 @@ def test_a_map_that_squeezes_little_reads_the_picture_as_warp_does():
     assert not np.array_equal(sample(pyramid(picture), much), warp(picture, much))
     assert np.array_equal(sample(pyramid(picture), much, drawn=np.zeros(much.shape[:2], bool)), warp(picture, much))
     assert np.array_equal(sample(picture, much), warp(picture, much))
+
+
+def test_wide_pixels_are_those_whose_footprint_is_more_than_footprint():
+    """wide_pixels: the pixels drawn whose footprint (the longer column of the map's Jacobian) is above FOOTPRINT,
+    with their spans; None where there are none."""
+    from pipeline.warp import footprint, wide_pixels
+
+    ys, xs = np.mgrid[0:20, 0:30].astype(np.float32)
+    m = np.stack([xs * np.where(xs > 15, 3, 1), ys], axis=-1).astype(np.float32)  # 3 times as wide beyond column 15
+    rows, cols, spans = wide_pixels(m)
+    assert np.array_equal(np.unique(cols), np.arange(15, 29))  # (the jump at 15; the last column's difference is
+    # one-sided, 1.5)
+    np.testing.assert_allclose(spans, footprint(m)[rows, cols])
+    drawn = np.zeros((20, 30), bool)
+    drawn[:, :16] = True
+    assert set(wide_pixels(m, drawn=drawn)[1].tolist()) == {15}
+    assert wide_pixels(_squeezing(1.0)) is None
