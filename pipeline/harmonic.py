@@ -49,7 +49,7 @@ from .triangulation import (
 )
 from .warp import read_at
 
-__all__ = ["DiskMaps", "disk_map", "sharpened", "smoothed", "TABLE", "END_NODES", "RING", "SMOOTH"]
+__all__ = ["DiskMaps", "disk_map", "sharpened", "smoothed", "outline_fit", "TABLE", "END_NODES", "RING", "SMOOTH"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
 #: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
@@ -366,57 +366,60 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     return fine
 
 
-def smoothed(mapping, *, coverage=None):
+def smoothed(mapping, *, coverage=None, fit=None):
     """A map (h, w, 2) float32 smoothed by OpenCV's Gaussian of :data:`SMOOTH` pixels, 5 taps (0.8 ms at 1024 x 1024),
     as if the map went on beyond its box by odd reflection (``2 edge - mirror``, numpy's, on the strips along the
     edges), so that an affine map stays as it is up to the box's edge; as it is if SMOOTH is 0.
 
-    With ``coverage`` (keyword-only; (h, w) uint8, the frame's silhouette), each pixel drawn whose 5 x 5 window holds
-    a pixel not wholly drawn takes instead the affine map that fits the pixels drawn in that window best, weighted by
-    the Gaussian and their coverage, at its centre (least squares: an affine map stays as it is). Beyond the outline
-    the maps are reflected through it (:meth:`DiskMaps._reflect`), which is not smooth where the outline turns fast,
-    and a mean over both sides folded both maps in the outline's rim (the spring to the frog at t = 0.05: 8 pixels of
-    the frame eroded by 2 px, where neither picture could stand in for the other; none so)."""
-    import cv2
-
+    With ``coverage`` (keyword-only; (h, w) uint8, the frame's silhouette), or its :func:`outline_fit` as ``fit``, each
+    pixel drawn whose 5 x 5 window holds a pixel not wholly drawn takes instead the affine map that fits the pixels
+    drawn in that window best, weighted by the Gaussian and their coverage, at its centre (least squares: an affine
+    map stays as it is). Beyond the outline the maps are reflected through it (:meth:`DiskMaps._reflect`), which is
+    not smooth where the outline turns fast, and a mean over both sides folded both maps in the outline's rim (the
+    spring to the frog at t = 0.05: 8 pixels of the frame eroded by 2 px, where neither picture could stand in for
+    the other; none so)."""
     if SMOOTH <= 0:
         return mapping
     out = _smoothed(mapping)
-    if coverage is None:
-        return out
+    fit = outline_fit(coverage) if fit is None and coverage is not None else fit
+    if fit is not None:
+        rows, cols, index, taps = fit
+        padded = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge").reshape(-1, 2)
+        out[rows, cols] = np.stack([(taps * padded[:, k][index]).sum(axis=1) for k in (0, 1)], axis=-1)
+    return out
+
+
+def outline_fit(coverage):
+    """The pixels of a frame's silhouette (h, w) uint8 drawn whose 5 x 5 window holds a pixel not wholly drawn, and for
+    each the weights of its window's pixels in the value at its centre of the affine map that fits them best (least
+    squares, weighted by :data:`SMOOTH`'s Gaussian times their coverage, nothing beyond the box; where the pixels
+    drawn lie nearly on a line, the slopes held near 0, the weighted mean): a map is then fitted by one weighted sum
+    a pixel (:func:`smoothed`). Returns (rows, cols, index, taps): (P,) each, then (P, 25) int64 into the map padded
+    by 2 on each side and flattened, and (P, 25) float32; or None where no pixel is drawn beside the outline."""
+    import cv2
+
     weight = np.asarray(coverage, np.float32) * np.float32(1 / 255)
     whole = cv2.erode((weight >= 1).astype(np.uint8), np.ones((5, 5), np.uint8), borderType=cv2.BORDER_CONSTANT,
                       borderValue=1)
     rows, cols = np.nonzero((weight > 0) & (whole == 0))
-    if len(rows):
-        out[rows, cols] = _fitted(mapping, weight, rows, cols)
-    return out
-
-
-def _fitted(mapping, weight, rows, cols):
-    """At pixels (rows, cols), the value at the centre of the affine map that fits ``mapping`` (h, w, 2) best over
-    their 5 x 5 windows, weighted by :data:`SMOOTH`'s Gaussian times ``weight`` (h, w), nothing beyond the box; where
-    the pixels drawn lie nearly on a line, the slopes held near 0 (the weighted mean): (P, 2) float32."""
-    import cv2
-
+    if not len(rows):
+        return None
     g = cv2.getGaussianKernel(5, SMOOTH).astype(np.float64).ravel()
     dy, dx = (d.ravel() for d in np.mgrid[-2:3, -2:3])
     basis = np.c_[np.ones(25), dx, dy]  # (25, 3): an affine map's terms at each place of the window
-    m = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge")
-    wt = np.pad(weight, 2)  # no weight beyond the box
-    r, c = rows[:, None] + 2 + dy, cols[:, None] + 2 + dx  # (P, 25)
-    w = np.outer(g, g).ravel() * wt[r, c]
+    width = weight.shape[1] + 4
+    index = (rows[:, None] + 2 + dy) * width + cols[:, None] + 2 + dx  # (P, 25)
+    w = np.outer(g, g).ravel() * np.pad(weight, 2).ravel()[index]
     normal = (w @ (basis[:, :, None] * basis[:, None, :]).reshape(25, 9)).reshape(-1, 3, 3)
     normal[:, 1, 1] += 1e-3 * normal[:, 0, 0]
     normal[:, 2, 2] += 1e-3 * normal[:, 0, 0]
-    values = m[r, c].astype(np.float64)  # (P, 25, 2)
-    right = np.stack([(w * values[..., k]) @ basis for k in (0, 1)], axis=-1)  # (P, 3, 2)
     # the fit's value at the centre: the first row of the inverse of the (symmetric) normal matrix, by its cofactors
-    a, b, cc = normal[:, 0, 0], normal[:, 0, 1], normal[:, 0, 2]
+    a, b, c = normal[:, 0, 0], normal[:, 0, 1], normal[:, 0, 2]
     e, f, i = normal[:, 1, 1], normal[:, 1, 2], normal[:, 2, 2]
-    first = np.stack([e * i - f * f, cc * f - b * i, b * f - cc * e], axis=-1)
-    det = a * first[:, 0] + b * first[:, 1] + cc * first[:, 2]
-    return (np.einsum("pi,pic->pc", first, right) / det[:, None]).astype(np.float32)
+    first = np.stack([e * i - f * f, c * f - b * i, b * f - c * e], axis=-1)
+    det = a * first[:, 0] + b * first[:, 1] + c * first[:, 2]
+    taps = (first @ basis.T) * w / det[:, None]
+    return rows, cols, index, taps.astype(np.float32)
 
 
 def _smoothed(mapping):

@@ -25,7 +25,7 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 import numpy as np
 
 from .folds import cross_dissolve, differences, fold_weights, folded_cells, jacobian_folds, pixel_fold_weights
-from .harmonic import DiskMaps, sharpened, smoothed
+from .harmonic import DiskMaps, outline_fit, sharpened, smoothed
 from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
 from .triangulation import nearest_edges
@@ -343,8 +343,9 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels, coverage=None
     if shape is not None:
         sharpened(fine_uv, shape, smooth.reshape(ny, nx), (inside | band).reshape(ny, nx), grid, (x0, y0), to_pixels)
     identity = points.astype(np.float32)  # a picture's own map at its end
+    fit = None if coverage is None else outline_fit(coverage)  # the same for both maps
     return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1)
-            else smoothed(maps.lookup(side, fine_uv), coverage=coverage) for side in (0, 1)]
+            else smoothed(maps.lookup(side, fine_uv), fit=fit) for side in (0, 1)]
 
 
 def _mix(maps, frame, t, pictures, box, to_pixels, grid, alpha):

@@ -155,18 +155,16 @@ def sample(picture, mapping, *, drawn=None, wide=None):
     if wide is None:
         return out
     rows, cols, span = wide
-    level = np.minimum(np.log2(span / FOOTPRINT), len(levels) - 1)
-    low = np.minimum(np.floor(level).astype(np.int64), len(levels) - 2)
-    high = level - low  # the weight of level low + 1
-    at = mapping[rows, cols].astype(np.float64)
-    mean = np.zeros((len(rows), out.shape[2]), np.float32)
-    for k in range(int(low.max()) + 2):
-        weight = np.where(low == k, 1 - high, np.where(low + 1 == k, high, 0.0))
-        take = weight > 0
-        if take.any():
-            colours = read_at(levels[k], (at[take] / 2**k).astype(np.float32))
-            mean[take] += weight[take, None].astype(np.float32) * colours
-    out[rows, cols] = np.clip(np.rint(mean), 0, 255).astype(np.uint8)
+    level = np.minimum(np.log2(span * np.float32(1 / FOOTPRINT)), np.float32(len(levels) - 1))  # above 0
+    low = np.minimum(level.astype(np.int32), len(levels) - 2)
+    high = (level - low)[:, None]  # the weight of level low + 1
+    at = mapping[rows, cols]
+    mean = np.empty((len(rows), out.shape[2]), np.float32)
+    for k in np.unique(low).tolist():  # the pixels between levels k and k + 1, together
+        take = np.flatnonzero(low == k)
+        near, far = (read_at(levels[j], at[take] * np.float32(0.5**j)).astype(np.float32) for j in (k, k + 1))
+        mean[take] = near + (far - near) * high[take]
+    out[rows, cols] = np.clip(mean + 0.5, 0, 255).astype(np.uint8)
     return out
 
 
