@@ -366,22 +366,20 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     return fine
 
 
-def smoothed(mapping, *, coverage=None, fit=None):
+def smoothed(mapping, *, fit=None):
     """A map (h, w, 2) float32 smoothed by OpenCV's Gaussian of :data:`SMOOTH` pixels, 5 taps (0.8 ms at 1024 x 1024),
     as if the map went on beyond its box by odd reflection (``2 edge - mirror``, numpy's, on the strips along the
     edges), so that an affine map stays as it is up to the box's edge; as it is if SMOOTH is 0.
 
-    With ``coverage`` (keyword-only; (h, w) uint8, the frame's silhouette), or its :func:`outline_fit` as ``fit``, each
-    pixel drawn whose 5 x 5 window holds a pixel not wholly drawn takes instead the affine map that fits the pixels
-    drawn in that window best, weighted by the Gaussian and their coverage, at its centre (least squares: an affine
-    map stays as it is). Beyond the outline the maps are reflected through it (:meth:`DiskMaps._reflect`), which is
-    not smooth where the outline turns fast, and a mean over both sides folded both maps in the outline's rim (the
-    spring to the frog at t = 0.05: 8 pixels of the frame eroded by 2 px, where neither picture could stand in for
-    the other; none so)."""
+    With ``fit`` (keyword-only: the frame's silhouette's :func:`outline_fit`), each pixel drawn whose 5 x 5 window
+    holds a pixel not wholly drawn takes instead the affine map that fits the pixels drawn in that window best,
+    weighted by the Gaussian and their coverage, at its centre (least squares: an affine map stays as it is). Beyond
+    the outline the maps are reflected through it (:meth:`DiskMaps._reflect`), which is not smooth where the outline
+    turns fast, and a mean over both sides folded both maps in the outline's rim (the spring to the frog at t = 0.05:
+    8 pixels of the frame eroded by 2 px, where neither picture could stand in for the other; none so)."""
     if SMOOTH <= 0:
         return mapping
     out = _smoothed(mapping)
-    fit = outline_fit(coverage) if fit is None and coverage is not None else fit
     if fit is not None:
         rows, cols, index, taps = fit
         padded = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge").reshape(-1, 2)

@@ -235,7 +235,7 @@ def drawn_cells(source, target, weight, coverage, boards, *, wide=None):
         alone) and its colours (:func:`checkerboard`).
     wide : list, optional, keyword-only
         The maps' wide pixels as :func:`pipeline.texture.frame_maps` gives them (``wide=True``), each map drawn so (None:
-        read at one point a pixel, :func:`pipeline.warp.warp`). By default they are found at every pixel.
+        read at one point a pixel where there are none). By default they are found at every pixel.
 
     Returns
     -------
@@ -243,18 +243,15 @@ def drawn_cells(source, target, weight, coverage, boards, *, wide=None):
     """
     import cv2
 
-    from .warp import sample, warp
+    from .warp import sample
 
     if weight is None:
         raise ValueError("drawn_cells: give the source's weight (1 - t everywhere when frame_maps gave None)")
     drawn = coverage > 0
     first = np.asarray(weight) >= 0.5
     mapping = np.where(first[..., None], source, target + APART)
-    if wide is None:
-        colours = [sample(levels, m, drawn=drawn) for (levels, _), m in zip(boards, (source, target))]
-    else:
-        colours = [warp(levels[0], m) if pixels is None else sample(levels, m, wide=pixels)
-                   for (levels, _), m, pixels in zip(boards, (source, target), wide)]
+    wide = [None, None] if wide is None else wide
+    colours = [sample(levels, m, drawn=drawn, wide=pixels) for (levels, _), m, pixels in zip(boards, (source, target), wide)]
     mostly, pure = (np.where(first, *(shows(c, m, b[1], pure=p) for c, b, m in zip(colours, boards, (source, target))))
                     for p in (False, True))
     beyond = cv2.dilate(drawn.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0

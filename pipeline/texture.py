@@ -30,7 +30,7 @@ from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
 from .triangulation import nearest_edges
 from .validity import ring_areas
-from .warp import bleed, pyramid, sample, warp, wide_pixels
+from .warp import NARROW, bleed, pyramid, sample, wide_pixels
 
 __all__ = ["TransitionMaps", "Texture", "choose_maps", "frame_maps", "fold_weights", "pixel_fold_weights", "textured",
            "MAP_VERTICES", "GRID", "KEYS", "TIMES", "FOLDS"]
@@ -268,8 +268,8 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
         (:func:`pipeline.harmonic.smoothed`), and ``drawn`` is ``coverage > 0`` unless given.
     wide : bool, keyword-only
         Also return, for each map, its pixels (drawn, with ``drawn``) that span more than
-        :data:`pipeline.warp.FOOTPRINT` of its picture's (:func:`pipeline.warp.wide_pixels`), or None where none does
-        or where the map is read at one point a pixel all the same (the composed maps).
+        :data:`pipeline.warp.FOOTPRINT` of its picture's (:func:`pipeline.warp.wide_pixels`), none (``NARROW``) for
+        the composed maps, which are read at one point a pixel all the same.
 
     Returns
     -------
@@ -298,7 +298,7 @@ def frame_maps(maps, frame, t, box, to_pixels, *, grid=GRID, weights=False, draw
         folded = [folded_cells(c, used.reshape(ny, nx), drawn=drawn, grid=grid) for c in coarse]
         a = fold_weights(None, None, None, t, folded=folded)
         out.append(None if a is None else _upsampled(a, grid, w, h))
-    return out + [[None, None]] if wide else out  # the composed maps are read at one point a pixel
+    return out + [[NARROW, NARROW]] if wide else out  # the composed maps are read at one point a pixel
 
 
 def _drawn(shape, drawn, coverage):
@@ -353,16 +353,10 @@ def _mix(maps, frame, t, pictures, box, to_pixels, grid, alpha):
     :func:`fold_weights` where a map folds at a pixel drawn (``alpha``, the box's coverage, above 0)."""
     if t <= 0 or t >= 1:  # one picture, its own map the identity
         src, tgt = frame_maps(maps, frame, t, box, to_pixels, grid=grid)
-        return warp(_level0(pictures[0]), src) if t <= 0 else warp(_level0(pictures[1]), tgt)
+        return sample(pictures[0], src, wide=NARROW) if t <= 0 else sample(pictures[1], tgt, wide=NARROW)
     src, tgt, a, wide = frame_maps(maps, frame, t, box, to_pixels, grid=grid, weights=True, coverage=alpha, wide=True)
-    first, second = (warp(_level0(p), m) if pixels is None else sample(p, m, wide=pixels)
-                     for p, m, pixels in zip(pictures, (src, tgt), wide))
+    first, second = (sample(p, m, wide=pixels) for p, m, pixels in zip(pictures, (src, tgt), wide))
     return cross_dissolve(first, second, t, a)
-
-
-def _level0(picture):
-    """A picture, or the first level of its pyramid."""
-    return picture[0] if isinstance(picture, (list, tuple)) else picture
 
 
 def textured(maps, frame, t, pictures, coverage, to_pixels, *, grid=None, background=None):

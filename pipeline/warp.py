@@ -12,7 +12,7 @@ import numpy as np
 
 from .folds import differences
 
-__all__ = ["bleed", "warp", "pyramid", "footprint", "wide_pixels", "sample", "read_at", "FOOTPRINT"]
+__all__ = ["bleed", "warp", "pyramid", "footprint", "wide_pixels", "sample", "read_at", "FOOTPRINT", "NARROW"]
 
 #: A pixel whose map through the disk spans more pixels of a picture than this (:func:`footprint`) reads the
 #: picture's :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the
@@ -21,6 +21,8 @@ __all__ = ["bleed", "warp", "pyramid", "footprint", "wide_pixels", "sample", "re
 #: (France to Germany: 2 to 5 px over 1 to 7% of a frame), and reading those pixels so took a frame from 21 to 28-45
 #: ms on one thread, where the textured GIF command is at its limit of 4 times the untextured one already.
 FOOTPRINT = 2.0
+#: The wide pixels of a map read at one point a pixel (:func:`wide_pixels`'s answer where there are none).
+NARROW = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.float32))
 
 
 def bleed(picture):
@@ -97,8 +99,8 @@ def wide_pixels(mapping, *, drawn=None, diffs=None):
 
     Returns
     -------
-    (ndarray, ndarray, ndarray) or None
-        Their rows, columns and spans (P,) each, or None where there are none.
+    (ndarray, ndarray, ndarray)
+        Their rows, columns and spans (P,) each (:data:`NARROW` where there are none).
 
     Examples
     --------
@@ -113,7 +115,7 @@ def wide_pixels(mapping, *, drawn=None, diffs=None):
     span = footprint(mapping, diffs=diffs)
     wide = span > FOOTPRINT if drawn is None else (span > FOOTPRINT) & drawn
     if not wide.any():
-        return None
+        return NARROW
     rows, cols = np.nonzero(wide)
     return rows, cols, span[rows, cols]
 
@@ -131,7 +133,8 @@ def sample(picture, mapping, *, drawn=None, wide=None):
     drawn : ndarray of shape (h, w), bool, optional, keyword-only
         The pixels whose colours matter (by default all).
     wide : tuple, optional, keyword-only
-        The map's :func:`wide_pixels`, if known (:func:`frame_maps` with ``wide``).
+        The map's :func:`wide_pixels`, if known (:func:`pipeline.texture.frame_maps` with ``wide``; :data:`NARROW`:
+        read it at one point a pixel).
 
     Returns
     -------
@@ -147,14 +150,13 @@ def sample(picture, mapping, *, drawn=None, wide=None):
     >>> int(warp(board, squeezed)[4, 4, 0]), int(sample(pyramid(board), squeezed)[4, 4, 0])
     (0, 100)
     """
-    levels = picture if isinstance(picture, (list, tuple)) else [picture]
+    levels = picture if isinstance(picture, list) else [picture]
     out = warp(levels[0], mapping)
     if len(levels) == 1:
         return out
-    wide = wide_pixels(mapping, drawn=drawn) if wide is None else wide
-    if wide is None:
+    rows, cols, span = wide_pixels(mapping, drawn=drawn) if wide is None else wide
+    if not len(rows):
         return out
-    rows, cols, span = wide
     level = np.minimum(np.log2(span * np.float32(1 / FOOTPRINT)), np.float32(len(levels) - 1))  # above 0
     low = np.minimum(level.astype(np.int32), len(levels) - 2)
     high = (level - low)[:, None]  # the weight of level low + 1

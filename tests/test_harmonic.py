@@ -191,7 +191,7 @@ def test_near_the_outline_the_smoothing_takes_the_pixels_drawn_only():
     """An affine map drawn in a disc and anything beyond it (the reflections through the outline, noise here): smoothed
     with the disc's coverage, the pixels drawn keep the affine map (within 0.01 px; the mean over the pixels drawn
     is corrected by the map's slope for its centre's shift), where the plain smoothing takes in what lies beyond."""
-    from pipeline.harmonic import smoothed
+    from pipeline.harmonic import outline_fit, smoothed
 
     ys, xs = np.mgrid[0:80, 0:90].astype(np.float32)
     affine = np.dstack([2 * xs + 0.5 * ys + 3, -xs + 1.5 * ys - 7]).astype(np.float32)
@@ -200,7 +200,7 @@ def test_near_the_outline_the_smoothing_takes_the_pixels_drawn_only():
     beyond = affine + np.random.default_rng(5).normal(0, 20, affine.shape).astype(np.float32)
     noisy = np.where((coverage > 0)[..., None], affine, beyond)
     drawn = coverage > 0
-    error = np.abs(smoothed(noisy, coverage=coverage) - affine).max(axis=-1)[drawn]
+    error = np.abs(smoothed(noisy, fit=outline_fit(coverage)) - affine).max(axis=-1)[drawn]
     assert error.max() <= 0.01
     assert np.abs(smoothed(noisy) - affine).max(axis=-1)[drawn].max() > 1.0
 

@@ -51,4 +51,4 @@ def test_wide_pixels_are_those_whose_footprint_is_more_than_footprint():
     drawn = np.zeros((20, 30), bool)
     drawn[:, :16] = True
     assert set(wide_pixels(m, drawn=drawn)[1].tolist()) == {15}
-    assert wide_pixels(_squeezing(1.0)) is None
+    assert len(wide_pixels(_squeezing(1.0))[0]) == 0
