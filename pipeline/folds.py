@@ -15,7 +15,8 @@ order; a cell's corners are a b / c d.
 
 import numpy as np
 
-__all__ = ["folded_cells", "differences", "jacobian_folds", "fold_weights", "pixel_fold_weights", "cross_dissolve", "STRIP"]
+__all__ = ["folded_cells", "differences", "as_complex", "jacobian_folds", "fold_weights", "pixel_fold_weights",
+           "cross_dissolve", "STRIP"]
 
 #: Rows of the strips in which :func:`cross_dissolve` blends by the fold weights, each strip over the columns where
 #: they are not 1 - t (a blend by weights at every pixel took 2.2 ms at 760 x 1000, against 0.35 at 1 - t).
@@ -156,8 +157,14 @@ def differences(mapping):
 def jacobian_folds(mapping, *, diffs=None):
     """Where a map at every pixel (h, w, 2) float32 folds: its Jacobian (central differences, the edge
     replicated; ``diffs``, keyword-only: :func:`differences` if known) not positive, (h, w) bool."""
-    dx, dy = differences(mapping) if diffs is None else diffs
-    return dx[..., 0] * dy[..., 1] - dy[..., 0] * dx[..., 1] <= 0
+    dx, dy = (as_complex(d) for d in (differences(mapping) if diffs is None else diffs))
+    return (np.conj(dx) * dy).imag <= 0  # dx_x dy_y - dx_y dy_x
+
+
+def as_complex(vectors):
+    """Vectors (..., 2) float32 as complex64 (...), x the real part (a view where they are contiguous): numpy's complex
+    products and moduli run on them in one pass, twice as fast as on the strided coordinates."""
+    return np.ascontiguousarray(vectors, np.float32).view(np.complex64)[..., 0]
 
 
 def pixel_fold_weights(source, target, t):

@@ -10,17 +10,18 @@ its neighbours). With the boundary on a convex polygon such a map is one to one 
 2003, "One-to-one piecewise linear mappings over triangulations"), so a frame's map to a picture,
 the frame's map to the disk followed by the inverse of the picture's, is one to one as well.
 
-The pictures' inverse maps are drawn once a transition into tables over the disk
-(:data:`TABLE` pixels square, each triangle's affine map where it lies). A frame's map to the disk
+The pictures' inverse maps are drawn once a transition into a table over the disk
+(:data:`TABLE` pixels square, each triangle's affine map where it lies; four channels, the source's
+x and y, then the target's, so that one remap reads both). A frame's map to the disk
 is solved at grid points (the inside nodes of a triangulation of the frame's ring, subsampled to
 :data:`RING` vertices) and upsampled where a grid cell lies inside, away from the ring; in the cells
 along the ring, where a cell may span parts of a thin shape far apart on the disk, each pixel takes
 the triangulation's own map (:func:`sharpened`). The part that varies fast (the disk's thin slivers
-where a shape is thin and long) is read from the tables pixel by pixel, then smoothed by a Gaussian
+where a shape is thin and long) is read from the table pixel by pixel, then smoothed by a Gaussian
 of a pixel (:func:`smoothed`: read so, a map jumps between slivers finer than a pixel of the frame,
 and its Jacobian's sign with it; within 2 px of the outline, from the pixels drawn only, by a
 weighted affine fit). Beyond the outline, in the
-frames and in the tables, each map is reflected through the outline (``2 uv(foot) - uv(mirror
+frames and in the table, each map is reflected through the outline (``2 uv(foot) - uv(mirror
 image)``), so that the pixels beside it interpolate a map that goes on as it does inside (with the
 rim's own point beyond the outline instead, the spiral of scripts/texture_trial.py showed twice the
 torn cells and folds).
@@ -47,9 +48,9 @@ from .triangulation import (
     nearest_edges,
     walk,
 )
-from .warp import read_at
+from .warp import pixels_of, read_at
 
-__all__ = ["DiskMaps", "disk_map", "sharpened", "smoothed", "outline_fit", "TABLE", "END_NODES", "RING", "SMOOTH"]
+__all__ = ["DiskMaps", "disk_map", "halves", "sharpened", "smoothed", "outline_fit", "TABLE", "END_NODES", "RING", "SMOOTH"]
 
 #: Pixels along each side of the tables of the pictures' inverse maps (over the disk and a little beyond): at 1024,
 #: with pictures' grids of 8 px, the folds doubled in scripts/texture_trial.py.
@@ -248,7 +249,9 @@ class DiskMaps:
 
         with ThreadPoolExecutor(1, thread_name_prefix="pipeline-disk") as pool:  # the two tables side by side
             target = pool.submit(self._table, keys[-1])
-            self.tables = [self._table(keys[0]), target.result()]
+            # one table of four channels (the source's x, y, the target's x, y): a frame's pixels read both in one
+            # remap, 5 ms at 1024 x 1024 against 12 for two tables of two
+            self.table = np.concatenate([self._table(keys[0]), target.result()], axis=2)
 
     def _table(self, polygon):
         """Where each pixel of a :data:`TABLE`-square image of the disk comes from in the picture of ``polygon``:
@@ -324,18 +327,31 @@ class DiskMaps:
         smooth[at[shape.far]] = True
         return uv, smooth, shape
 
-    def lookup(self, side, uv):
-        """Where the disk points ``uv`` (..., 2) float32 come from in picture ``side`` (0 source, 1 target), by
-        OpenCV's remap of its table (bilinear): (..., 2) float32."""
-        scale = TABLE / (2 * REACH)
-        return read_at(self.tables[side], (uv.reshape(-1, 2) + REACH) * scale - 0.5).reshape(uv.shape)
+    def lookup(self, uv):
+        """Where the disk points ``uv`` (..., 2) float32 come from in the source and the target pictures, by OpenCV's
+        remap of the table (bilinear): (..., 4) float32, the source's x and y, then the target's (:func:`halves`).
+        A map (h, w, 2) of at most 32767 a side is read as it is, other shapes in rows (:func:`read_at`)."""
+        scale = np.float32(TABLE / (2 * REACH))
+        at = (uv + np.float32(REACH)) * scale - np.float32(0.5)
+        if at.ndim == 3 and max(at.shape[:2]) <= 32767:
+            import cv2
+
+            return cv2.remap(self.table, at, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        return read_at(self.table, at.reshape(-1, 2)).reshape(uv.shape[:-1] + (4,))
 
     def at(self, frame, points):
         """Where ``points`` (P, 2) inside ``frame`` come from: (source, target), (P, 2) each (for tests and the docs;
         the frames are drawn through :func:`pipeline.texture.frame_maps`)."""
         shape = self._shape(np.asarray(frame, np.float64), 2.0 if self.step is None else float(self.step))
         uv = shape.linear(np.asarray(points, np.float64))[0].astype(np.float32)
-        return tuple(self.lookup(side, uv).astype(np.float64) for side in (0, 1))
+        return tuple(half.astype(np.float64) for half in halves(self.lookup(uv)))
+
+
+def halves(both):
+    """The two maps of a table read (..., 4) float32 (:meth:`DiskMaps.lookup`): (..., 2) float32 each, contiguous
+    (copied as float64 pairs, 0.6 ms for both at 1024 x 1024, against 6 for numpy's copy of each slice)."""
+    pairs = np.ascontiguousarray(both, np.float32).view(np.float64)
+    return tuple(np.ascontiguousarray(pairs[..., k]).view(np.float32).reshape(both.shape[:-1] + (2,)) for k in (0, 1))
 
 
 def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
@@ -357,7 +373,7 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
     cx = np.clip(np.floor((origin[0] + np.arange(w) - first[0]) / grid).astype(np.int64), 0, nx - 2)
     cy = np.clip(np.floor((origin[1] + np.arange(h) - first[1]) / grid).astype(np.int64), 0, ny - 2)
     ids = shape.pixels((origin[0], origin[1], origin[0] + w, origin[1] + h), to_pixels, (~clean, first - origin, grid))
-    rows, cols = np.nonzero(~clean[cy][:, cx] & (ids >= 0))  # (those no triangle inside took lie outside)
+    rows, cols = pixels_of(~clean[cy][:, cx] & (ids >= 0))  # (those no triangle inside took lie outside)
     if not len(rows):
         return fine
     points = (np.c_[origin[0] + cols, origin[1] + rows] - shift) / scale
@@ -367,9 +383,10 @@ def sharpened(fine, shape, smooth, used, grid, origin, to_pixels):
 
 
 def smoothed(mapping, *, fit=None):
-    """A map (h, w, 2) float32 smoothed by OpenCV's Gaussian of :data:`SMOOTH` pixels, 5 taps (0.8 ms at 1024 x 1024),
-    as if the map went on beyond its box by odd reflection (``2 edge - mirror``, numpy's, on the strips along the
-    edges), so that an affine map stays as it is up to the box's edge; as it is if SMOOTH is 0.
+    """A map (h, w, 2) float32, or two side by side (h, w, 4), smoothed by OpenCV's Gaussian of :data:`SMOOTH`
+    pixels, 5 taps (0.8 ms at 1024 x 1024), as if the map went on beyond its box by odd reflection (``2 edge -
+    mirror``, numpy's, on the strips along the edges), so that an affine map stays as it is up to the box's edge; as
+    it is if SMOOTH is 0.
 
     With ``fit`` (keyword-only: the frame's silhouette's :func:`outline_fit`), each pixel drawn whose 5 x 5 window
     holds a pixel not wholly drawn takes instead the affine map that fits the pixels drawn in that window best,
@@ -382,8 +399,8 @@ def smoothed(mapping, *, fit=None):
     out = _smoothed(mapping)
     if fit is not None:
         rows, cols, index, taps = fit
-        padded = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge").reshape(-1, 2)
-        out[rows, cols] = np.stack([(taps * padded[:, k][index]).sum(axis=1) for k in (0, 1)], axis=-1)
+        padded = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge").reshape(-1, mapping.shape[2])
+        out[rows, cols] = np.stack([(taps * padded[:, k][index]).sum(axis=1) for k in range(mapping.shape[2])], axis=-1)
     return out
 
 
@@ -399,7 +416,7 @@ def outline_fit(coverage):
     weight = np.asarray(coverage, np.float32) * np.float32(1 / 255)
     whole = cv2.erode((weight >= 1).astype(np.uint8), np.ones((5, 5), np.uint8), borderType=cv2.BORDER_CONSTANT,
                       borderValue=1)
-    rows, cols = np.nonzero((weight > 0) & (whole == 0))
+    rows, cols = pixels_of((weight > 0) & (whole == 0))
     if not len(rows):
         return None
     g = cv2.getGaussianKernel(5, SMOOTH).astype(np.float64).ravel()

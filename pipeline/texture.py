@@ -25,7 +25,7 @@ parts counterclockwise and its holes clockwise (:mod:`pipeline`), ``rings`` the 
 import numpy as np
 
 from .folds import cross_dissolve, differences, fold_weights, folded_cells, jacobian_folds, pixel_fold_weights
-from .harmonic import DiskMaps, outline_fit, sharpened, smoothed
+from .harmonic import DiskMaps, halves, outline_fit, sharpened, smoothed
 from .mvc import mean_value_coordinates
 from .triangulation import inside_points as _inside
 from .triangulation import nearest_edges
@@ -342,10 +342,11 @@ def _disk_maps(maps, frame, t, points, near, grid, box, to_pixels, coverage=None
     fine_uv = _upsampled(uv.reshape(ny, nx, 2).astype(np.float32), grid, w, h)
     if shape is not None:
         sharpened(fine_uv, shape, smooth.reshape(ny, nx), (inside | band).reshape(ny, nx), grid, (x0, y0), to_pixels)
-    identity = points.astype(np.float32)  # a picture's own map at its end
-    fit = None if coverage is None else outline_fit(coverage)  # the same for both maps
-    return [_upsampled(identity, grid, w, h) if (t <= 0 if side == 0 else t >= 1)
-            else smoothed(maps.lookup(side, fine_uv), fit=fit) for side in (0, 1)]
+    both = halves(smoothed(maps.lookup(fine_uv), fit=None if coverage is None else outline_fit(coverage)))
+    if 0 < t < 1:
+        return list(both)
+    identity = _upsampled(points.astype(np.float32), grid, w, h)  # a picture's own map at its end
+    return [identity, both[1]] if t <= 0 else [both[0], identity]
 
 
 def _mix(maps, frame, t, pictures, box, to_pixels, grid, alpha):

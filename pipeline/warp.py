@@ -10,9 +10,9 @@ one point a pixel (OpenCV's bilinear remap); :func:`sample` reads a pixel that s
 
 import numpy as np
 
-from .folds import differences
+from .folds import as_complex, differences
 
-__all__ = ["bleed", "warp", "pyramid", "footprint", "wide_pixels", "sample", "read_at", "FOOTPRINT", "NARROW"]
+__all__ = ["bleed", "warp", "pyramid", "footprint", "wide_pixels", "sample", "read_at", "pixels_of", "FOOTPRINT", "NARROW"]
 
 #: A pixel whose map through the disk spans more pixels of a picture than this (:func:`footprint`) reads the
 #: picture's :func:`pyramid`, where one bilinear read spans as many: a picture squeezed into a frame is shown by the
@@ -82,8 +82,8 @@ def footprint(mapping, *, diffs=None):
     """
     import cv2
 
-    dx, dy = differences(mapping) if diffs is None else diffs
-    return cv2.max(cv2.magnitude(dx[..., 0], dx[..., 1]), cv2.magnitude(dy[..., 0], dy[..., 1])) * 0.5
+    dx, dy = (as_complex(d) for d in (differences(mapping) if diffs is None else diffs))
+    return cv2.max(np.abs(dx), np.abs(dy)) * np.float32(0.5)
 
 
 def wide_pixels(mapping, *, drawn=None, diffs=None):
@@ -116,8 +116,20 @@ def wide_pixels(mapping, *, drawn=None, diffs=None):
     wide = span > FOOTPRINT if drawn is None else (span > FOOTPRINT) & drawn
     if not wide.any():
         return NARROW
-    rows, cols = np.nonzero(wide)
+    rows, cols = pixels_of(wide)
     return rows, cols, span[rows, cols]
+
+
+def pixels_of(mask):
+    """The rows and columns of a mask's (h, w) true pixels, in scan order, as ``np.nonzero`` gives them (by
+    ``np.flatnonzero``: 0.8 ms at 1000 x 900 against 2.8).
+
+    Examples
+    --------
+    >>> [k.tolist() for k in pixels_of(np.eye(3, dtype=bool)[::-1])]
+    [[0, 1, 2], [2, 1, 0]]
+    """
+    return np.divmod(np.flatnonzero(mask), np.shape(mask)[1])
 
 
 def sample(picture, mapping, *, drawn=None, wide=None):

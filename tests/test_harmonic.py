@@ -251,7 +251,7 @@ def test_beyond_the_outline_the_maps_are_reflected_through_it():
     rim = np.c_[np.cos(angle), np.sin(angle)]
     ring = (src[np.floor(k).astype(int)] + src[(np.floor(k).astype(int) + 1) % len(src)]) / 2
     for r in (0.01, 0.02):
-        out, back = (maps.lookup(0, (rim * (1 + s * r)).astype(np.float32)) for s in (1, -1))
+        out, back = (maps.lookup((rim * (1 + s * r)).astype(np.float32))[:, :2] for s in (1, -1))
         assert np.hypot(*((out + back) / 2 - ring).T).max() < 0.1
 
 
