@@ -208,17 +208,27 @@ def walk(delaunay, points, start, steps=32, *, transform=None):
         todo = todo[out]
         simplex[todo] = delaunay.neighbors[simplex[todo], worst[out]]
         todo = todo[simplex[todo] >= 0]
-    simplex[todo] = search(transform, points[todo]) if len(todo) <= 256 else delaunay.find_simplex(points[todo])
+    simplex[todo] = search(transform, points[todo]) if len(todo) <= SEARCHED else delaunay.find_simplex(points[todo])
     return simplex
 
 
-def search(transform, points, chunk=16):
+#: The points a walk leaves that :func:`search` finds; more go to scipy's ``find_simplex``, whose first call on a
+#: triangulation computes every simplex's transform (about 11 ms for 5,000 simplices, where ``search`` takes about
+#: 0.15 ms a point): the spiral's frames leave up to 200, which took 106 ms a frame by a search of 256.
+SEARCHED = 64
+
+
+def search(transform, points, chunk=64):
     """The first simplex holding each of ``points`` (P, 2) by their barycentric coordinates in every simplex
     (:func:`barycentric`'s ``transform``; flat ones hold none), -1 where none does: for the few a walk leaves."""
     found = np.full(len(points), -1, np.int64)
-    for k in range(0, len(points), chunk):
+    (a, b), (c, d) = transform[:, 0].T, transform[:, 1].T  # lam_0 = a dx + b dy, lam_1 = c dx + d dy, (S,) each
+    rx, ry = transform[:, 2, 0], transform[:, 2, 1]
+    for k in range(0, len(points), chunk):  # (chunk, S) arrays by plain broadcasting: einsum took 6 times as long
         p = points[k : k + chunk]
-        lam = np.einsum("sij,psj->psi", transform[:, :2], p[:, None, :] - transform[None, :, 2])
-        holds = (lam >= -1e-9).all(axis=2) & (lam.sum(axis=2) <= 1 + 1e-9)
+        dx, dy = p[:, :1] - rx, p[:, 1:] - ry
+        first, second = a * dx + b * dy, c * dx + d * dy
+        with np.errstate(invalid="ignore"):  # a flat simplex's NaN holds nothing
+            holds = (first >= -1e-9) & (second >= -1e-9) & (first + second <= 1 + 1e-9)
         found[k : k + chunk] = np.where(holds.any(axis=1), holds.argmax(axis=1), -1)
     return found
