@@ -15,7 +15,7 @@ import numpy as np
 from .mvc import ring_steps
 
 __all__ = ["inside_points", "nearest_edges", "turns", "delaunay_inside", "longest_edge", "densified", "lost_edges",
-           "gabriel", "halved", "walk", "BAND", "SPLITS"]
+           "gabriel", "halved", "walk", "beyond_hull", "BAND", "SPLITS"]
 
 #: Grid cells beside the outline where a map is extended beyond it.
 BAND = 2
@@ -187,7 +187,7 @@ def walk(delaunay, points, start, steps=32, *, transform=None):
     (P,; -1 leaves a point out, as known to lie outside), each step across the edge opposite the most negative
     barycentric coordinate (from a flat simplex, to its neighbour nearest the point); a few steps from a simplex
     beside the point, and those still walking after ``steps`` are found by :func:`search` (by scipy's search when
-    there are many). ``transform``: :func:`barycentric`'s, if known."""
+    there are many), but those :func:`beyond_hull`. ``transform``: :func:`barycentric`'s, if known."""
     transform = barycentric(delaunay) if transform is None else transform
     simplex = np.asarray(start, np.int64).copy()
     todo = np.flatnonzero(simplex >= 0)
@@ -208,8 +208,36 @@ def walk(delaunay, points, start, steps=32, *, transform=None):
         todo = todo[out]
         simplex[todo] = delaunay.neighbors[simplex[todo], worst[out]]
         todo = todo[simplex[todo] >= 0]
+    if len(todo):  # most of those left lie beyond the hull, past flat slivers of collinear ring vertices
+        simplex[todo[beyond_hull(delaunay, points[todo])]] = -1
+        todo = todo[simplex[todo] >= 0]
     simplex[todo] = search(transform, points[todo]) if len(todo) <= SEARCHED else delaunay.find_simplex(points[todo])
     return simplex
+
+
+def beyond_hull(delaunay, points):
+    """Which of ``points`` (P, 2) lie beyond the hull of a scipy Delaunay: on the far side of a hull edge from the
+    points' centroid (inside the hull, which is convex), by more than 1e-9 of their extent. (P,) bool.
+
+    Examples
+    --------
+    >>> from scipy.spatial import Delaunay
+    >>> beyond_hull(Delaunay(np.array([[0., 0.], [1., 0.], [0., 1.]])), np.array([[0.2, 0.2], [1., 1.]])).tolist()
+    [False, True]
+    """
+    s, i = np.nonzero(delaunay.neighbors < 0)  # the hull's edges: opposite vertex i of simplex s
+    tri = delaunay.simplices[s]
+    a, b = (delaunay.points[tri[np.arange(len(s)), (i + k) % 3]] for k in (1, 2))
+    e = b - a
+    margin = 1e-9 * np.ptp(delaunay.points, axis=0).max() * np.hypot(e[:, 0], e[:, 1])
+    centre = delaunay.points.mean(axis=0)
+    inner = np.sign(e[:, 0] * (centre[1] - a[:, 1]) - e[:, 1] * (centre[0] - a[:, 0]))  # the hull's side of each edge
+    out = np.zeros(len(points), bool)
+    for k in range(0, len(points), 256):  # (256, edges) at a time
+        p = points[k : k + 256]
+        side = e[:, 0] * (p[:, 1:] - a[:, 1]) - e[:, 1] * (p[:, :1] - a[:, 0])
+        out[k : k + 256] = (side * inner < -margin).any(axis=1)
+    return out
 
 
 #: The points a walk leaves that :func:`search` finds; more go to scipy's ``find_simplex``, whose first call on a

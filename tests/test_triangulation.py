@@ -8,6 +8,7 @@ from shapes import spiral, u_shape
 from pipeline.geometry import signed_area
 from pipeline.triangulation import (
     barycentric,
+    beyond_hull,
     delaunay_inside,
     gabriel,
     inside_points,
@@ -96,6 +97,26 @@ def test_the_walk_crosses_the_flat_slivers_of_a_hull_of_collinear_points():
     found = walk(d, points, start, transform=mine)
     assert np.array_equal(found, truth)
     assert np.array_equal(search(mine, points), truth)
+
+
+def test_points_beyond_a_hull_of_collinear_points_are_found_beyond_it():
+    """Points just outside a square whose sides are rows of collinear points (Qhull's flat slivers along them, where
+    a walk circles): beyond_hull finds all but those within 1e-9 of the hull, and never a point the triangulation
+    holds; the walk from a sliver ends at -1 for them, as scipy's find_simplex does."""
+    side = np.linspace(0, 100, 41)
+    border = np.r_[np.c_[side, 0 * side], np.c_[side, 0 * side + 100], np.c_[0 * side, side], np.c_[0 * side + 100, side]]
+    rng = np.random.default_rng(3)
+    border += rng.normal(0, 1e-12, border.shape)
+    d = Delaunay(np.unique(np.r_[border, rng.uniform(10, 90, (200, 2))], axis=0))
+    near = rng.uniform(-2, 102, (4000, 2))  # inside and just outside, near the sides
+    truth = d.find_simplex(near)
+    beyond = beyond_hull(d, near)
+    assert not (beyond & (truth >= 0)).any()  # never a point held
+    outside = truth < 0
+    assert outside.sum() > 100 and beyond[outside].mean() > 0.99
+    flat = np.flatnonzero(np.isnan(barycentric(d)).any(axis=(1, 2)))
+    start = flat[np.argmin(np.abs(d.points[d.simplices[flat]].mean(axis=1)[:, None] - near[outside][None]).sum(-1), axis=0)]
+    assert (walk(d, near[outside], start) == -1).all()
 
 
 def test_edges_too_short_for_qhull_are_not_counted_lost():
