@@ -195,10 +195,13 @@ def walk(delaunay, points, start, steps=32, *, transform=None):
         if not len(todo):
             return simplex
         t = transform[simplex[todo]]
-        lam = np.einsum("pij,pj->pi", t[:, :2], points[todo] - t[:, 2])
-        lam = np.c_[lam, 1 - lam.sum(axis=1)]
+        d = points[todo] - t[:, 2]
+        lam = np.empty((len(todo), 3))
+        lam[:, 0] = t[:, 0, 0] * d[:, 0] + t[:, 0, 1] * d[:, 1]  # (by hand: einsum took twice as long)
+        lam[:, 1] = t[:, 1, 0] * d[:, 0] + t[:, 1, 1] * d[:, 1]
+        lam[:, 2] = 1 - lam[:, 0] - lam[:, 1]
         flat = np.isnan(lam[:, 0])
-        worst = np.where(flat, 0, np.nan_to_num(lam).argmin(axis=1))
+        worst = lam.argmin(axis=1)  # (a flat simplex's, NaN, is set below)
         out = flat | (lam[np.arange(len(todo)), worst] < -1e-9)
         if flat.any():  # no coordinates: toward the neighbour whose centre is nearest
             around = delaunay.neighbors[simplex[todo[flat]]]
