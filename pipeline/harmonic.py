@@ -328,16 +328,11 @@ class DiskMaps:
         return uv, smooth, shape
 
     def lookup(self, uv):
-        """Where the disk points ``uv`` (..., 2) float32 come from in the source and the target pictures, by OpenCV's
-        remap of the table (bilinear): (..., 4) float32, the source's x and y, then the target's (:func:`halves`).
-        A map (h, w, 2) of at most 32767 a side is read as it is, other shapes in rows (:func:`read_at`)."""
+        """Where the disk points ``uv`` (..., 2) float32 come from in the source and the target pictures, read from the
+        table bilinearly (:func:`pipeline.warp.read_at`): (..., 4) float32, the source's x and y, then the target's
+        (:func:`halves`)."""
         scale = np.float32(TABLE / (2 * REACH))
-        at = (uv + np.float32(REACH)) * scale - np.float32(0.5)
-        if at.ndim == 3 and max(at.shape[:2]) <= 32767:
-            import cv2
-
-            return cv2.remap(self.table, at, None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        return read_at(self.table, at.reshape(-1, 2)).reshape(uv.shape[:-1] + (4,))
+        return read_at(self.table, (uv + np.float32(REACH)) * scale - np.float32(0.5))
 
     def at(self, frame, points):
         """Where ``points`` (P, 2) inside ``frame`` come from: (source, target), (P, 2) each (for tests and the docs;
@@ -400,6 +395,7 @@ def smoothed(mapping, *, fit=None):
     if fit is not None:
         rows, cols, index, taps = fit
         padded = np.pad(mapping, ((2, 2), (2, 2), (0, 0)), mode="edge").reshape(-1, mapping.shape[2])
+        # channel by channel: one gather of (P, 25, C) summed over the windows took 2 to 4 times as long
         out[rows, cols] = np.stack([(taps * padded[:, k][index]).sum(axis=1) for k in range(mapping.shape[2])], axis=-1)
     return out
 

@@ -183,12 +183,15 @@ def sample(picture, mapping, *, drawn=None, wide=None):
 
 
 def read_at(table, at):
-    """``table`` (H, W, C) read bilinearly at pixel coordinates ``at`` (P, 2) float32 by OpenCV's remap (its maps at
-    most 32767 a side, so in rows of 1024), the edge's values beyond it: (P, C), the table's type."""
-    import cv2
-
+    """``table`` (H, W, C) read bilinearly at pixel coordinates ``at`` (..., 2) float32 by OpenCV's remap, the edge's
+    values beyond it: (..., C), the table's type. A map (h, w, 2) of at most 32767 a side is read as it is
+    (:func:`warp`); other shapes as points, in rows of 1024 (remap's maps are at most 32767 a side)."""
+    at = np.asarray(at, np.float32)
+    if at.ndim == 3 and max(at.shape[:2]) <= 32767:
+        return warp(table, at).reshape(at.shape[:-1] + (-1,))
+    points = at.reshape(-1, 2)
     width = 1024
-    m = np.zeros((-(-len(at) // width) * width, 2), np.float32)
-    m[: len(at)] = at
-    out = cv2.remap(table, m.reshape(-1, width, 2), None, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return out.reshape(len(m), -1)[: len(at)]
+    m = np.zeros((-(-len(points) // width) * width, 2), np.float32)
+    m[: len(points)] = points
+    out = warp(table, m.reshape(-1, width, 2)).reshape(len(m), -1)[: len(points)]
+    return out.reshape(at.shape[:-1] + (-1,))
