@@ -210,14 +210,18 @@ def picture_pieces(source, target):
 
 
 class DrawnCells(NamedTuple):
-    """A textured frame's checkerboards as drawn (:func:`drawn_cells`); read its cells' pieces by
-    ``cell_pieces(d.mapping, d.inside, domain=d.beyond, joined=d.mostly, counted=d.pure)``."""
+    """A textured frame's checkerboards as drawn (:func:`drawn_cells`); :meth:`pieces` reads its cells' pieces."""
 
     mapping: np.ndarray  #: (h, w, 2): where each pixel comes from in the picture seen most there, the target's APART
     inside: np.ndarray  #: (h, w) bool: the frame's silhouette (coverage above half) eroded by 2 px
     beyond: np.ndarray  #: (h, w) bool: the silhouette and 2 px beyond it
     mostly: np.ndarray  #: (h, w) bool: the pixels mostly their cell's colour (:func:`shows`)
     pure: np.ndarray  #: (h, w) bool: the pixels of their cell's own colour
+
+    def pieces(self):
+        """The pieces of each cell seen (:func:`cell_pieces`) as README reads "visible": 4 px of its own colour inside,
+        joined through the pixels mostly its colour up to 2 px beyond the silhouette."""
+        return cell_pieces(self.mapping, self.inside, domain=self.beyond, joined=self.mostly, counted=self.pure)
 
 
 def drawn_cells(source, target, weight, coverage, boards, *, wide=None):

@@ -11,7 +11,7 @@ from pipeline.contour import largest_contour
 from pipeline.harmonic import DiskMaps, _Shape
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
-from pipeline.testing import cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells
+from pipeline.testing import checkerboard, drawn_cells, picture_pieces, torn_cells
 from pipeline.texture import TIMES, TransitionMaps, choose_maps, frame_maps
 from pipeline.triangulation import inside_points
 from pipeline.warp import pyramid
@@ -132,9 +132,8 @@ def _frame_cells(src, tgt, maps, masks, t, pad=32):
     a = np.full(cov.shape, 1 - t, np.float32) if a is None else a
     boards = [(pyramid(picture), colours) for picture, colours in (checkerboard((h, w), seed=k) for k in (1, 2))]
     d = drawn_cells(s, g, a, cov, boards)
-    pieces = cell_pieces(d.mapping, d.inside, domain=d.beyond, joined=d.mostly, counted=d.pure)
     seen = ((jacobian(s) <= 0) & (a > 0)) | ((jacobian(g) <= 0) & (a < 1))
-    return torn_cells(pieces, picture_pieces(*masks)), int(seen[d.inside].sum())
+    return torn_cells(d.pieces(), picture_pieces(*masks)), int(seen[d.inside].sum())
 
 
 @pytest.mark.parametrize("t", [0.3, 0.35, 0.5])

@@ -9,7 +9,7 @@ from shapes import DATA, jacobian, star
 import pipeline
 from pipeline.images import read_mask
 from pipeline.render import Canvas, rasterize
-from pipeline.testing import cell_pieces, checkerboard, drawn_cells, picture_pieces, torn_cells
+from pipeline.testing import checkerboard, drawn_cells, picture_pieces, torn_cells
 from pipeline.texture import KEYS, TransitionMaps, frame_maps
 from pipeline.warp import pyramid, warp
 
@@ -118,8 +118,7 @@ def test_the_map_does_not_fold_from_a_star_or_a_c_to_a_circle_or_on_a_turning_li
             if weight > 0:
                 assert (jacobian(m)[inside] > 0).all(), t
         d = drawn_cells(s, g, np.full(cov.shape, 1 - t, np.float32) if a is None else a, cov, boards, wide=wide)
-        pieces = cell_pieces(d.mapping, d.inside, domain=d.beyond, joined=d.mostly, counted=d.pure)
-        assert torn_cells(pieces, baseline) == [], t
+        assert torn_cells(d.pieces(), baseline) == [], t
 
 
 @pytest.fixture(scope="module")

@@ -39,7 +39,7 @@ def test_a_map_that_squeezes_little_reads_the_picture_as_warp_does():
 
 def test_wide_pixels_are_those_whose_footprint_is_more_than_footprint():
     """wide_pixels: the pixels drawn whose footprint (the longer column of the map's Jacobian) is above FOOTPRINT,
-    with their spans; None where there are none."""
+    with their spans; none (NARROW) where there are none."""
     from pipeline.warp import footprint, wide_pixels
 
     ys, xs = np.mgrid[0:20, 0:30].astype(np.float32)
